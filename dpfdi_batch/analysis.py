@@ -1,0 +1,190 @@
+"""One voyage analysed end to end: wind fit, validation, threshold, detection, episodes, isolation.
+
+Pure: takes a Voyage and a MethodConfig, returns an Analysis; no files, no printing, no clock.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .detection import (
+    AlarmRule,
+    EpisodeSpan,
+    Threshold,
+    WindowVerdicts,
+    calibrate,
+    detect_episodes,
+    equation_error,
+    make_drive,
+    trailing_bias,
+    window_residuals,
+)
+from .errors import AnalysisError
+from .ingest.voyage import Voyage
+from .isolation import Isolation, paper_isolation, posterior_isolation
+from .methods import MethodConfig
+from .model import Model, wrap
+from .windcoef import NoWind
+from .windfit import WindFit, fit_wind
+from .windows import predict, valid_starts
+
+CALIBRATION_ENVELOPE_STEP_S = 5.0
+
+
+@dataclass(frozen=True)
+class Validation:
+    """Model vs measurement on the held-back part of the calibration span, at the end of each window."""
+
+    windows: int
+    position_rms_m: float
+    position_max_m: float
+    heading_rms_deg: float
+    heading_max_deg: float
+
+
+@dataclass(frozen=True)
+class Episode:
+    """One detected failure episode; times in s since the log's first message."""
+
+    detected_at_s: float
+    ended_at_s: float | None
+    thruster: str | None
+    group: str | None
+    probabilities: dict[str, float]
+    group_probability: float
+    effectiveness: float | None
+    isolation: Isolation
+    span: EpisodeSpan
+
+
+@dataclass(frozen=True)
+class Analysis:
+    voyage: Voyage
+    method: MethodConfig
+    fit: WindFit | None
+    validation: Validation | None
+    threshold: Threshold
+    verdicts: WindowVerdicts
+    window_samples: int
+    episodes: tuple[Episode, ...]
+    calibration_end_s: float
+    warnings: tuple[str, ...]
+
+    @property
+    def status(self) -> str:
+        return "degraded" if self.warnings else "ok"
+
+
+def _validate(model, drive, valid, lo, hi, S, bias_fn) -> Validation | None:
+    starts = valid_starts(valid, S, S - 1, lo, hi - S + 1)
+    if not len(starts):
+        return None
+    n_thr = drive.thrust.shape[1]
+    pred = predict(model, drive, starts, S, np.ones((1, n_thr)), bias_fn(starts))[:, 0, -1]
+    meas = drive.meas[starts + S - 1]
+    pos = np.hypot(pred[:, 0] - meas[:, 0], pred[:, 1] - meas[:, 1])
+    hdg = np.rad2deg(np.abs(wrap(pred[:, 2] - meas[:, 2])))
+    return Validation(len(starts), float(np.sqrt(np.mean(pos**2))), float(pos.max()),
+                      float(np.sqrt(np.mean(hdg**2))), float(hdg.max()))
+
+
+def analyze_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None) -> Analysis:
+    """Run the configured method on a voyage. `wind_curve` overrides the fit (ablations: true curves)."""
+    vessel, dt = voyage.vessel, voyage.dt
+    n = voyage.frame.height
+    S = int(round(config.window_s / dt)) + 1
+    step = max(1, int(round(config.step_s / dt)))
+    cal_end = min(n, int(round(config.calibration_s / dt)))
+    fit_end = int(round(cal_end * config.fit_fraction))
+    valid = voyage.valid
+    t, eta, nu, thrust, wind = voyage.t_s, voyage.eta, voyage.nu, voyage.thrust, voyage.wind_ne
+    if n < cal_end + 2 * S or valid[:cal_end].mean() < 0.5:
+        raise AnalysisError(f"{voyage.path}: needs a calibration span of {config.calibration_s:.0f} s that is "
+                            f"mostly usable plus at least two windows of {config.window_s:.0f} s after it; the log "
+                            f"has {voyage.duration_s:.0f} s ({valid[:cal_end].mean():.0%} of the span usable)")
+    fit = None
+    if wind_curve is None and config.wind_model == "fitted":
+        sl = slice(0, fit_end)
+        fit = fit_wind(vessel, t[sl], eta[sl], nu[sl], np.nan_to_num(thrust[sl]), np.nan_to_num(wind[sl]),
+                       valid[sl], config.wind)
+        wind_curve = fit.curve_
+    elif wind_curve is None:
+        wind_curve = NoWind()
+    model = Model.of(vessel, wind_curve)
+    drive = make_drive(t, eta, nu, thrust, wind, vessel.T, dt, config.init)
+    L = vessel.length_pp_m
+    memory = int(round(config.bias_memory_s / dt))
+    err = equation_error(model, drive) if config.bias else None
+
+    def bias_for(starts, usable=valid):
+        return trailing_bias(err, usable, starts, memory) if config.bias else None
+
+    validation = _validate(model, drive, valid, fit_end, cal_end, S, bias_for)
+    cal_step = S - 1 if config.threshold == "mu_k_sigma" else max(1, int(round(CALIBRATION_ENVELOPE_STEP_S / dt)))
+    # Calibration windows see the bias as operation does: learnt from the past only, never from themselves.
+    cal_lo = min(memory, max(0, cal_end - 2 * S)) if config.bias else 0
+    cal_starts = valid_starts(valid, S, cal_step, cal_lo, cal_end - S + 1)
+    if len(cal_starts) < 3:
+        raise AnalysisError(f"{voyage.path}: too few usable windows in the calibration span to set a threshold")
+    r_cal = window_residuals(model, drive, cal_starts, S, config, L, bias_for(cal_starts))
+    threshold = calibrate(r_cal, config)
+    misfit0 = float(np.mean((r_cal**2).mean(axis=1)))
+
+    starts = valid_starts(valid, S, step)
+    if not len(starts):
+        raise AnalysisError(f"{voyage.path}: no stretch of {config.window_s:.0f} s without gaps to analyse")
+
+    def residual_fn(st, b):
+        return window_residuals(model, drive, st, S, config, L, b)
+
+    def bias_excluding(st, excluded):
+        usable = valid & ~excluded[:n] if len(excluded) >= n else valid & ~np.pad(excluded, (0, n - len(excluded)))
+        return bias_for(st, usable)
+
+    rule = AlarmRule(config.cusum_reference, config.cusum_limit, config.end_after_clean_windows)
+    v, spans = detect_episodes(residual_fn, starts, threshold, step, S, rule, bias_excluding if config.bias else None)
+    episodes = tuple(_isolate(span, v, model, drive, config, voyage, S, step, misfit0) for span in spans)
+    return Analysis(voyage, config, fit, validation, threshold, v, S, tuple(e for e in episodes if e),
+                    float(t[cal_end - 1]), voyage.warnings)
+
+
+def _isolate(span: EpisodeSpan, v: WindowVerdicts, model, drive, config: MethodConfig, voyage: Voyage, S: int,
+             step: int, misfit0: float) -> Episode:
+    vessel = voyage.vessel
+    L = vessel.length_pp_m
+    n = voyage.frame.height
+    if config.isolation == "paper":
+        horizon = min(int(round(config.isolation_horizon_s / voyage.dt)) + 1, n - span.detected_sample)
+        iso = paper_isolation(model, drive, span.detected_sample, max(horizon, 2), config, L)
+    else:
+        per = max(1, int(round((S - 1) / step)))
+        idx = np.arange(span.first, span.last + 1, per)[: config.isolation_windows]
+        bias = v.bias[idx] if config.bias else None
+        iso = posterior_isolation(model, drive, v.starts[idx], S, config, L, bias, misfit0)
+    names, groups = vessel.names, vessel.groups
+    p = iso.probabilities
+    best = int(np.argmax(p))
+    group = groups[best]
+    group_p = float(sum(pi for pi, g in zip(p, groups, strict=True) if g == group))
+    decided = config.isolation == "paper" or p[best] >= config.decide_probability
+    eff = float(iso.effectiveness[best]) if np.isfinite(iso.effectiveness[best]) else None
+    t = voyage.t_s
+    return Episode(
+        detected_at_s=float(t[span.detected_sample]),
+        ended_at_s=None if span.end_sample is None else float(t[span.end_sample]),
+        thruster=names[best] if decided else None,
+        group=group,
+        probabilities={nm: float(pi) for nm, pi in zip(names, p, strict=True)},
+        group_probability=group_p,
+        effectiveness=eff,
+        isolation=iso,
+        span=span,
+    )
+
+
+def window_times(analysis: Analysis) -> np.ndarray:
+    """Start time (s) of every detection window."""
+    return analysis.voyage.t_s[analysis.verdicts.starts]
+

@@ -1,0 +1,215 @@
+"""Detection (paper eq. 5-7) over all windows of a voyage at once, and grouping of alarms into episodes."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .methods import MethodConfig
+from .model import Model, relative_wind, wind_load, wrap
+from .residual import RESIDUALS
+from .signals import smooth
+from .windows import Drive, gather, predict
+
+SMOOTH_STATE_S = 10.0
+
+
+@dataclass(frozen=True)
+class Threshold:
+    """delta = mu + k sigma (paper eq. 7) or, for the envelope, a limit per time into the window."""
+
+    mu: float
+    sigma: float
+    k: float
+    delta: float
+    limit: np.ndarray  # (S,) residual limit at each sample of a window
+
+    def ratio(self, r: np.ndarray) -> np.ndarray:
+        """r / limit: above 1 is an exceedance."""
+        return r / self.limit
+
+
+@dataclass(frozen=True)
+class WindowVerdicts:
+    """Per-window results of one detection pass: starts (sample index), residuals, exceedance."""
+
+    starts: np.ndarray  # (B,)
+    residual: np.ndarray  # (B, S)
+    ratio_max: np.ndarray  # (B,)
+    first_exceed: np.ndarray  # (B,) sample offset of the first exceedance, -1 if none
+    bias: np.ndarray  # (B, 3)
+
+    @property
+    def alarm(self) -> np.ndarray:
+        return self.ratio_max > 1.0
+
+
+@dataclass(frozen=True)
+class EpisodeSpan:
+    """A run of alarming windows: indices into the window arrays; `end` is exclusive, None while ongoing."""
+
+    first: int
+    last: int
+    detected_sample: int
+    end_sample: int | None
+
+
+def make_drive(t, eta, nu, thrust, wind_ne, T, dt, init: str) -> Drive:
+    """Inputs of the window batch; the initial state is measured (paper) or Savitzky-Golay smoothed."""
+    if init == "smoothed":
+        eta0 = smooth(eta, dt, SMOOTH_STATE_S)
+        eta0[:, 2] = wrap(smooth(eta[:, 2], dt, SMOOTH_STATE_S, angle=True))
+        nu0 = smooth(nu, dt, SMOOTH_STATE_S)
+    else:
+        eta0, nu0 = eta, nu
+    return Drive(np.column_stack([eta0, nu0]), eta, np.nan_to_num(thrust), np.nan_to_num(wind_ne), T, dt)
+
+
+def equation_error(model: Model, drive: Drive) -> np.ndarray:
+    """Body force the healthy model cannot explain, per sample (N, N, N m): M nu' + D nu - T u - tau_w."""
+    nu = drive.x0[:, 3:]
+    nu_s = smooth(nu, drive.dt, 20.0)
+    nu_dot = smooth(nu, drive.dt, 20.0, deriv=1)
+    speed, gamma = relative_wind(drive.x0[:, 2], nu_s[:, 0], nu_s[:, 1], drive.wind_ne[:, 0], drive.wind_ne[:, 1])
+    tau_w = wind_load(model.wind_scale, model.wind_curve, speed, gamma)
+    return nu_dot @ model.M.T + nu_s @ model.D.T - drive.thrust @ drive.T.T - tau_w
+
+
+def trailing_bias(err: np.ndarray, usable: np.ndarray, starts: np.ndarray, memory: int) -> np.ndarray:
+    """Mean of `err` over the `memory` most recent usable samples before each start s (B, 3). Unusable
+    samples (gaps, episodes) are skipped, so during an episode the bias stays what it was before it;
+    windows near the start of the log, with too little past, use the log's first usable samples."""
+    e = np.where(usable[:, None], np.nan_to_num(err), 0.0)
+    c = np.concatenate([np.zeros((1, 3)), np.cumsum(e, axis=0)])
+    n = np.concatenate([[0], np.cumsum(usable)])
+    total = int(n[-1])
+    if total == 0:
+        return np.zeros((len(starts), 3))
+    have = n[starts]
+    want_lo = np.maximum(have - memory, 0)
+    want_hi = np.maximum(have, np.minimum(memory, total))
+    lo = np.searchsorted(n, want_lo, side="left")
+    hi = np.searchsorted(n, want_hi, side="left")
+    cnt = n[hi] - n[lo]
+    return np.where(cnt[:, None] > 0, (c[hi] - c[lo]) / np.maximum(cnt, 1)[:, None], 0.0)
+
+
+def window_residuals(model: Model, drive: Drive, starts: np.ndarray, length: int, config: MethodConfig,
+                     length_m: float, bias: np.ndarray | None) -> np.ndarray:
+    """Healthy-model residual r (B, S) of every window."""
+    n_thr = drive.thrust.shape[1]
+    pred = predict(model, drive, starts, length, np.ones((1, n_thr)), bias)[:, 0]
+    return RESIDUALS[config.residual](pred, gather(drive.meas, starts, length), length_m)
+
+
+def calibrate(r_cal: np.ndarray, config: MethodConfig) -> Threshold:
+    """Threshold from fault-free window residuals (B, S)."""
+    mu, sigma = float(np.mean(r_cal)), float(np.std(r_cal))
+    S = r_cal.shape[1]
+    if config.threshold == "mu_k_sigma":
+        delta = mu + config.k * sigma
+        return Threshold(mu, sigma, config.k, delta, np.full(S, delta))
+    q = np.quantile(r_cal, config.envelope_quantile, axis=0)
+    limit = config.envelope_margin * np.maximum.accumulate(q) + config.envelope_floor_m
+    delta = float(limit[-1])
+    return Threshold(mu, sigma, (delta - mu) / sigma if sigma > 0 else 0.0, delta, limit)
+
+
+def verdicts(r: np.ndarray, threshold: Threshold, starts: np.ndarray, bias: np.ndarray) -> WindowVerdicts:
+    ratio = threshold.ratio(r)
+    over = ratio > 1.0
+    first = np.where(over.any(axis=1), over.argmax(axis=1), -1)
+    return WindowVerdicts(starts, r, ratio.max(axis=1), first, bias)
+
+
+def _first_clean_run(alarm: np.ndarray, slot: np.ndarray, end_after: int) -> int | None:
+    """Index of the first window that begins `end_after` clean slots in a row, or None. Windows sit on a
+    grid of slots; a slot without a window (a gap in the data) counts as clean."""
+    slot = slot - slot[0]
+    on_grid = np.zeros(int(slot[-1]) + 1 + end_after, dtype=int)
+    on_grid[slot[alarm]] = 1
+    c = np.concatenate([[0], np.cumsum(on_grid)])
+    clean_run = (c[end_after:] - c[:-end_after]) == 0  # slots k..k+end_after-1 all clean
+    ok = np.flatnonzero(~alarm & clean_run[slot])
+    if not len(ok):
+        return None
+    i = int(ok[0])
+    return i if slot[i] + end_after - 1 <= slot[-1] else None
+
+
+def cusum(x: np.ndarray) -> np.ndarray:
+    """One-sided CUSUM g_k = max(0, g_{k-1} + x_k), g_0 = 0, in closed form (Lindley): S_k - min(0, min S_j)."""
+    S = np.cumsum(x)
+    return S - np.minimum(np.minimum.accumulate(S), 0.0)
+
+
+@dataclass(frozen=True)
+class AlarmRule:
+    """A window alarms when its residual crosses the limit (ratio > 1), or when the evidence of windows in a
+    row above `reference` (ratio units) accumulates past `cusum_limit`; an episode ends after `end_after`
+    windows in a row at or below `reference`."""
+
+    reference: float = 0.7
+    cusum_limit: float = 0.3
+    end_after: int = 3
+
+
+def _onset(ratio: np.ndarray, rule: AlarmRule) -> tuple[int, bool] | None:
+    """First window that raises an alarm, and whether it was the residual crossing its limit."""
+    g = cusum(ratio - rule.reference)
+    hit = np.flatnonzero((ratio > 1.0) | (g > rule.cusum_limit))
+    if not len(hit):
+        return None
+    k = int(hit[0])
+    return k, bool(ratio[k] > 1.0)
+
+
+def detect_episodes(residual_fn, starts: np.ndarray, threshold: Threshold, step: int, length: int,
+                    rule: AlarmRule, bias_fn=None) -> tuple[WindowVerdicts, list[EpisodeSpan]]:
+    """Windows judged in order, one episode at a time: the bias (if any) learns only from samples outside
+    episodes and is frozen at its value when an episode starts; the episode ends when `rule.end_after`
+    windows in a row fit the healthy model again. Vectorised over windows; the loop is over episodes.
+
+    `residual_fn(starts, bias)` returns residuals (B, S); `bias_fn(starts, excluded)` returns (B, 3) biases
+    learnt outside the excluded sample mask, or is None for a method without bias.
+    """
+    B = len(starts)
+    n_samples = int(starts[-1]) + length + 1 if B else 0
+    excluded = np.zeros(n_samples, dtype=bool)
+    bias = bias_fn(starts, excluded) if bias_fn else np.zeros((B, 3))
+    v = verdicts(residual_fn(starts, bias if bias_fn else None), threshold, starts, bias)
+    ratio, first, r = v.ratio_max.copy(), v.first_exceed.copy(), v.residual.copy()
+    slot = starts // step
+    spans: list[EpisodeSpan] = []
+    pos = 0
+    while pos < B:
+        onset = _onset(ratio[pos:], rule)
+        if onset is None:
+            break
+        a = pos + onset[0]
+        # the time the evidence was in: the first exceedance, or the end of the window that tipped the sum
+        detected = int(starts[a] + first[a]) if onset[1] else int(starts[a] + length - 1)
+        if bias_fn:
+            frozen = np.broadcast_to(bias[a], (B - a, 3)).copy()
+            va = verdicts(residual_fn(starts[a:], frozen), threshold, starts[a:], frozen)
+            ratio[a:], first[a:], r[a:], bias[a:] = va.ratio_max, va.first_exceed, va.residual, frozen
+        busy = ratio[a:] > rule.reference
+        busy[0] = True
+        rel = _first_clean_run(busy, slot[a:], rule.end_after)
+        e = None if rel is None else a + rel
+        busy_idx = np.flatnonzero(busy[: (B - a) if e is None else e - a]) + a
+        last = int(busy_idx[-1])
+        end_sample = None
+        if e is not None:
+            end_sample = max(int(starts[e]), detected)
+        spans.append(EpisodeSpan(a, last, detected, end_sample))
+        if e is None:
+            break
+        if bias_fn:
+            excluded[int(starts[a]): end_sample] = True
+            nb = bias_fn(starts[e:], excluded)
+            ve = verdicts(residual_fn(starts[e:], nb), threshold, starts[e:], nb)
+            ratio[e:], first[e:], r[e:], bias[e:] = ve.ratio_max, ve.first_exceed, ve.residual, nb
+        pos = e
+    return WindowVerdicts(starts, r, ratio, first, bias), spans

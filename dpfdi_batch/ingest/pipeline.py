@@ -1,0 +1,155 @@
+"""Pipeline definitions (`pipelines/*.toml`): how a logger's topics and fields map onto the meanings the
+analysis needs, with their units. The contract's two styles are pipelines like any other."""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..errors import PipelineFileError
+from ..resources import data_dir
+
+BUILTIN = ("osc", "vessel")
+
+
+@dataclass(frozen=True)
+class PositionMap:
+    topic: str
+    frame: str  # "ned" (fields in m) or "geodetic" (fields in deg, WGS-84)
+    first: str  # north or latitude field
+    second: str  # east or longitude field
+
+
+@dataclass(frozen=True)
+class HeadingMap:
+    topic: str
+    field: str
+    unit: str  # rad | deg
+
+
+@dataclass(frozen=True)
+class VelocityMap:
+    topic: str
+    u: str
+    v: str
+    r: str
+
+
+@dataclass(frozen=True)
+class ThrustMap:
+    layout: str  # array | per_thruster
+    topic: str  # for per_thruster, contains "{name}"
+    field: str
+    unit: str  # N | kN | percent
+
+
+@dataclass(frozen=True)
+class WindMap:
+    topic: str
+    speed: str
+    speed_unit: str  # mps | kn
+    angle: str
+    angle_unit: str  # rad | deg
+    reference: str  # true | relative
+
+
+@dataclass(frozen=True)
+class Pipeline:
+    """One logger's mapping plus the resampling parameters."""
+
+    name: str
+    description: str
+    rate_hz: float
+    max_gap_s: float
+    position: PositionMap
+    heading: HeadingMap
+    thrust: ThrustMap
+    wind: WindMap
+    velocity: VelocityMap | None = None
+    source: str = ""
+
+    def required_topics(self, thruster_names: tuple[str, ...]) -> list[str]:
+        topics = [self.position.topic, self.heading.topic, self.wind.topic]
+        if self.thrust.layout == "array":
+            topics.append(self.thrust.topic)
+        else:
+            topics += [self.thrust.topic.format(name=n) for n in thruster_names]
+        return list(dict.fromkeys(topics))
+
+
+_CHOICES = {("position", "frame"): ("ned", "geodetic"), ("heading", "unit"): ("rad", "deg"),
+            ("thrust", "layout"): ("array", "per_thruster"), ("thrust", "unit"): ("N", "kN", "percent"),
+            ("wind", "speed_unit"): ("mps", "kn"), ("wind", "angle_unit"): ("rad", "deg"),
+            ("wind", "reference"): ("true", "relative")}
+
+
+def _str(doc: dict, section: str, key: str, name: str) -> str:
+    table = doc.get(section)
+    if not isinstance(table, dict):
+        raise PipelineFileError(f"{name}: missing table [{section}]")
+    if key not in table:
+        raise PipelineFileError(f"{name}: missing key {section}.{key}")
+    value = table[key]
+    if not isinstance(value, str) or not value:
+        raise PipelineFileError(f"{name}: {section}.{key} must be a non-empty string, got {value!r}")
+    choices = _CHOICES.get((section, key))
+    if choices and value not in choices:
+        raise PipelineFileError(f"{name}: {section}.{key} must be one of {choices}, got {value!r}")
+    return value
+
+
+def _positive(doc: dict, key: str, name: str) -> float:
+    value = doc["pipeline"].get(key)
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
+        raise PipelineFileError(f"{name}: pipeline.{key} must be a positive number, got {value!r}")
+    return float(value)
+
+
+def parse_pipeline(doc: dict, name: str) -> Pipeline:
+    """Validate a parsed pipeline document; errors name the file and key."""
+    known = {"pipeline", "position", "heading", "velocity", "thrust", "wind"}
+    for section in doc:
+        if section not in known:
+            raise PipelineFileError(f"{name}: unknown section [{section}] (known: {sorted(known)})")
+    pname = _str(doc, "pipeline", "name", name)
+    frame = _str(doc, "position", "frame", name)
+    keys = ("north", "east") if frame == "ned" else ("latitude", "longitude")
+    position = PositionMap(_str(doc, "position", "topic", name), frame,
+                           _str(doc, "position", keys[0], name), _str(doc, "position", keys[1], name))
+    heading = HeadingMap(*(_str(doc, "heading", k, name) for k in ("topic", "field", "unit")))
+    thrust = ThrustMap(*(_str(doc, "thrust", k, name) for k in ("layout", "topic", "field", "unit")))
+    if thrust.layout == "per_thruster" and "{name}" not in thrust.topic:
+        raise PipelineFileError(f"{name}: thrust.topic must contain {{name}} when thrust.layout is per_thruster")
+    wind = WindMap(*(_str(doc, "wind", k, name)
+                     for k in ("topic", "speed", "speed_unit", "angle", "angle_unit", "reference")))
+    velocity = None
+    if "velocity" in doc:
+        velocity = VelocityMap(*(_str(doc, "velocity", k, name) for k in ("topic", "u", "v", "r")))
+    description = doc["pipeline"].get("description", "")
+    return Pipeline(pname, str(description), _positive(doc, "rate_hz", name), _positive(doc, "max_gap_s", name),
+                    position, heading, thrust, wind, velocity, name)
+
+
+def load_pipeline(path) -> Pipeline:
+    """Read a pipeline TOML from a path, or a built-in one by name ("osc", "vessel")."""
+    if isinstance(path, str) and path in BUILTIN:
+        path = data_dir("pipelines") / f"{path}.toml"
+    name = str(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8") if isinstance(path, (str, Path)) else path.read_text()
+        doc = tomllib.loads(text)
+    except OSError as err:
+        raise PipelineFileError(f"{name}: cannot read pipeline: {err.strerror or err}") from err
+    except tomllib.TOMLDecodeError as err:
+        raise PipelineFileError(f"{name}: not valid TOML: {err}") from err
+    return parse_pipeline(doc, name)
+
+
+def detect_pipeline(topics: set[str]) -> Pipeline | None:
+    """The built-in style whose position topic the log has, or None."""
+    for name in BUILTIN:
+        p = load_pipeline(name)
+        if p.position.topic in topics and p.heading.topic in topics:
+            return p
+    return None

@@ -1,0 +1,257 @@
+"""From a raw log to a `Voyage`: every signal in SI on one uniform grid, with a validity mask and the
+warnings a user must see. Style `vessel` conversions (WGS-84, degrees, percent, relative wind) happen
+here, through `units`, and nowhere else."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import polars as pl
+from scipy.signal import savgol_filter
+
+from ..errors import LogReadError
+from ..logio.reader import RawLog, TopicData
+from ..model import wrap
+from ..units import deg_to_rad_wrapped, geodetic_to_ned, knots_to_mps, percent_to_newton
+from ..vessel import Vessel
+from .pipeline import Pipeline, detect_pipeline
+from .resample import SignalQuality, clean, hold, interpolate, invalid_spans
+
+STATE_COLUMNS = ("x_m", "y_m", "psi_rad", "u_mps", "v_mps", "r_radps")
+WIND_COLUMNS = ("wind_speed_mps", "wind_from_rad")
+VELOCITY_SMOOTHING_S = 10.0
+MAX_GRID_POINTS = 20_000_000
+
+
+def thrust_column(name: str) -> str:
+    return f"thrust_{name}_n"
+
+
+@dataclass(frozen=True)
+class Voyage:
+    """One log on a uniform grid. `frame` columns: log_time_ns, t_s, the state columns, wind columns, one
+    thrust column per thruster (N) and `valid` (False where a gap, bad value or missing topic affects it)."""
+
+    path: Path
+    vessel: Vessel
+    pipeline: str
+    start_ns: int
+    rate_hz: float
+    frame: pl.DataFrame
+    warnings: tuple[str, ...]
+    quality: tuple[SignalQuality, ...]
+    velocity_source: str
+
+    @property
+    def t_s(self) -> np.ndarray:
+        return self.frame["t_s"].to_numpy()
+
+    @property
+    def dt(self) -> float:
+        return 1.0 / self.rate_hz
+
+    @property
+    def duration_s(self) -> float:
+        return float(self.t_s[-1]) if self.frame.height else 0.0
+
+    @property
+    def eta(self) -> np.ndarray:
+        return self.frame.select(STATE_COLUMNS[:3]).to_numpy()
+
+    @property
+    def nu(self) -> np.ndarray:
+        return self.frame.select(STATE_COLUMNS[3:]).to_numpy()
+
+    @property
+    def thrust(self) -> np.ndarray:
+        return self.frame.select([thrust_column(n) for n in self.vessel.names]).to_numpy()
+
+    @property
+    def wind_ne(self) -> np.ndarray:
+        """Earth-frame wind velocity (north, east) in m/s, the direction it blows towards."""
+        s, d = self.frame["wind_speed_mps"].to_numpy(), self.frame["wind_from_rad"].to_numpy()
+        return np.column_stack([s * np.cos(d + np.pi), s * np.sin(d + np.pi)])
+
+    @property
+    def valid(self) -> np.ndarray:
+        return self.frame["valid"].to_numpy()
+
+
+def _topic(raw: RawLog, topic: str, fields: list[str], pipeline: Pipeline) -> TopicData:
+    if topic not in raw.topics or raw.topics[topic].count == 0:
+        have = ", ".join(sorted(raw.topics)) or "none"
+        raise LogReadError(f"{raw.path}: missing topic {topic} (needed by pipeline {pipeline.name}); "
+                           f"the log has: {have}")
+    td = raw.topics[topic]
+    for f in fields:
+        if f not in td.frame.columns:
+            raise LogReadError(f"{raw.path}: topic {topic} (schema {td.schema_name or 'unnamed'}) has no field "
+                               f"{f!r}; its fields are {td.frame.columns}")
+    bad = [f for f in fields if td.frame[f].dtype not in (pl.Float64, pl.Float32, pl.Int64, pl.Int32)
+           and not isinstance(td.frame[f].dtype, pl.List)]
+    if bad:
+        raise LogReadError(f"{raw.path}: topic {topic} field {bad[0]!r} is {td.frame[bad[0]].dtype}, not a number")
+    return td
+
+
+def _numeric(frame: pl.DataFrame, fields: list[str]) -> pl.DataFrame:
+    return frame.with_columns([pl.col(f).cast(pl.Float64) for f in fields])
+
+
+def _derive_velocity(t: np.ndarray, x, y, psi, valid, dt: float):
+    """Body-frame velocity from pose by Savitzky-Golay differentiation (window VELOCITY_SMOOTHING_S)."""
+    win = max(5, int(round(VELOCITY_SMOOTHING_S / dt)) | 1)
+    idx = np.arange(len(t))
+    ok = valid & np.isfinite(x) & np.isfinite(y) & np.isfinite(psi)
+    if ok.sum() < win:
+        return np.full((3, len(t)), np.nan)
+    fill = lambda a: np.interp(idx, idx[ok], a[ok])  # noqa: E731
+    xd = savgol_filter(fill(x), win, 2, deriv=1, delta=dt)
+    yd = savgol_filter(fill(y), win, 2, deriv=1, delta=dt)
+    rd = savgol_filter(np.unwrap(fill(psi)), win, 2, deriv=1, delta=dt)
+    c, s = np.cos(psi), np.sin(psi)
+    return np.stack([c * xd + s * yd, -s * xd + c * yd, rd])
+
+
+def build_voyage(raw: RawLog, vessel: Vessel, pipeline: Pipeline | None = None) -> Voyage:
+    """Resample a raw log onto the pipeline's grid and convert it to SI; raises LogReadError when the log
+    cannot be analysed at all."""
+    pipeline = pipeline or detect_pipeline(set(raw.topics))
+    if pipeline is None:
+        raise LogReadError(f"{raw.path}: cannot tell the log style: it has neither /vessel/pose (osc) nor "
+                           f"/gnss/fix with /gyro/heading (vessel); pass --pipeline FILE to map its topics. "
+                           f"Topics: {', '.join(sorted(raw.topics)) or 'none'}")
+    warnings = list(raw.warnings)
+    qualities: list[SignalQuality] = []
+    gap_ns = int(pipeline.max_gap_s * 1e9)
+    start, end = raw.start_ns, raw.end_ns
+    step_ns = int(round(1e9 / pipeline.rate_hz))
+    n = (end - start) // step_ns + 1
+    if n > MAX_GRID_POINTS:
+        raise LogReadError(f"{raw.path}: log spans {(end - start) / 1e9:.0f} s, too long for one grid at "
+                           f"{pipeline.rate_hz:g} Hz (a clock jump?)")
+    grid = start + np.arange(n, dtype=np.int64) * step_ns
+    t_s = (grid - start) / 1e9
+    cols: dict[str, np.ndarray] = {}
+    masks: list[np.ndarray] = []
+
+    def cleaned(topic: str, fields: list[str]) -> pl.DataFrame:
+        td = _topic(raw, topic, fields, pipeline)
+        df, q = clean(topic, td.log_time_ns, _numeric(td.frame, fields), fields, gap_ns)
+        qualities.append(q)
+        return df
+
+    pos, hd, th, wd = pipeline.position, pipeline.heading, pipeline.thrust, pipeline.wind
+    df = cleaned(pos.topic, [pos.first, pos.second])
+    if pos.frame == "geodetic":
+        north, east = geodetic_to_ned(df[pos.first].to_numpy(), df[pos.second].to_numpy(),
+                                      float(df[pos.first][0]), float(df[pos.second][0]))
+        df = df.with_columns(pl.Series(pos.first, north), pl.Series(pos.second, east))
+    v, ok = interpolate(grid, df, [pos.first, pos.second], gap_ns)
+    cols["x_m"], cols["y_m"] = v[pos.first], v[pos.second]
+    masks.append(ok)
+
+    df = cleaned(hd.topic, [hd.field])
+    psi = df[hd.field].to_numpy()
+    df = df.with_columns(pl.Series(hd.field, deg_to_rad_wrapped(psi) if hd.unit == "deg" else wrap(psi)))
+    v, ok = interpolate(grid, df, [hd.field], gap_ns, unwrap=(hd.field,))
+    cols["psi_rad"] = v[hd.field]
+    masks.append(ok)
+
+    velocity_source = "derived from pose"
+    vm = pipeline.velocity
+    if vm is not None and vm.topic in raw.topics and raw.topics[vm.topic].count:
+        df = cleaned(vm.topic, [vm.u, vm.v, vm.r])
+        v, ok = interpolate(grid, df, [vm.u, vm.v, vm.r], gap_ns)
+        cols["u_mps"], cols["v_mps"], cols["r_radps"] = v[vm.u], v[vm.v], v[vm.r]
+        masks.append(ok)
+        velocity_source = f"logged ({vm.topic})"
+    else:
+        pose_ok = np.logical_and.reduce(masks)
+        cols["u_mps"], cols["v_mps"], cols["r_radps"] = _derive_velocity(
+            t_s, cols["x_m"], cols["y_m"], cols["psi_rad"], pose_ok, 1.0 / pipeline.rate_hz)
+
+    scale = {"N": 1.0, "kN": 1e3, "percent": None}[th.unit]
+    names = vessel.names
+    if th.layout == "array":
+        td = _topic(raw, th.topic, [th.field], pipeline)
+        lengths = td.frame[th.field].list.len()
+        wrong = lengths.filter(lengths != len(names))
+        if len(wrong):
+            raise LogReadError(f"{raw.path}: topic {th.topic} has thrust arrays of length {wrong[0]}, but vessel "
+                               f"{vessel.name} ({vessel.source}) has {len(names)} thrusters; wrong vessel file?")
+        fields = [thrust_column(nm) for nm in names]
+        wide = td.frame.select([pl.col(th.field).list.get(i).cast(pl.Float64).alias(f)
+                                for i, f in enumerate(fields)])
+        df, q = clean(th.topic, td.log_time_ns, wide, fields, gap_ns)
+        qualities.append(q)
+        v, ok = hold(grid, df, fields, gap_ns)
+        masks.append(ok)
+        for j, f in enumerate(fields):
+            cols[f] = v[f] * (scale if scale else vessel.thrusters[j].max_thrust_n / 100.0)
+    else:
+        for thr in vessel.thrusters:
+            topic = th.topic.format(name=thr.name)
+            df = cleaned(topic, [th.field])
+            v, ok = hold(grid, df, [th.field], gap_ns)
+            masks.append(ok)
+            raw_v = v[th.field]
+            cols[thrust_column(thr.name)] = (percent_to_newton(raw_v, thr.max_thrust_n) if scale is None
+                                             else raw_v * scale)
+
+    df = cleaned(wd.topic, [wd.speed, wd.angle])
+    speed = df[wd.speed].to_numpy()
+    speed = knots_to_mps(speed) if wd.speed_unit == "kn" else speed
+    angle = deg_to_rad_wrapped(df[wd.angle].to_numpy()) if wd.angle_unit == "deg" else df[wd.angle].to_numpy()
+    # Interpolate the air velocity (towards which it blows) as components, never the angle itself.
+    df = df.with_columns(pl.Series("_a", -speed * np.cos(angle)), pl.Series("_b", -speed * np.sin(angle)))
+    v, ok = interpolate(grid, df, ["_a", "_b"], gap_ns)
+    masks.append(ok)
+    a, b = v["_a"], v["_b"]
+    if wd.reference == "relative":
+        # relative air velocity in the body frame plus the vessel's own velocity, rotated to the earth frame
+        bu, bv = a + cols["u_mps"], b + cols["v_mps"]
+        c, s = np.cos(cols["psi_rad"]), np.sin(cols["psi_rad"])
+        a, b = c * bu - s * bv, s * bu + c * bv
+    cols["wind_speed_mps"] = np.hypot(a, b)
+    cols["wind_from_rad"] = np.arctan2(-b, -a)
+
+    valid = np.logical_and.reduce(masks)
+    for c_ in cols.values():
+        valid &= np.isfinite(c_)
+    frame = pl.DataFrame({"log_time_ns": grid, "t_s": t_s, **{k: cols[k] for k in STATE_COLUMNS},
+                          **{k: cols[k] for k in WIND_COLUMNS},
+                          **{thrust_column(nm): cols[thrust_column(nm)] for nm in names}, "valid": valid})
+    warnings += quality_warnings(qualities)
+    if not valid.any():
+        raise LogReadError(f"{raw.path}: no stretch of the log has every needed signal at once (all gap)")
+    bad = 1.0 - valid.mean()
+    if bad > 0.001:
+        spans = invalid_spans(t_s, valid)
+        warnings.append(f"{bad:.1%} of the {t_s[-1]:.0f} s log is unusable (gaps or bad values) in "
+                        f"{len(spans)} span(s); analysis skips them")
+    return Voyage(raw.path, vessel, pipeline.name, start, pipeline.rate_hz, frame, tuple(warnings),
+                  tuple(qualities), velocity_source)
+
+
+def quality_warnings(qualities: list[SignalQuality]) -> list[str]:
+    """One readable line per problem found while cleaning a topic."""
+    out = []
+    seen = set()
+    for q in qualities:
+        if q.topic in seen:
+            continue
+        seen.add(q.topic)
+        if q.out_of_order:
+            out.append(f"{q.topic}: time goes backwards {q.out_of_order} time(s) (largest jump back "
+                       f"{q.largest_backward_jump_s:.3f} s); samples were sorted by log time")
+        if q.duplicates > max(2, 0.01 * q.count):
+            out.append(f"{q.topic}: {q.duplicates} duplicate messages dropped")
+        if q.non_finite:
+            out.append(f"{q.topic}: {q.non_finite} messages with NaN, null or infinite values dropped")
+        if q.gaps:
+            total = sum(b - a for a, b in q.gaps) / 1e9
+            out.append(f"{q.topic}: {len(q.gaps)} gap(s) longer than the allowed maximum, {total:.1f} s in all")
+    return out

@@ -1,0 +1,87 @@
+"""Human-readable views of a log and of its wind fit, for the `inspect` and `fit-wind` commands."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from .analysis import analyze_voyage
+from .ingest import build_voyage, detect_pipeline, load_pipeline
+from .ingest.resample import invalid_spans
+from .logio.reader import read_log
+from .logio.writer import write_bytes_atomic
+from .methods import DEFAULT
+from .runner import resolve_vessel
+from .windcoef import Blendermann
+
+
+def describe(log: Path, vessel_path: Path | None, pipeline: str | None) -> str:
+    raw = read_log(log)
+    vessel, source = resolve_vessel(raw, vessel_path)
+    pipe = load_pipeline(pipeline) if pipeline else detect_pipeline(set(raw.topics))
+    lines = [f"{raw.path} ({raw.size_bytes / 1e6:.1f} MB, {'complete' if raw.complete else 'INCOMPLETE'})",
+             f"style: {pipe.name if pipe else 'unknown (no pipeline matches; pass --pipeline)'}",
+             f"vessel: {vessel.name} from {source}, {len(vessel.thrusters)} thrusters",
+             f"duration: {(raw.end_ns - raw.start_ns) / 1e9:.1f} s from log time {raw.start_ns} ns",
+             "topics:"]
+    for t in sorted(raw.topics.values(), key=lambda t: t.topic):
+        times = np.sort(t.log_time_ns)
+        span = (times[-1] - times[0]) / 1e9 if t.count > 1 else 0.0
+        rate = (t.count - 1) / span if span > 0 else 0.0
+        lines.append(f"  {t.topic:<34} {t.schema_name:<24} {t.count:>8} msgs {rate:7.2f} Hz")
+    warnings = list(raw.warnings)
+    if pipe is not None:
+        voyage = build_voyage(raw, vessel, pipe)
+        warnings = list(voyage.warnings)
+        spans = invalid_spans(voyage.t_s, voyage.valid)
+        lines.append(f"grid: {voyage.rate_hz:g} Hz, {voyage.frame.height} samples, velocity {voyage.velocity_source}, "
+                     f"{voyage.valid.mean():.1%} usable")
+        for a, b in spans[:10]:
+            lines.append(f"  unusable {a:9.1f} .. {b:9.1f} s")
+        if len(spans) > 10:
+            lines.append(f"  ... and {len(spans) - 10} more unusable spans")
+    lines.append("warnings:" if warnings else "warnings: none")
+    lines += [f"  - {w}" for w in warnings]
+    return "\n".join(lines)
+
+
+def wind_fit_report(log: Path, vessel_path: Path | None, pipeline: str | None, span_s: float,
+                    out: Path | None) -> str:
+    raw = read_log(log)
+    vessel, source = resolve_vessel(raw, vessel_path)
+    voyage = build_voyage(raw, vessel, load_pipeline(pipeline) if pipeline else None)
+    analysis = analyze_voyage(voyage, replace(DEFAULT, calibration_s=span_s))
+    fit, val = analysis.fit, analysis.validation
+    g = np.deg2rad(np.linspace(fit.gamma_range_deg_[0], fit.gamma_range_deg_[1], 5))
+    c, sd = fit.curve_(g), fit.coefficient_std(g)
+    prior = Blendermann(frontal_area_m2=vessel.frontal_area_m2, lateral_area_m2=vessel.lateral_area_m2)(g)
+    lines = [f"wind fit of {log} ({vessel.name} from {source})",
+             f"fit span {fit.span_s_[0]:.0f}..{fit.span_s_[1]:.0f} s, {fit.n_samples_} averaged samples, "
+             f"Fourier order {fit.curve_.fitted.order}",
+             f"relative wind angle covered: {fit.gamma_range_deg_[0]:.1f} .. {fit.gamma_range_deg_[1]:.1f} deg "
+             "(outside it the curves blend to the Blendermann prior)",
+             "  gamma_deg    C_X (+-se)        C_Y (+-se)        C_N (+-se)      prior C_X   C_Y    C_N"]
+    for i, gi in enumerate(np.rad2deg(g)):
+        lines.append(f"  {gi:8.1f}  " + "  ".join(f"{c[i, j]:7.3f} ({sd[i, j]:.3f})" for j in range(3))
+                     + "   " + " ".join(f"{prior[i, j]:6.3f}" for j in range(3)))
+    if len(fit.bias_n_):
+        lines.append("bias force per segment (body X N, Y N, N N m): "
+                     + "; ".join(", ".join(f"{v:.0f}" for v in b) for b in fit.bias_n_))
+    if val is not None:
+        lines.append(f"validation on the held-back part ({val.windows} windows of {analysis.method.window_s:.0f} s): "
+                     f"position RMS {val.position_rms_m:.2f} m (max {val.position_max_m:.2f}), heading RMS "
+                     f"{val.heading_rms_deg:.2f} deg (max {val.heading_max_deg:.2f})")
+    lines.append("flags: " + ("; ".join(fit.flags_) if fit.flags_ else "none: the fit can be trusted"))
+    if out is not None:
+        doc = {"input": Path(log).name, "vessel": vessel.name, "order": fit.curve_.fitted.order,
+               "theta": list(fit.curve_.fitted.theta), "theta_std": list(fit.theta_std_),
+               "prior_theta": list(fit.curve_.prior.theta), "gamma_range_deg": list(fit.gamma_range_deg_),
+               "span_s": list(fit.span_s_), "flags": list(fit.flags_), "bias_n": fit.bias_n_.tolist(),
+               "validation": None if val is None else val.__dict__}
+        path = Path(out) / f"{Path(log).stem}.windfit.json"
+        write_bytes_atomic(path, (json.dumps(doc, indent=2) + "\n").encode())
+        lines.append(f"saved {path}")
+    return "\n".join(lines)

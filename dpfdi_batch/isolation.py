@@ -1,0 +1,84 @@
+"""Isolation: which thruster, and how much thrust it still delivers (paper eq. 8-9 and a posterior).
+
+`paper_isolation`: each single-thruster total-loss mode simulated from the measured state at t_d over the
+horizon; s_i = mean residual, P_i = 1 - s_i / sum(s), reported divided by N - 1 so that they sum to 1.
+
+`posterior_isolation`: each thruster at each effectiveness of a grid, over several windows of the
+episode (each re-initialised from the measured state, so disturbances do not accumulate). The misfit of
+the best effectiveness of each thruster becomes a likelihood, with the fault-free misfit per window as its
+scale; the probabilities are the normalised likelihoods under a uniform prior over thrusters.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .methods import MethodConfig
+from .model import Model
+from .residual import RESIDUALS
+from .windows import Drive, gather, predict
+
+
+@dataclass(frozen=True)
+class Isolation:
+    """Per-thruster results of one episode; `effectiveness` is per thruster (nan where not estimated)."""
+
+    probabilities: np.ndarray  # (N,) sums to 1
+    score: np.ndarray  # (N,) s_i (paper) or mean squared misfit at the best effectiveness (posterior)
+    effectiveness: np.ndarray  # (N,)
+    healthy_score: float
+    mode_residuals: np.ndarray  # (N, S) residual of each thruster's best mode over the first isolation window
+    t_offsets_s: np.ndarray  # (S,)
+
+
+def paper_isolation(model: Model, drive: Drive, t_d: int, horizon: int, config: MethodConfig,
+                    length_m: float) -> Isolation:
+    """Paper eq. 8-9 from sample t_d over `horizon` samples."""
+    n_thr = drive.thrust.shape[1]
+    modes = np.vstack([np.ones((1, n_thr)), 1.0 - np.eye(n_thr)])
+    starts = np.array([t_d])
+    pred = predict(model, drive, starts, horizon, modes)[0]  # (M, S, 3)
+    meas = gather(drive.meas, starts, horizon)[0]
+    r = RESIDUALS[config.residual](pred, meas[None], length_m)  # (M, S)
+    s = r[1:].mean(axis=1)
+    P = 1.0 - s / s.sum()
+    return Isolation(P / max(n_thr - 1, 1), s, np.full(n_thr, np.nan), float(r[0].mean()), r[1:],
+                     np.arange(horizon) * drive.dt)
+
+
+def posterior_isolation(model: Model, drive: Drive, starts: np.ndarray, length: int, config: MethodConfig,
+                        length_m: float, bias: np.ndarray | None, misfit0: float) -> Isolation:
+    """Grid over (thruster, effectiveness) on the given windows; `misfit0` is the fault-free mean squared
+    residual per window, the likelihood's scale."""
+    n_thr = drive.thrust.shape[1]
+    grid = np.asarray(config.effectiveness_grid)
+    E = len(grid)
+    modes = np.ones((1 + n_thr * E, n_thr))
+    for i in range(n_thr):
+        modes[1 + i * E: 1 + (i + 1) * E, i] = grid
+    pred = predict(model, drive, starts, length, modes, bias)  # (B, M, S, 3)
+    meas = gather(drive.meas, starts, length)[:, None]
+    r = RESIDUALS[config.residual](pred, meas, length_m)  # (B, M, S)
+    J = (r**2).mean(axis=2)  # (B, M) misfit per window
+    per_thr = J[:, 1:].reshape(len(starts), n_thr, E).sum(axis=0)  # (N, E)
+    best = per_thr.argmin(axis=1)
+    eff = np.array([_refine(grid, per_thr[i], best[i]) for i in range(n_thr)])
+    score = per_thr[np.arange(n_thr), best] / len(starts)
+    loglik = -config.window_dof * len(starts) * (score - score.min()) / (2.0 * max(misfit0, 1e-9))
+    p = np.exp(loglik - loglik.max())
+    p /= p.sum()
+    mode_r = r[0, 1:].reshape(n_thr, E, length)[np.arange(n_thr), best]
+    return Isolation(p, score, eff, float(J[:, 0].mean()), mode_r, np.arange(length) * drive.dt)
+
+
+def _refine(grid: np.ndarray, cost: np.ndarray, i: int) -> float:
+    """Parabolic refinement of a grid minimum, clipped to [0, 1]."""
+    if 0 < i < len(grid) - 1:
+        c0, c1, c2 = cost[i - 1], cost[i], cost[i + 1]
+        den = c0 - 2 * c1 + c2
+        if den > 0:
+            h = grid[i + 1] - grid[i]
+            return float(np.clip(grid[i] + 0.5 * h * (c0 - c2) / den, 0.0, 1.0))
+    return float(grid[i])

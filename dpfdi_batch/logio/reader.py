@@ -1,0 +1,244 @@
+"""Reading MCAP logs into per-topic polars frames, in one sequential pass that also salvages damaged files.
+
+The pass walks the file's records in file order (so time going backwards is visible), decompresses each
+chunk once, checks its CRC and decodes payloads in batches per topic. A file that ends early or has a
+damaged chunk yields what could be read plus warnings; the summary section, where present, is used to
+check that nothing was silently lost.
+"""
+
+from __future__ import annotations
+
+import io
+import struct
+import zlib
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import polars as pl
+from mcap.data_stream import ReadDataStream
+from mcap.records import Attachment, Channel, Chunk, Footer, Message, Metadata, Schema, Statistics
+from mcap.stream_reader import StreamReader
+
+from ..errors import LogReadError
+from .decoders import DECODERS, DecodeError
+
+MAGIC = b"\x89MCAP0\r\n"
+OP_SCHEMA, OP_CHANNEL, OP_MESSAGE = 0x03, 0x04, 0x05
+BATCH = 65536
+_HEAD = struct.Struct("<BQ")
+_MSG = struct.Struct("<HIQQ")
+
+
+@dataclass(frozen=True)
+class TopicData:
+    """Messages of one topic in file order: log times (ns) and decoded fields."""
+
+    topic: str
+    schema_name: str
+    message_encoding: str
+    log_time_ns: np.ndarray
+    frame: pl.DataFrame
+
+    @property
+    def count(self) -> int:
+        return len(self.log_time_ns)
+
+
+@dataclass(frozen=True)
+class RawLog:
+    """Everything read from one log file."""
+
+    path: Path
+    topics: dict[str, TopicData]
+    metadata: dict[str, dict[str, str]]
+    attachments: dict[str, bytes]
+    warnings: tuple[str, ...] = ()
+    complete: bool = True
+    size_bytes: int = 0
+
+    @property
+    def start_ns(self) -> int:
+        starts = [int(t.log_time_ns.min()) for t in self.topics.values() if t.count]
+        return min(starts) if starts else 0
+
+    @property
+    def end_ns(self) -> int:
+        ends = [int(t.log_time_ns.max()) for t in self.topics.values() if t.count]
+        return max(ends) if ends else 0
+
+
+def _decompress(chunk: Chunk) -> bytes:
+    if chunk.compression == "":
+        data = chunk.data
+    elif chunk.compression == "zstd":
+        import zstandard
+
+        data = zstandard.ZstdDecompressor().decompress(chunk.data, max_output_size=chunk.uncompressed_size)
+    elif chunk.compression == "lz4":
+        import lz4.frame
+
+        data = lz4.frame.decompress(chunk.data)
+    else:
+        raise ValueError(f"unsupported chunk compression {chunk.compression!r}")
+    if len(data) != chunk.uncompressed_size:
+        raise ValueError(f"chunk decompressed to {len(data)} bytes, expected {chunk.uncompressed_size}")
+    if chunk.uncompressed_crc and zlib.crc32(data) != chunk.uncompressed_crc:
+        raise ValueError("chunk CRC mismatch")
+    return data
+
+
+@dataclass
+class _Collector:
+    """Mutable accumulation state of one pass; frozen results are built from it at the end."""
+
+    path: Path
+    wanted: set[str] | None
+    schemas: dict[int, Schema] = field(default_factory=dict)
+    channels: dict[int, Channel] = field(default_factory=dict)
+    times: dict[int, list[int]] = field(default_factory=dict)
+    pending: dict[int, list[bytes]] = field(default_factory=dict)
+    frames: dict[int, list[pl.DataFrame]] = field(default_factory=dict)
+    metadata: dict[str, dict[str, str]] = field(default_factory=dict)
+    attachments: dict[str, bytes] = field(default_factory=dict)
+    warnings: list[str] = field(default_factory=list)
+    unknown_channel: int = 0
+
+    def channel(self, ch: Channel) -> None:
+        self.channels[ch.id] = ch
+        self.times.setdefault(ch.id, [])
+        self.pending.setdefault(ch.id, [])
+        self.frames.setdefault(ch.id, [])
+
+    def keep(self, channel_id: int) -> bool:
+        ch = self.channels.get(channel_id)
+        if ch is None:
+            self.unknown_channel += 1
+            return False
+        return self.wanted is None or ch.topic in self.wanted
+
+    def message(self, channel_id: int, log_time: int, data: bytes) -> None:
+        self.times[channel_id].append(log_time)
+        buf = self.pending[channel_id]
+        buf.append(data)
+        if len(buf) >= BATCH:
+            self.flush(channel_id)
+
+    def flush(self, channel_id: int) -> None:
+        buf = self.pending[channel_id]
+        if not buf:
+            return
+        ch = self.channels[channel_id]
+        schema = self.schemas.get(ch.schema_id)
+        decoder = DECODERS.get(ch.message_encoding)
+        if decoder is None:
+            raise LogReadError(f"{self.path}: topic {ch.topic} uses message encoding {ch.message_encoding!r}, "
+                               f"which has no decoder (known: {sorted(DECODERS)})")
+        try:
+            frame = decoder(buf, schema.name if schema else "", schema.data if schema else b"")
+        except DecodeError as err:
+            raise LogReadError(f"{self.path}: topic {ch.topic}: {err}") from err
+        self.frames[channel_id].append(frame)
+        self.pending[channel_id] = []
+
+    def chunk_records(self, data: bytes) -> None:
+        """Walk the records of one decompressed chunk."""
+        off, end = 0, len(data)
+        unpack_head, unpack_msg = _HEAD.unpack_from, _MSG.unpack_from
+        while off + 9 <= end:
+            op, length = unpack_head(data, off)
+            body = off + 9
+            if body + length > end:
+                raise ValueError("record runs past the end of its chunk")
+            if op == OP_MESSAGE:
+                ch, _seq, log_time, _pub = unpack_msg(data, body)
+                if self.keep(ch):
+                    self.message(ch, log_time, data[body + 22: body + length])
+            elif op == OP_SCHEMA:
+                s = Schema.read(ReadDataStream(io.BytesIO(data[body: body + length])))
+                self.schemas[s.id] = s
+            elif op == OP_CHANNEL:
+                self.channel(Channel.read(ReadDataStream(io.BytesIO(data[body: body + length]))))
+            off = body + length
+
+
+def _frames_to_topic(col: _Collector, cid: int) -> TopicData:
+    col.flush(cid)
+    ch = col.channels[cid]
+    schema = col.schemas.get(ch.schema_id)
+    frames = [f for f in col.frames[cid] if f.width]
+    frame = pl.concat(frames, how="diagonal_relaxed") if frames else pl.DataFrame()
+    return TopicData(ch.topic, schema.name if schema else "", ch.message_encoding,
+                     np.asarray(col.times[cid], dtype=np.int64), frame)
+
+
+def read_log(path: Path | str, topics: Iterable[str] | None = None) -> RawLog:
+    """Read a log, optionally only some topics. Raises LogReadError when nothing usable can be read."""
+    path = Path(path)
+    try:
+        size = path.stat().st_size
+        fh = open(path, "rb")
+    except OSError as err:
+        raise LogReadError(f"{path}: cannot open: {err.strerror or err}") from err
+    with fh:
+        head = fh.read(len(MAGIC))
+        if not head:
+            raise LogReadError(f"{path}: empty file")
+        if head != MAGIC:
+            raise LogReadError(f"{path}: not an MCAP file (bad magic bytes)")
+        fh.seek(0)
+        col = _Collector(path, set(topics) if topics is not None else None)
+        stats: Statistics | None = None
+        complete = False
+        bad_chunks = 0
+        reader = StreamReader(fh, emit_chunks=True, record_size_limit=max(size, 1))
+        try:
+            for record in reader.records:
+                if isinstance(record, Chunk):
+                    try:
+                        data = _decompress(record)
+                        col.chunk_records(data)
+                    except LogReadError:
+                        raise
+                    except Exception as err:
+                        bad_chunks += 1
+                        col.warnings.append(f"skipped a damaged chunk ({err}) covering log time "
+                                            f"{record.message_start_time}..{record.message_end_time} ns")
+                elif isinstance(record, Message):
+                    if col.keep(record.channel_id):
+                        col.message(record.channel_id, record.log_time, record.data)
+                elif isinstance(record, Schema):
+                    col.schemas.setdefault(record.id, record)
+                elif isinstance(record, Channel):
+                    if record.id not in col.channels:
+                        col.channel(record)
+                elif isinstance(record, Metadata):
+                    col.metadata[record.name] = dict(record.metadata)
+                elif isinstance(record, Attachment):
+                    col.attachments[record.name] = bytes(record.data)
+                elif isinstance(record, Statistics):
+                    stats = record
+                elif isinstance(record, Footer):
+                    complete = True
+        except LogReadError:
+            raise
+        except Exception as err:
+            col.warnings.append(f"file ends early or is damaged at about byte {fh.tell()} of {size} "
+                                f"({type(err).__name__}: {err}); read what came before")
+        if col.unknown_channel:
+            col.warnings.append(f"{col.unknown_channel} messages on undeclared channels were ignored")
+        result = {cid: _frames_to_topic(col, cid) for cid in col.channels
+                  if col.wanted is None or col.channels[cid].topic in col.wanted}
+    if not complete and not any(w.startswith("file ends early") for w in col.warnings):
+        col.warnings.append("file has no footer: it was not closed properly; read what it holds")
+    if stats is not None and not bad_chunks:
+        for cid, n in stats.channel_message_counts.items():
+            got = len(col.times.get(cid, []))
+            if cid in result and got != n:
+                col.warnings.append(f"topic {col.channels[cid].topic}: read {got} messages, summary says {n}")
+    if not any(t.count for t in result.values()):
+        detail = "; ".join(col.warnings) if col.warnings else "no messages"
+        raise LogReadError(f"{path}: no readable messages ({detail})")
+    topics_out = {t.topic: t for t in result.values()}
+    return RawLog(path, topics_out, col.metadata, col.attachments, tuple(col.warnings), complete, size)

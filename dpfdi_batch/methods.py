@@ -1,0 +1,47 @@
+"""Named method configurations: the paper's procedure exactly, and the project's default."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+from .windfit import WindFitConfig
+
+
+@dataclass(frozen=True)
+class MethodConfig:
+    """Every choice detection and isolation make, in one frozen record; times in s."""
+
+    name: str
+    window_s: float = 120.0  # detection window length dt
+    step_s: float = 120.0  # window start spacing (paper: windows follow each other)
+    residual: str = "paper"  # see residual.RESIDUALS
+    threshold: str = "mu_k_sigma"  # mu_k_sigma (paper eq. 7) | envelope
+    k: float = 1.0  # paper eq. 7
+    envelope_quantile: float = 0.99  # envelope: quantile of the calibration residual at each time into a window
+    envelope_margin: float = 1.5  # envelope: multiple of that quantile that raises an alarm
+    envelope_floor_m: float = 0.5
+    init: str = "measured"  # measured (paper: r(t0) = 0) | smoothed (Savitzky-Golay state, as a DP observer)
+    bias: bool = False  # estimate a slowly varying body-frame force (current, wave drift) from past windows
+    bias_memory_s: float = 900.0
+    end_after_clean_windows: int = 1  # an episode ends after this many windows the healthy model explains
+    cusum_reference: float = 1.0  # windows above this fraction of the limit add evidence (1.0: paper, none)
+    cusum_limit: float = 0.0  # evidence that raises an alarm, in units of the limit
+    isolation: str = "paper"  # paper (total-loss modes from t_d, eq. 8-9) | posterior (partial-loss grid)
+    isolation_horizon_s: float = 120.0  # paper isolation: [t_d, t_d + horizon]
+    isolation_windows: int = 6  # posterior isolation: at most this many non-overlapping windows
+    effectiveness_grid: tuple[float, ...] = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9)
+    window_dof: float = 0.25  # posterior isolation: independent samples per window, scales the likelihood
+    decide_probability: float = 0.6  # name a thruster only when its probability reaches this
+    calibration_s: float = 1200.0  # leading fault-free span: wind fit, then thresholds
+    fit_fraction: float = 0.6  # share of the calibration span used to fit; the rest validates
+    wind: WindFitConfig = field(default_factory=lambda: WindFitConfig(bias=False))
+    wind_model: str = "fitted"  # fitted | none | a name the caller resolves (the ablation's "true")
+
+
+PAPER = MethodConfig(name="paper")
+DEFAULT = replace(
+    PAPER, name="default", step_s=30.0, residual="bow_metres", threshold="envelope", init="smoothed", bias=True,
+    end_after_clean_windows=3, isolation="posterior", wind=WindFitConfig(bias=True), bias_memory_s=300.0,
+    envelope_margin=1.75, cusum_reference=0.7, cusum_limit=0.3,
+)
+METHODS: dict[str, MethodConfig] = {"paper": PAPER, "default": DEFAULT}

@@ -1,0 +1,132 @@
+"""The closed-loop DP simulation: vessel, environment, controller, thrusters and failures.
+
+Richer than the detection model on purpose: quadratic damping, current (damping on the relative
+velocity), slowly varying wave-drift force, gusts, thruster lag and rate limits. The time loop is
+inherent to a closed loop; everything that does not depend on the state is generated before it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model import wrap
+from ..vessel import Vessel
+from ..windcoef import Blendermann
+from .control import allocation_matrix, pole_placement
+from .environment import gauss_markov, wind_series
+from .scenario import Scenario
+
+THRUSTER_TIME_CONSTANT_S = 1.5
+THRUSTER_RATE_FRACTION_PER_S = 0.2  # of max thrust per second
+
+
+@dataclass(frozen=True)
+class SimResult:
+    """Time histories on the simulation grid (SI): the truth that sensors then sample."""
+
+    t: np.ndarray  # (n,) s since start
+    eta: np.ndarray  # (n, 3) x, y, psi
+    nu: np.ndarray  # (n, 3) u, v, r
+    command_n: np.ndarray  # (n, N) commanded thrust
+    delivered_n: np.ndarray  # (n, N) thrust actually delivered
+    effectiveness: np.ndarray  # (n, N) in [0, 1]
+    wind_speed: np.ndarray  # (n,) true wind speed, m/s
+    wind_from: np.ndarray  # (n,) direction the wind comes from, rad
+    setpoint: np.ndarray  # (n, 3)
+
+
+def effectiveness_history(scenario: Scenario, vessel: Vessel, t: np.ndarray) -> np.ndarray:
+    """(n, N) delivered fraction of each thruster's command from the scenario's failures."""
+    eff = np.ones((len(t), len(vessel.thrusters)))
+    for f in scenario.failures:
+        if f.thruster not in vessel.names:
+            raise ValueError(f"scenario {scenario.name}: failure names unknown thruster {f.thruster!r}; "
+                             f"the vessel has {list(vessel.names)}")
+        j = vessel.names.index(f.thruster)
+        end = np.inf if f.end_s is None else f.end_s
+        on = (t >= f.onset_s) & (t < end)
+        eff[on, j] = np.minimum(eff[on, j], f.effectiveness)
+    return eff
+
+
+def setpoint_history(scenario: Scenario, t: np.ndarray) -> np.ndarray:
+    """(n, 3) DP setpoint: origin and the initial heading, then each change from its time on."""
+    sp = np.zeros((len(t), 3))
+    sp[:, 2] = np.deg2rad(scenario.initial_psi_deg)
+    for c in scenario.setpoints:
+        sp[t >= c.t_s] = (c.x_m, c.y_m, np.deg2rad(c.psi_deg))
+    return sp
+
+
+def _curve_table(curve, n: int = 3601):
+    g = np.linspace(-np.pi, np.pi, n)
+    return curve(g), (n - 1) / (2 * np.pi)
+
+
+def simulate_run(scenario: Scenario, vessel: Vessel, curve: Blendermann | None = None) -> SimResult:
+    """Run the closed loop for the scenario's duration at its step dt_s."""
+    rng = np.random.default_rng(scenario.seed)
+    dt = scenario.dt_s
+    n = int(round(scenario.duration_s / dt)) + 1
+    t = np.arange(n) * dt
+    curve = curve or Blendermann(frontal_area_m2=vessel.frontal_area_m2, lateral_area_m2=vessel.lateral_area_m2)
+    table, per_rad = _curve_table(curve)
+    ws, wf = wind_series(rng, n, dt, scenario.wind_speed_mps, np.deg2rad(scenario.wind_from_deg),
+                         scenario.gust_intensity, scenario.gust_time_constant_s,
+                         np.deg2rad(scenario.wind_wander_deg), scenario.wind_wander_time_constant_s)
+    wind_n, wind_e = ws * np.cos(wf + np.pi), ws * np.sin(wf + np.pi)
+    drift = gauss_markov(rng, n, dt, scenario.drift_time_constant_s, 1.0, 3) * np.asarray(scenario.drift_force_std_n)
+    cur_to = np.deg2rad(scenario.current_to_deg)
+    vc_n, vc_e = scenario.current_speed_mps * np.cos(cur_to), scenario.current_speed_mps * np.sin(cur_to)
+    eff = effectiveness_history(scenario, vessel, t)
+    sp = setpoint_history(scenario, t)
+    gains = pole_placement(vessel)
+    A = allocation_matrix(vessel)
+    T = vessel.T
+    umax = vessel.max_thrust_n
+    Minv = np.linalg.inv(vessel.M)
+    D = vessel.D
+    Dq = np.diag(np.diag(vessel.D))  # quadratic damping, N/(m/s)^2: equal to linear at 1 m/s
+    ws_scale = vessel.wind_scale
+    # Wind feed-forward from the measured wind at the setpoint heading, vessel at rest.
+    c_sp, s_sp = np.cos(sp[:, 2]), np.sin(sp[:, 2])
+    g_ff = -np.arctan2(-(-s_sp * wind_n + c_sp * wind_e), -(c_sp * wind_n + s_sp * wind_e))
+    tau_ff = -(ws[:, None] ** 2) * ws_scale * curve(g_ff)
+
+    eta = np.zeros((n, 3))
+    nu = np.zeros((n, 3))
+    cmd = np.zeros((n, len(umax)))
+    f = np.zeros(len(umax))
+    delivered = np.zeros((n, len(umax)))
+    x = sp[0].copy()
+    v = np.zeros(3)
+    integ = np.zeros(3)
+    kp, kd, ki = gains.kp, gains.kd, gains.ki
+    integ_max = 0.5 * (np.abs(T) @ umax) / np.maximum(ki, 1e-9)  # anti-windup: half the capacity per DOF
+    lag = dt / THRUSTER_TIME_CONSTANT_S
+    rate = THRUSTER_RATE_FRACTION_PER_S * umax * dt
+    for k in range(n):
+        eta[k], nu[k] = x, v
+        c, s = np.cos(x[2]), np.sin(x[2])
+        en, ee, ep = x[0] - sp[k, 0], x[1] - sp[k, 1], wrap(x[2] - sp[k, 2])
+        e_b = np.array([c * en + s * ee, -s * en + c * ee, ep])
+        integ = np.clip(integ + e_b * dt, -integ_max, integ_max)
+        tau_c = -kp * e_b - kd * v - ki * integ + tau_ff[k]
+        u = np.clip(A @ tau_c, -umax, umax)
+        cmd[k] = u
+        f = f + np.clip((u - f) * lag, -rate, rate)
+        delivered[k] = d_k = eff[k] * f
+        # relative wind and true load from the tabulated curve
+        urw = v[0] - (c * wind_n[k] + s * wind_e[k])
+        vrw = v[1] - (-s * wind_n[k] + c * wind_e[k])
+        g = -np.arctan2(vrw, urw)
+        tau_w = (urw * urw + vrw * vrw) * ws_scale * table[int(round((g + np.pi) * per_rad))]
+        vr = v - np.array([c * vc_n + s * vc_e, -s * vc_n + c * vc_e, 0.0])
+        force = T @ d_k + tau_w + drift[k] - D @ vr - Dq @ (np.abs(vr) * vr)
+        v = v + dt * (Minv @ force)
+        x = x + dt * np.array([c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]])
+        x[2] = wrap(x[2])
+    return SimResult(t=t, eta=eta, nu=nu, command_n=cmd, delivered_n=delivered, effectiveness=eff,
+                     wind_speed=ws, wind_from=wf, setpoint=sp)

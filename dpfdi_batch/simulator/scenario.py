@@ -1,0 +1,165 @@
+"""Simulator scenarios: a TOML definition validated into frozen dataclasses."""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..errors import PipelineFileError
+
+
+@dataclass(frozen=True)
+class Failure:
+    """Thruster `thruster` delivers `effectiveness` of its command from `onset_s` until `end_s` (None: to the end)."""
+
+    thruster: str
+    onset_s: float
+    effectiveness: float = 0.0
+    end_s: float | None = None
+
+
+@dataclass(frozen=True)
+class SetpointChange:
+    """From `t_s` on the DP setpoint is (x_m, y_m, psi_deg)."""
+
+    t_s: float
+    x_m: float
+    y_m: float
+    psi_deg: float
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Everything one simulated run needs; SI units except where a name says deg."""
+
+    name: str
+    duration_s: float
+    seed: int
+    vessel: str = "osv83"
+    dt_s: float = 0.1
+    start_ns: int = 1_765_000_000_000_000_000
+    wind_speed_mps: float = 10.0
+    wind_from_deg: float = 40.0
+    gust_intensity: float = 0.10
+    gust_time_constant_s: float = 20.0
+    wind_wander_deg: float = 6.0
+    wind_wander_time_constant_s: float = 600.0
+    current_speed_mps: float = 0.0
+    current_to_deg: float = 0.0
+    drift_force_std_n: tuple[float, float, float] = (4.0e3, 8.0e3, 1.5e5)
+    drift_time_constant_s: float = 120.0
+    wave_amplitude_m: float = 0.0
+    wave_period_s: float = 8.0
+    wave_yaw_amplitude_deg: float = 0.0
+    initial_psi_deg: float = 0.0
+    setpoints: tuple[SetpointChange, ...] = ()
+    failures: tuple[Failure, ...] = ()
+    pose_rate_hz: float = 10.0
+    command_rate_hz: float = 2.0
+    wind_rate_hz: float = 1.0
+    gnss_rate_hz: float = 2.0
+    heading_rate_hz: float = 5.0
+    thruster_setpoint_rate_hz: float = 1.0
+    position_noise_m: float = 0.15
+    gnss_bias_std_m: float = 0.3
+    gnss_bias_time_constant_s: float = 900.0
+    heading_noise_deg: float = 0.05
+    wind_speed_noise_mps: float = 0.3
+    wind_direction_noise_deg: float = 2.0
+    jitter_fraction: float = 0.1
+    duplicate_probability: float = 0.001
+    log_velocity: bool = True
+    origin_lat_deg: float = 60.0
+    origin_lon_deg: float = 2.0
+    extra: dict = field(default_factory=dict, compare=False, hash=False)
+
+
+_SECTIONS = {
+    "scenario": {"name": "name", "duration_s": "duration_s", "seed": "seed", "vessel": "vessel", "dt_s": "dt_s",
+                 "start_ns": "start_ns", "initial_psi_deg": "initial_psi_deg"},
+    "wind": {"speed_mps": "wind_speed_mps", "from_deg": "wind_from_deg", "gust_intensity": "gust_intensity",
+             "gust_time_constant_s": "gust_time_constant_s", "wander_deg": "wind_wander_deg",
+             "wander_time_constant_s": "wind_wander_time_constant_s"},
+    "current": {"speed_mps": "current_speed_mps", "to_deg": "current_to_deg"},
+    "waves": {"drift_force_std_n": "drift_force_std_n", "drift_time_constant_s": "drift_time_constant_s",
+              "amplitude_m": "wave_amplitude_m", "period_s": "wave_period_s",
+              "yaw_amplitude_deg": "wave_yaw_amplitude_deg"},
+    "sensors": {"pose_rate_hz": "pose_rate_hz", "command_rate_hz": "command_rate_hz",
+                "wind_rate_hz": "wind_rate_hz", "gnss_rate_hz": "gnss_rate_hz",
+                "heading_rate_hz": "heading_rate_hz", "thruster_setpoint_rate_hz": "thruster_setpoint_rate_hz",
+                "position_noise_m": "position_noise_m", "gnss_bias_std_m": "gnss_bias_std_m",
+                "gnss_bias_time_constant_s": "gnss_bias_time_constant_s", "heading_noise_deg": "heading_noise_deg",
+                "wind_speed_noise_mps": "wind_speed_noise_mps",
+                "wind_direction_noise_deg": "wind_direction_noise_deg", "jitter_fraction": "jitter_fraction",
+                "duplicate_probability": "duplicate_probability", "log_velocity": "log_velocity",
+                "origin_lat_deg": "origin_lat_deg", "origin_lon_deg": "origin_lon_deg"},
+}
+_REQUIRED = ("name", "duration_s", "seed")
+
+
+def _check_type(name: str, key: str, value, default):
+    if isinstance(default, bool):
+        ok = isinstance(value, bool)
+    elif isinstance(default, (int, float)) and not isinstance(default, bool):
+        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+    elif isinstance(default, tuple):
+        ok = isinstance(value, list) and len(value) == len(default) and all(
+            isinstance(v, (int, float)) for v in value)
+    else:
+        ok = isinstance(value, str)
+    if not ok:
+        raise PipelineFileError(f"{name}: {key} has the wrong type ({value!r})")
+    return tuple(float(v) for v in value) if isinstance(default, tuple) else value
+
+
+def parse_scenario(doc: dict, name: str, **overrides) -> Scenario:
+    """Validate a scenario document; unknown sections or keys are errors so typos do not pass silently."""
+    defaults = Scenario(name="", duration_s=0.0, seed=0)
+    kw: dict = {}
+    for section, table in doc.items():
+        if section in ("failures", "setpoints"):
+            continue
+        if section not in _SECTIONS or not isinstance(table, dict):
+            raise PipelineFileError(f"{name}: unknown section [{section}]")
+        for key, value in table.items():
+            if key not in _SECTIONS[section]:
+                raise PipelineFileError(f"{name}: unknown key {section}.{key}")
+            attr = _SECTIONS[section][key]
+            kw[attr] = _check_type(name, f"{section}.{key}", value, getattr(defaults, attr))
+    kw.update({k: v for k, v in overrides.items() if v is not None})
+    for key in _REQUIRED:
+        if key not in kw:
+            raise PipelineFileError(f"{name}: missing key scenario.{key}")
+    if kw["duration_s"] <= 0:
+        raise PipelineFileError(f"{name}: scenario.duration_s must be positive")
+    failures = []
+    for i, f in enumerate(doc.get("failures", [])):
+        try:
+            failures.append(Failure(thruster=str(f["thruster"]), onset_s=float(f["onset_s"]),
+                                    effectiveness=float(f.get("effectiveness", 0.0)),
+                                    end_s=None if f.get("end_s") is None else float(f["end_s"])))
+        except (KeyError, TypeError, ValueError) as err:
+            raise PipelineFileError(f"{name}: failures[{i}] needs thruster and onset_s ({err})") from err
+        if not 0.0 <= failures[-1].effectiveness <= 1.0:
+            raise PipelineFileError(f"{name}: failures[{i}].effectiveness must be in [0, 1]")
+    setpoints = []
+    for i, s in enumerate(doc.get("setpoints", [])):
+        try:
+            setpoints.append(SetpointChange(float(s["t_s"]), float(s["x_m"]), float(s["y_m"]), float(s["psi_deg"])))
+        except (KeyError, TypeError, ValueError) as err:
+            raise PipelineFileError(f"{name}: setpoints[{i}] needs t_s, x_m, y_m, psi_deg ({err})") from err
+    return Scenario(**kw, failures=tuple(failures), setpoints=tuple(sorted(setpoints, key=lambda s: s.t_s)))
+
+
+def load_scenario(path, **overrides) -> tuple[Scenario, str]:
+    """Read a scenario TOML (path or Traversable); returns the scenario and its text for the log's metadata."""
+    name = str(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8") if isinstance(path, (str, Path)) else path.read_text()
+        doc = tomllib.loads(text)
+    except OSError as err:
+        raise PipelineFileError(f"{name}: cannot read scenario: {err}") from err
+    except tomllib.TOMLDecodeError as err:
+        raise PipelineFileError(f"{name}: not valid TOML: {err}") from err
+    return parse_scenario(doc, name, **overrides), text

@@ -1,0 +1,108 @@
+"""The machine-readable result (contract section 3): `<stem>.summary.json`."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import __version__
+from .analysis import Analysis
+
+FORMAT = "dpfdi.summary/1"
+
+
+def _num(x: float | None, digits: int = 6) -> float | None:
+    if x is None or not math.isfinite(x):
+        return None
+    return round(float(x), digits)
+
+
+def probabilities_kind(analysis: Analysis) -> str:
+    if analysis.method.isolation == "paper":
+        return "paper: P_i = 1 - s_i / sum(s), divided by N - 1"
+    return "posterior over thrusters from the misfit of each thruster's best effectiveness (uniform prior)"
+
+
+def build_summary(analysis: Analysis, input_name: str, vessel_source: str, extra_warnings=()) -> dict:
+    """The summary document; required keys first, then what an investigator also needs."""
+    voyage = analysis.voyage
+    warnings = list(analysis.warnings) + list(extra_warnings)
+    th = analysis.threshold
+    episodes = []
+    for e in analysis.episodes:
+        episodes.append({
+            "detected_at_s": _num(e.detected_at_s, 3),
+            "ended_at_s": _num(e.ended_at_s, 3),
+            "thruster": e.thruster,
+            "group": e.group,
+            "probabilities": {k: _num(v) for k, v in e.probabilities.items()},
+            "effectiveness": _num(e.effectiveness, 3),
+            "group_probability": _num(e.group_probability),
+            "score": {k: _num(v) for k, v in zip(voyage.vessel.names, e.isolation.score, strict=True)},
+            "healthy_score": _num(e.isolation.healthy_score),
+        })
+    fit = analysis.fit
+    doc = {
+        "format": FORMAT,
+        "input": input_name,
+        "vessel": voyage.vessel.name,
+        "start_ns": int(voyage.start_ns),
+        "duration_s": _num(voyage.duration_s, 3),
+        "status": "degraded" if warnings else "ok",
+        "warnings": warnings,
+        "threshold": {"k": _num(th.k), "mu": _num(th.mu), "sigma": _num(th.sigma), "delta": _num(th.delta)},
+        "episodes": episodes,
+        "method": analysis.method.name,
+        "parameters": {
+            "window_s": analysis.method.window_s, "step_s": analysis.method.step_s,
+            "residual": analysis.method.residual, "threshold": analysis.method.threshold,
+            "calibration_s": analysis.method.calibration_s, "bias": analysis.method.bias,
+            "isolation": analysis.method.isolation, "wind_model": analysis.method.wind_model,
+        },
+        "probabilities_kind": probabilities_kind(analysis),
+        "tool_version": __version__,
+        "vessel_source": vessel_source,
+        "pipeline": voyage.pipeline,
+        "velocity_source": voyage.velocity_source,
+        "calibration_end_s": _num(analysis.calibration_end_s, 3),
+        "windows": {"count": len(analysis.verdicts.starts), "alarms": int(analysis.verdicts.alarm.sum())},
+    }
+    if fit is not None:
+        doc["wind_fit"] = {
+            "order": fit.curve_.fitted.order,
+            "theta": [_num(v) for v in fit.curve_.fitted.theta],
+            "theta_std": [_num(v) for v in fit.theta_std_],
+            "gamma_range_deg": [_num(v, 2) for v in fit.gamma_range_deg_],
+            "span_s": [_num(v, 2) for v in fit.span_s_],
+            "flags": list(fit.flags_),
+            "bias_n": np.round(fit.bias_n_, 1).tolist(),
+        }
+    if analysis.validation is not None:
+        val = analysis.validation
+        doc["validation"] = {"windows": val.windows, "position_rms_m": _num(val.position_rms_m, 3),
+                             "position_max_m": _num(val.position_max_m, 3),
+                             "heading_rms_deg": _num(val.heading_rms_deg, 3),
+                             "heading_max_deg": _num(val.heading_max_deg, 3)}
+    return doc
+
+
+def verdict_text(doc: dict) -> str:
+    """One paragraph for the terminal: what failed, when, how sure."""
+    eps = doc["episodes"]
+    head = f"{doc['input']} ({doc['vessel']}, {doc['duration_s']:.0f} s, method {doc['method']}): "
+    if not eps:
+        text = head + "no thruster failure found."
+    else:
+        parts = []
+        for e in eps:
+            who = e["thruster"] or f"{e['group']} group (thruster undecided)"
+            p = e["probabilities"].get(e["thruster"], e.get("group_probability")) if e["thruster"] else \
+                e.get("group_probability")
+            end = "to the end of the log" if e["ended_at_s"] is None else f"until {e['ended_at_s']:.0f} s"
+            eff = "" if e["effectiveness"] is None else f", delivering about {e['effectiveness']:.0%} of command"
+            parts.append(f"{who} from {e['detected_at_s']:.1f} s {end} (p = {p:.2f}{eff})")
+        text = head + f"{len(eps)} episode(s): " + "; ".join(parts) + "."
+    if doc["status"] == "degraded":
+        text += f" Input degraded: {len(doc['warnings'])} warning(s), see the summary."
+    return text

@@ -1,0 +1,63 @@
+"""Sliding windows over a voyage, all integrated as one batch (paper eq. 5-6, 8).
+
+A window starts at sample `s`, lasts `S` samples, is initialised from the measured state at `s` and driven
+by the commanded thrust (scaled per failure mode) and the measured wind.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .model import Model, simulate
+
+MAX_BATCH_ELEMENTS = 4_000_000  # trajectories x steps integrated at once; bounds memory
+
+
+@dataclass(frozen=True)
+class Drive:
+    """Per-sample inputs of the model over a whole voyage, SI: states to start from, thrust, wind, bias."""
+
+    x0: np.ndarray  # (n, 6) state each window may start from
+    meas: np.ndarray  # (n, 3) measured pose the prediction is compared with
+    thrust: np.ndarray  # (n, N) commanded thrust
+    wind_ne: np.ndarray  # (n, 2)
+    T: np.ndarray  # (3, N)
+    dt: float
+
+
+def valid_starts(valid: np.ndarray, length: int, step: int, lo: int = 0, hi: int | None = None) -> np.ndarray:
+    """Start indices s in [lo, hi) on a `step` grid whose whole window [s, s + length) is valid."""
+    hi = len(valid) - length + 1 if hi is None else min(hi, len(valid) - length + 1)
+    starts = np.arange(lo, max(lo, hi), step)
+    bad = np.concatenate([[0], np.cumsum(~valid)])
+    ok = (bad[starts + length] - bad[starts]) == 0
+    return starts[ok]
+
+
+def gather(a: np.ndarray, starts: np.ndarray, length: int) -> np.ndarray:
+    """Stack the windows of `a` (n, ...) into (B, length, ...)."""
+    return a[starts[:, None] + np.arange(length)]
+
+
+def predict(model: Model, drive: Drive, starts: np.ndarray, length: int, effectiveness: np.ndarray,
+            bias: np.ndarray | None = None) -> np.ndarray:
+    """Predicted poses (B, M, S, 3) for B windows under M failure modes; `effectiveness` (M, N) scales each
+    thruster's command; `bias` (B, 3) is a body-frame force held over each window."""
+    B, M, S = len(starts), len(effectiveness), length
+    out = np.empty((B, M, S, 3))
+    per = max(1, MAX_BATCH_ELEMENTS // max(1, M * S))
+    for lo in range(0, B, per):  # batches of windows, only to bound memory
+        st = starts[lo: lo + per]
+        b = len(st)
+        u = gather(drive.thrust, st, S)  # (b, S, N)
+        tau = np.einsum("bsn,mn,kn->bmsk", u, effectiveness, drive.T)
+        if bias is not None:
+            tau = tau + bias[lo: lo + per, None, None, :]
+        wind = np.broadcast_to(gather(drive.wind_ne, st, S)[:, None], (b, M, S, 2))
+        x0 = np.broadcast_to(drive.x0[st][:, None], (b, M, 6))
+        traj = simulate(x0.reshape(b * M, 6), tau.reshape(b * M, S, 3), wind.reshape(b * M, S, 2), drive.dt,
+                        model)
+        out[lo: lo + b] = traj[..., :3].reshape(b, M, S, 3)
+    return out

@@ -1,0 +1,110 @@
+"""Detection and isolation against the simulator's truth, on every sample log, through the real CLI."""
+
+import json
+import subprocess
+import sys
+from functools import cache
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from dpfdi_batch.analysis import analyze_voyage
+from dpfdi_batch.cli import app
+from dpfdi_batch.methods import METHODS
+from dpfdi_batch.runner import analyze_file, load_voyage
+from dpfdi_batch.simulator.samples import SAMPLES
+from dpfdi_batch.windcoef import Blendermann
+
+from .conftest import SHARED, sample_path, scenario_truth
+
+runner = CliRunner()
+DETECTION_DELAY_MAX_S = 240.0
+
+
+@cache
+def _summary(stem: str, method: str, out: str) -> dict:
+    return analyze_file(sample_path(stem), __import__("pathlib").Path(out), method=method).summary
+
+
+@pytest.fixture(scope="module")
+def outdir(tmp_path_factory):
+    return str(tmp_path_factory.mktemp("out"))
+
+
+@pytest.mark.parametrize("sample", SAMPLES, ids=lambda s: s.stem)
+def test_default_method_finds_the_true_episodes(sample, outdir, vessel):
+    summary = _summary(sample.stem, "default", outdir)
+    failures = scenario_truth(sample.stem).get("failures", [])
+    episodes = summary["episodes"]
+    assert len(episodes) == len(failures), episodes
+    groups = dict(zip(vessel.names, vessel.groups, strict=True))
+    for ep, f in zip(episodes, failures, strict=True):
+        assert f["onset_s"] <= ep["detected_at_s"] <= f["onset_s"] + DETECTION_DELAY_MAX_S
+        assert ep["group"] == groups[f["thruster"]]
+        assert ep["thruster"] in (f["thruster"], None)  # named only when the data support it
+        if ep["thruster"] is None:
+            assert ep["group_probability"] > 0.9
+        assert sum(ep["probabilities"].values()) == pytest.approx(1.0, abs=1e-5)
+        assert ep["effectiveness"] == pytest.approx(f.get("effectiveness", 0.0), abs=0.3)
+        if f.get("end_s") is not None:
+            assert ep["ended_at_s"] == pytest.approx(f["end_s"], abs=120.0)
+        else:
+            assert ep["ended_at_s"] is None
+
+
+def test_paper_method_runs_and_keeps_to_its_equations(outdir, vessel):
+    summary = _summary("bow1_total", "paper", outdir)
+    th = summary["threshold"]
+    assert th["k"] == 1.0 and th["delta"] == pytest.approx(th["mu"] + th["sigma"], rel=1e-6)
+    assert summary["episodes"], "k = 1 flags windows"
+    for ep in summary["episodes"]:
+        assert sum(ep["probabilities"].values()) == pytest.approx(1.0, abs=1e-5)
+        assert ep["effectiveness"] is None  # the paper estimates no effectiveness
+        s = np.array([ep["score"][n] for n in vessel.names])
+        # P_i = 1 - s_i / sum(s), divided by N - 1
+        expected = (1 - s / s.sum()) / (len(s) - 1)
+        np.testing.assert_allclose([ep["probabilities"][n] for n in vessel.names], expected, rtol=1e-4, atol=1e-6)
+
+
+def test_bow1_detected_with_paper_isolation_after_the_onset(vessel):
+    voyage, _ = load_voyage(sample_path("bow1_total"))
+    analysis = analyze_voyage(voyage, METHODS["paper"], wind_curve=Blendermann())
+    after = [e for e in analysis.episodes if e.detected_at_s >= 1500.0]
+    assert after and after[0].detected_at_s < 1500.0 + 240.0
+    assert after[0].group == "bow"  # the paper isolates the pair
+
+
+@pytest.mark.parametrize("stem", ["fault_free", "bow_two_episodes"])
+def test_summary_meets_the_contract(stem, tmp_path):
+    result = runner.invoke(app, ["analyze", str(sample_path(stem)), "--out", str(tmp_path)])
+    assert result.exit_code == (0 if stem == "fault_free" else 1), result.output
+    path = tmp_path / f"{stem}.summary.json"
+    check = subprocess.run([sys.executable, str(SHARED / "tools" / "check_summary.py"), str(path)],
+                           capture_output=True, text=True)
+    assert check.returncode == 0, check.stdout
+    doc = json.loads(path.read_text())
+    assert doc["input"] == f"{stem}.mcap" and doc["vessel"] == "OSV-83" and doc["status"] == "ok"
+    assert "no thruster failure" in result.output if stem == "fault_free" else "2 episode(s)" in result.output
+    assert not list(tmp_path.glob("*.part"))
+
+
+def test_bad_input_exits_2_with_one_line(tmp_path):
+    bad = tmp_path / "broken.mcap"
+    bad.write_bytes(b"\x89MCAP0\r\n" + b"\x00" * 100)
+    result = runner.invoke(app, ["analyze", str(bad), "--out", str(tmp_path)])
+    assert result.exit_code == 2
+    assert "broken.mcap" in result.output and "Traceback" not in result.output
+    assert not list(tmp_path.glob("*.summary.json"))
+
+
+def test_every_command_has_help():
+    for cmd in ([], ["analyze"], ["inspect"], ["fit-wind"], ["simulate"], ["make-samples"]):
+        result = runner.invoke(app, [*cmd, "--help"])
+        assert result.exit_code == 0 and "Usage" in result.output
+
+
+def test_inspect_shows_style_topics_and_rates():
+    result = runner.invoke(app, ["inspect", str(sample_path("vessel_style_main_port"))])
+    assert result.exit_code == 0, result.output
+    assert "style: vessel" in result.output and "/gnss/fix" in result.output and "2.00 Hz" in result.output

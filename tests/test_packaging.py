@@ -1,0 +1,50 @@
+"""The wheel carries schemas/ and pipelines/, and an installed package finds them via importlib.resources."""
+
+import subprocess
+import sys
+import venv
+import zipfile
+
+import pytest
+
+from .conftest import ROOT
+
+CONTRACT_SCHEMAS = {"dpfdi.VesselPose", "dpfdi.VesselVelocity", "dpfdi.ThrusterCommand", "dpfdi.Wind",
+                    "dpfdi.SimTruth", "dpfdi.GnssFix", "dpfdi.Heading", "dpfdi.ThrusterSetpoint",
+                    "dpfdi.RelativeWind"}
+
+
+@pytest.fixture(scope="module")
+def wheel(tmp_path_factory):
+    out = tmp_path_factory.mktemp("dist")
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(out), str(ROOT)], check=True)
+    (whl,) = out.glob("dpfdi_batch-*.whl")
+    return whl
+
+
+def test_wheel_contains_schemas_and_pipelines(wheel):
+    names = set(zipfile.ZipFile(wheel).namelist())
+    assert {f"dpfdi_batch/schemas/{s}.json" for s in CONTRACT_SCHEMAS} <= names
+    assert {"dpfdi_batch/pipelines/osc.toml", "dpfdi_batch/pipelines/vessel.toml",
+            "dpfdi_batch/pipelines/vessels/osv83.toml"} <= names
+
+
+def test_installed_wheel_loads_them_through_importlib_resources(wheel, tmp_path):
+    env = tmp_path / "venv"
+    venv.create(env, with_pip=True)
+    py = env / "bin" / "python"
+    subprocess.run([str(py), "-m", "pip", "install", "-q", "--no-deps", str(wheel)], check=True)
+    code = (
+        "import json, importlib.resources as r\n"
+        "from dpfdi_batch.resources import data_dir, schema_fields\n"
+        "d = data_dir('schemas')\n"
+        "assert str(d).startswith(str(r.files('dpfdi_batch'))), d\n"
+        "print(sorted(p.name[:-5] for p in d.iterdir()))\n"
+        "print(schema_fields('dpfdi.VesselPose'))\n"
+        "print((data_dir('pipelines') / 'osc.toml').read_text().count('[pipeline]'))\n"
+    )
+    out = subprocess.run([str(py), "-c", code], check=True, capture_output=True, text=True, cwd=tmp_path).stdout
+    lines = out.splitlines()
+    assert set(eval(lines[0])) == CONTRACT_SCHEMAS
+    assert eval(lines[1]) == ("x", "y", "psi")
+    assert lines[2] == "1"

@@ -1,0 +1,103 @@
+"""Reading MCAP logs, including every kind of damage a logger produces."""
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from mcap.writer import CompressionType, Writer
+
+from dpfdi_batch.errors import LogReadError
+from dpfdi_batch.logio import read_log
+from dpfdi_batch.resources import schema_text
+
+from .conftest import make_log, sample_path
+
+
+@pytest.fixture(scope="module")
+def small_log(tmp_path_factory):
+    return make_log(tmp_path_factory.mktemp("logs") / "small.mcap", scenario={"duration_s": 120.0})
+
+
+def test_reads_every_topic_of_a_sample(vessel):
+    raw = read_log(sample_path("bow1_total"))
+    assert raw.complete and not raw.warnings
+    pose = raw.topics["/vessel/pose"]
+    assert pose.schema_name == "dpfdi.VesselPose"
+    assert pose.frame.columns == ["x", "y", "psi"]
+    assert 9.0 < pose.count / 2700 < 11.0  # 10 Hz plus the odd duplicate
+    assert raw.topics["/thrusters/command"].frame["thrust"].list.len().unique().to_list() == [6]
+    assert "dpfdi.scenario" in raw.metadata and "vessel.toml" in raw.attachments
+
+
+def test_not_an_mcap_file(tmp_path):
+    p = tmp_path / "notes.mcap"
+    p.write_text("hello, this is not a log\n")
+    with pytest.raises(LogReadError, match=r"notes\.mcap: not an MCAP file"):
+        read_log(p)
+
+
+def test_empty_file(tmp_path):
+    p = tmp_path / "empty.mcap"
+    p.write_bytes(b"")
+    with pytest.raises(LogReadError, match=r"empty\.mcap: empty file"):
+        read_log(p)
+
+
+def test_missing_file(tmp_path):
+    with pytest.raises(LogReadError, match="cannot open"):
+        read_log(tmp_path / "nowhere.mcap")
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(fraction=st.floats(min_value=0.0, max_value=1.0))
+def test_truncated_anywhere_gives_a_clear_error_or_the_readable_prefix(small_log, tmp_path_factory, fraction):
+    data = small_log.read_bytes()
+    cut = int(fraction * (len(data) - 1))
+    p = tmp_path_factory.mktemp("cut") / "cut.mcap"
+    p.write_bytes(data[:cut])
+    try:
+        raw = read_log(p)
+    except LogReadError as err:
+        assert "cut.mcap" in str(err)
+        return
+    full = read_log(small_log)
+    if cut < len(data):
+        assert raw.warnings, "a truncated file must say so"
+    for topic, td in raw.topics.items():
+        ref = full.topics[topic]
+        assert td.count <= ref.count
+        np.testing.assert_array_equal(td.log_time_ns, ref.log_time_ns[: td.count])  # a prefix, in order
+
+
+def test_flipped_bytes_in_a_chunk_skip_that_chunk_with_a_warning(small_log, tmp_path):
+    data = bytearray(small_log.read_bytes())
+    mid = len(data) // 3
+    data[mid: mid + 64] = bytes(64)
+    p = tmp_path / "flipped.mcap"
+    p.write_bytes(bytes(data))
+    try:
+        raw = read_log(p)
+    except LogReadError as err:
+        assert "flipped.mcap" in str(err)
+        return
+    assert any("damaged" in w for w in raw.warnings)
+    assert sum(t.count for t in raw.topics.values()) < sum(t.count for t in read_log(small_log).topics.values())
+
+
+def _write_raw(path, messages, schema="dpfdi.VesselPose", topic="/vessel/pose"):
+    """Write messages (log_time_ns, payload) in the given file order, uncompressed chunks."""
+    with open(path, "wb") as fh:
+        w = Writer(fh, compression=CompressionType.NONE)
+        w.start()
+        sid = w.register_schema(schema, "jsonschema", schema_text(schema).encode())
+        cid = w.register_channel(topic, "json", sid)
+        for t, data in messages:
+            w.add_message(cid, log_time=t, data=data, publish_time=t)
+        w.finish()
+
+
+def test_invalid_json_names_the_topic(tmp_path):
+    p = tmp_path / "badjson.mcap"
+    _write_raw(p, [(1, b'{"x": 1, "y": 2, "psi": 0}'), (2, b'{"x": 1, "y": ')])
+    with pytest.raises(LogReadError, match=r"badjson\.mcap: topic /vessel/pose: message 1 .* not valid JSON"):
+        read_log(p)

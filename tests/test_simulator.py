@@ -1,0 +1,102 @@
+import hashlib
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+
+from dpfdi_batch.resources import scenario_path
+from dpfdi_batch.simulator import load_scenario, parse_scenario, resolve_vessel, simulate_run
+from dpfdi_batch.simulator.control import allocation_matrix
+from dpfdi_batch.simulator.samples import SAMPLES
+
+from .conftest import make_log, sample_path
+
+OSC_TOPICS = {"/vessel/pose": "dpfdi.VesselPose", "/vessel/velocity": "dpfdi.VesselVelocity",
+              "/thrusters/command": "dpfdi.ThrusterCommand", "/environment/wind": "dpfdi.Wind",
+              "/dp/setpoint": "dpfdi.VesselPose", "/thrusters/feedback": "dpfdi.ThrusterCommand",
+              "/sim/truth": "dpfdi.SimTruth"}
+
+
+def _run(vessel, **extra):
+    doc = {"scenario": {"name": "t", "duration_s": 1500.0, "seed": 11}, "wind": {"speed_mps": 10.0, "from_deg": 70.0}}
+    doc.update(extra)
+    return simulate_run(parse_scenario(doc, "t"), vessel)
+
+
+def test_fault_free_run_holds_position_in_10_mps_wind(vessel):
+    sim = _run(vessel)
+    settled = sim.t > 300
+    excursion = np.hypot(sim.eta[settled, 0], sim.eta[settled, 1])
+    assert excursion.max() < 3.0
+    assert np.rad2deg(np.abs(sim.eta[settled, 2])).max() < 3.0
+
+
+@pytest.mark.parametrize("thruster", ["bow1", "bow2", "stern1", "stern2", "main_port", "main_stbd"])
+def test_each_failure_measurably_degrades_the_station_keeping(vessel, thruster):
+    wind = {"speed_mps": 15.0, "from_deg": 20.0 if thruster.startswith("main") else 70.0}
+    healthy = _run(vessel, wind=wind)
+    failed = _run(vessel, wind=wind, failures=[{"thruster": thruster, "onset_s": 900.0}])
+    after = healthy.t > 900
+
+    def error(sim):
+        return np.hypot(sim.eta[after, 0], sim.eta[after, 1]) + 41.35 * np.abs(sim.eta[after, 2])
+
+    assert error(failed).max() > 1.5 * error(healthy).max()
+    j = vessel.names.index(thruster)
+    assert np.all(failed.delivered_n[after, j] == 0.0)
+    assert np.abs(failed.command_n[after, j]).mean() > 1e3  # the command keeps going, as in the paper
+
+
+def test_partial_failure_delivers_its_fraction(vessel):
+    sim = _run(vessel, failures=[{"thruster": "stern1", "onset_s": 600.0, "effectiveness": 0.4, "end_s": 900.0}])
+    j = vessel.names.index("stern1")
+    on = (sim.t > 700) & (sim.t < 899)
+    assert np.allclose(sim.effectiveness[on, j], 0.4)
+    assert np.all(sim.effectiveness[sim.t > 901, j] == 1.0)
+
+
+def test_allocation_reproduces_the_demand_when_nothing_saturates(vessel):
+    A = allocation_matrix(vessel)
+    rng = np.random.default_rng(0)
+    for tau in rng.normal(0, [2e4, 3e4, 1e6], (20, 3)):
+        u = A @ tau
+        assert np.all(np.abs(u) < vessel.max_thrust_n)
+        np.testing.assert_allclose(vessel.T @ u, tau, rtol=1e-9, atol=1e-6)
+        # thrusters of one group share one demand
+        assert u[0] == pytest.approx(u[1]) and u[2] == pytest.approx(u[3]) and u[4] == pytest.approx(u[5])
+
+
+def test_same_seed_gives_the_same_bytes(tmp_path):
+    same = {"name": "repro", "duration_s": 200.0}
+    a = make_log(tmp_path / "a.mcap", scenario=same)
+    b = make_log(tmp_path / "b.mcap", scenario=same)
+    c = make_log(tmp_path / "c.mcap", scenario={**same, "seed": 4})
+    digest = [hashlib.sha256(p.read_bytes()).hexdigest() for p in (a, b, c)]
+    assert digest[0] == digest[1] != digest[2]
+
+
+@pytest.mark.parametrize("sample", SAMPLES, ids=lambda s: s.stem)
+def test_every_sample_log_opens_with_the_mcap_library(sample):
+    with open(sample_path(sample.stem), "rb") as fh:
+        reader = make_reader(fh, validate_crcs=True)
+        summary = reader.get_summary()
+        topics = {ch.topic: summary.schemas[ch.schema_id].name for ch in summary.channels.values()}
+        counts = summary.statistics.channel_message_counts
+        assert sum(1 for _ in reader.iter_messages()) == sum(counts.values())
+        meta = {m.name: m.metadata for m in reader.iter_metadata()}
+    if sample.style == "osc":
+        assert topics == OSC_TOPICS
+        assert meta["dpfdi.scenario"]["name"] == sample.scenario
+    else:
+        expected = {"/gnss/fix": "dpfdi.GnssFix", "/gyro/heading": "dpfdi.Heading", "/anemometer": "dpfdi.RelativeWind"}
+        expected |= {f"/thrusters/{n}/command": "dpfdi.ThrusterSetpoint"
+                     for n in ("bow1", "bow2", "stern1", "stern2", "main_port", "main_stbd")}
+        assert topics == expected
+    assert sample_path(sample.stem).stat().st_size < 5e6
+
+
+def test_every_shipped_scenario_parses():
+    for s in SAMPLES:
+        sc, _ = load_scenario(scenario_path(s.scenario))
+        vessel, _ = resolve_vessel(sc.vessel)
+        assert {f.thruster for f in sc.failures} <= set(vessel.names)

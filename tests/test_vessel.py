@@ -1,0 +1,64 @@
+import numpy as np
+import pytest
+
+from dpfdi_batch.errors import VesselFileError
+from dpfdi_batch.resources import data_dir
+from dpfdi_batch.vessel import vessel_from_text
+
+FIVE = (data_dir("pipelines") / "vessels" / "psv5.toml").read_text()
+
+
+def test_default_vessel_is_the_papers(vessel):
+    assert vessel.name == "OSV-83"
+    assert vessel.mass_kg == pytest.approx(1.0179e7)
+    assert vessel.names == ("bow1", "bow2", "stern1", "stern2", "main_port", "main_stbd")
+    # Fossen supply vessel in Bis scaling: M11 = 1.1274 m
+    assert vessel.M[0, 0] == pytest.approx(1.1274 * 1.0179e7, rel=1e-4)
+    T = vessel.T
+    assert T.shape == (3, 6)
+    np.testing.assert_allclose(T[:, 0], [0.0, 1.0, 35.0], atol=1e-12)  # bow tunnel: sway with yaw arm x
+    np.testing.assert_allclose(T[:, 4], [1.0, 0.0, 5.0], atol=1e-12)  # port main: surge, arm -y
+    bow = [t.x_m for t in vessel.thrusters[:2]]
+    assert abs(bow[0] - bow[1]) == pytest.approx(vessel.length_pp_m / 40, rel=0.25)
+
+
+def test_five_thruster_vessel_with_an_azimuth():
+    v = vessel_from_text(FIVE, "five.toml")
+    assert v.T.shape == (3, 5)
+    np.testing.assert_allclose(v.T[:, 1], [np.sqrt(0.5), np.sqrt(0.5), 18 * np.sqrt(0.5)], atol=1e-9)
+    assert v.groups == ("bow", "azi_fwd", "stern", "main_port", "main_stbd")
+
+
+@pytest.mark.parametrize("edit, words", [
+    (("mass_kg = 4.0e6", "mass_kg = -4.0e6"), "vessel.mass_kg must be positive"),
+    (("max_thrust_n = 8.0e4", "max_thrust_n = 0.0"), "thrusters[0].max_thrust_n must be positive"),
+    (("1.84032e+09]]", "-1.84032e+09]]"), "positive definite"),
+    (('name = "PSV-5"\n', ""), "missing key vessel.name"),
+    (('kind = "tunnel"', 'kind = "jet"'), "thrusters[0].kind"),
+    (("x_m = 26.0", 'x_m = "bow"'), "thrusters[0].x_m must be a number"),
+    (("M = [[4.5096e+06, 0, 0], [0, 7.5608e+06, -1.7856e+07], [0, -1.7856e+07, 1.84032e+09]]",
+      "M = [[1, 2], [3, 4]]"), "3x3"),
+])
+def test_bad_vessel_files_name_file_and_key(edit, words):
+    with pytest.raises(VesselFileError) as e:
+        vessel_from_text(FIVE.replace(*edit, 1), "five.toml")
+    assert "five.toml" in str(e.value) and words in str(e.value)
+
+
+def test_thrusters_that_cannot_yaw_are_rejected():
+    text = FIVE
+    for x in ("26.0", "18.0", "-25.0"):
+        text = text.replace(f"x_m = {x}", "x_m = 0.0")
+    text = text.replace("angle_deg = 45.0", "angle_deg = 90.0").replace("y_m = -4.0", "y_m = 0.0").replace(
+        "y_m = 4.0", "y_m = 0.0")
+    with pytest.raises(VesselFileError, match="cannot produce force"):
+        vessel_from_text(text, "flat.toml")
+
+
+def test_every_shipped_vessel_loads():
+    from dpfdi_batch.vessel import load_vessel
+
+    files = list((data_dir("pipelines") / "vessels").iterdir())
+    assert files
+    for f in files:
+        assert load_vessel(f).T.shape[0] == 3
