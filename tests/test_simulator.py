@@ -100,3 +100,15 @@ def test_every_shipped_scenario_parses():
         sc, _ = load_scenario(scenario_path(s.scenario))
         vessel, _ = resolve_vessel(sc.vessel)
         assert {f.thruster for f in sc.failures} <= set(vessel.names)
+
+
+def test_sample_logs_regenerate_byte_for_byte(tmp_path):
+    from dpfdi_batch.simulator import write_simulated_log
+
+    for stem in ("fault_free", "vessel_style_main_port"):
+        s = next(x for x in SAMPLES if x.stem == stem)
+        sc, text = load_scenario(scenario_path(s.scenario))
+        vessel, vessel_text = resolve_vessel(sc.vessel)
+        out = tmp_path / f"{stem}.mcap"
+        write_simulated_log(sc, text, vessel, vessel_text, out, s.style)
+        assert out.read_bytes() == sample_path(stem).read_bytes()

@@ -37,7 +37,7 @@ class Scenario:
     duration_s: float
     seed: int
     vessel: str = "osv83"
-    dt_s: float = 0.1
+    dt_s: float = 0.2
     start_ns: int = 1_765_000_000_000_000_000
     wind_speed_mps: float = 10.0
     wind_from_deg: float = 40.0
