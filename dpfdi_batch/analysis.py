@@ -28,7 +28,7 @@ from .methods import MethodConfig
 from .model import Model, wrap
 from .windcoef import NoWind
 from .windfit import WindFit, fit_wind
-from .windows import predict, valid_starts
+from .windows import Drive, predict, valid_starts
 
 CALIBRATION_ENVELOPE_STEP_S = 5.0
 
@@ -71,6 +71,8 @@ class Analysis:
     episodes: tuple[Episode, ...]
     calibration_end_s: float
     warnings: tuple[str, ...]
+    model: Model
+    drive: Drive
 
     @property
     def status(self) -> str:
@@ -147,7 +149,7 @@ def analyze_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None) -> Ana
     v, spans = detect_episodes(residual_fn, starts, threshold, step, S, rule, bias_excluding if config.bias else None)
     episodes = tuple(_isolate(span, v, model, drive, config, voyage, S, step, misfit0) for span in spans)
     return Analysis(voyage, config, fit, validation, threshold, v, S, tuple(e for e in episodes if e),
-                    float(t[cal_end - 1]), voyage.warnings)
+                    float(t[cal_end - 1]), voyage.warnings, model, drive)
 
 
 def _isolate(span: EpisodeSpan, v: WindowVerdicts, model, drive, config: MethodConfig, voyage: Voyage, S: int,

@@ -88,15 +88,24 @@ def analyze(
     method: Annotated[str, typer.Option(help="default (this project's method) or paper (the paper's, exactly).")]
     = "default",
     pipeline: PipelineOpt = None,
+    report: Annotated[bool, typer.Option(help="Write the PNG figures and the HTML report.")] = True,
+    mcap: Annotated[bool, typer.Option(help="Write the annotated MCAP copy of the log.")] = True,
 ) -> None:
-    """Detect and isolate thruster failures in one log; writes OUT/<stem>.summary.json.
+    """Detect and isolate thruster failures in one log.
+
+    Writes into OUT: <stem>.summary.json (contract section 3), <stem>.report.html with its PNG figures,
+    and <stem>.annotated.mcap (the log plus the analysis under /dpfdi/, for Foxglove).
 
     Exit status: 0 no failure found, 1 failure found, 2 bad input or usage.
     """
+    import shlex
+    import sys
+
     from .runner import analyze_file
     from .summary import verdict_text
 
-    result = _run(str(log), lambda: analyze_file(log, out, vessel, method, pipeline))
+    command = shlex.join(["dpfdi-batch", *sys.argv[1:]])
+    result = _run(str(log), lambda: analyze_file(log, out, vessel, method, pipeline, report, mcap, command))
     typer.echo(verdict_text(result.summary))
     typer.echo(f"summary: {result.summary_path}")
     raise typer.Exit(EXIT_FAILURE_FOUND if result.summary["episodes"] else EXIT_OK)

@@ -29,7 +29,7 @@ class Isolation:
     score: np.ndarray  # (N,) s_i (paper) or mean squared misfit at the best effectiveness (posterior)
     effectiveness: np.ndarray  # (N,)
     healthy_score: float
-    mode_residuals: np.ndarray  # (N, S) residual of each thruster's best mode over the first isolation window
+    mode_residuals: np.ndarray  # (N, S) residual of each thruster's best mode, mean over the isolation windows
     t_offsets_s: np.ndarray  # (S,)
 
 
@@ -69,7 +69,7 @@ def posterior_isolation(model: Model, drive: Drive, starts: np.ndarray, length: 
     loglik = -config.window_dof * len(starts) * (score - score.min()) / (2.0 * max(misfit0, 1e-9))
     p = np.exp(loglik - loglik.max())
     p /= p.sum()
-    mode_r = r[0, 1:].reshape(n_thr, E, length)[np.arange(n_thr), best]
+    mode_r = r[:, 1:].mean(axis=0).reshape(n_thr, E, length)[np.arange(n_thr), best]
     return Isolation(p, score, eff, float(J[:, 0].mean()), mode_r, np.arange(length) * drive.dt)
 
 

@@ -2,18 +2,19 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 from dataclasses import dataclass
 from pathlib import Path
 
 from .analysis import Analysis, analyze_voyage
-from .errors import DpfdiError, VesselFileError
+from .errors import DpfdiError, LogReadError, VesselFileError
 from .ingest import Voyage, build_voyage, load_pipeline
 from .logio.reader import RawLog, read_log
 from .logio.writer import write_bytes_atomic
 from .methods import METHODS
 from .resources import default_vessel_path
-from .summary import build_summary
+from .summary import build_summary, verdict_text
 from .vessel import Vessel, load_vessel, vessel_from_text
 
 DEFAULT_OUT = Path("dpfdi-out")
@@ -48,14 +49,67 @@ def load_voyage(log: Path, vessel_path: Path | None = None, pipeline: Path | str
     return build_voyage(raw, vessel, pipe), source
 
 
+def file_sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
 def analyze_file(log: Path, out_dir: Path = DEFAULT_OUT, vessel_path: Path | None = None, method: str = "default",
-                 pipeline: Path | str | None = None) -> RunResult:
-    """Analyse one log and write `<stem>.summary.json` into `out_dir`."""
+                 pipeline: Path | str | None = None, report: bool = True, annotated: bool = True,
+                 command: str = "") -> RunResult:
+    """Analyse one log; write into `out_dir` the PNG figures and HTML report, the annotated MCAP and, last,
+    `<stem>.summary.json`. Every file appears whole under its final name or not at all."""
     if method not in METHODS:
         raise DpfdiError(f"unknown method {method!r}; choose one of {sorted(METHODS)}")
+    log, out_dir = Path(log), Path(out_dir)
     voyage, source = load_voyage(log, vessel_path, pipeline)
     analysis = analyze_voyage(voyage, METHODS[method])
-    summary = build_summary(analysis, Path(log).name, source)
-    path = Path(out_dir) / f"{Path(log).stem}.summary.json"
+    summary = build_summary(analysis, log.name, source)
+    stem = log.stem
+    outputs: list[str] = []
+    extra_warnings: list[str] = []
+    if report or annotated:
+        from .evidence import evidence
+
+        ev = evidence(analysis)
+        sha = file_sha256(log)
+        html_text = ""
+        if report:
+            from .report.figures import all_figures
+            from .report.html import render
+
+            figures = all_figures(analysis, ev)
+            for key, png in figures.items():
+                write_bytes_atomic(out_dir / f"{stem}.{key}.png", png)
+                outputs.append(f"{stem}.{key}.png")
+            html_text = render(summary, verdict_text(summary), figures, command, sha)
+            write_bytes_atomic(out_dir / f"{stem}.report.html", html_text.encode())
+            outputs.append(f"{stem}.report.html")
+        if annotated:
+            from .report.annotated import write_annotated
+
+            meta = {"dpfdi.analysis": {
+                "method": analysis.method.name, "parameters": json.dumps(summary["parameters"]),
+                "threshold": json.dumps(summary["threshold"]), "tool_version": summary["tool_version"],
+                "input_sha256": sha, "command": command, "vessel_source": source}}
+            if "wind_fit" in summary:
+                meta["dpfdi.wind_fit"] = {"fit": json.dumps(summary["wind_fit"]),
+                                          "validation": json.dumps(summary.get("validation"))}
+            atts = {f"{stem}.summary.json": ("application/json", json.dumps(summary, indent=2).encode())}
+            if html_text:
+                atts[f"{stem}.report.html"] = ("text/html", html_text.encode())
+            try:
+                write_annotated(log, out_dir / f"{stem}.annotated.mcap", analysis, ev, meta, atts)
+                outputs.append(f"{stem}.annotated.mcap")
+            except LogReadError as err:
+                extra_warnings.append(f"annotated MCAP not written: {err}")
+    if extra_warnings:
+        summary["warnings"] = summary["warnings"] + extra_warnings
+        summary["status"] = "degraded"
+    summary["outputs"] = outputs
+    path = out_dir / f"{stem}.summary.json"
     write_bytes_atomic(path, (json.dumps(summary, indent=2) + "\n").encode())
     return RunResult(summary, path, analysis)

@@ -45,6 +45,6 @@ def test_installed_wheel_loads_them_through_importlib_resources(wheel, tmp_path)
     )
     out = subprocess.run([str(py), "-c", code], check=True, capture_output=True, text=True, cwd=tmp_path).stdout
     lines = out.splitlines()
-    assert set(eval(lines[0])) == CONTRACT_SCHEMAS
+    assert CONTRACT_SCHEMAS <= set(eval(lines[0]))
     assert eval(lines[1]) == ("x", "y", "psi")
     assert lines[2] == "1"

@@ -1,0 +1,101 @@
+"""The FDI benchmark's scenario matrix: seeded, regenerable, each case with its truth.
+
+A case is a scenario document (as in `pipelines/scenarios/*.toml`) plus the vessel it runs on.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+FAILURE_DURATION_S = 2700.0
+ONSET_S = 1500.0
+SEVERITIES = {"total": 0.0, "loss50": 0.5, "loss30": 0.7}  # effectiveness left
+WINDS = (5.0, 10.0, 15.0)
+SEAS = {"calm": {"current": 0.0, "waves": 0.0}, "current": {"current": 0.5, "waves": 0.3}}
+DIRECTIONS = (30.0, 60.0, 90.0, 120.0, 150.0)
+
+
+@dataclass(frozen=True)
+class Case:
+    name: str
+    vessel: str
+    doc: dict
+    condition: dict
+
+
+def _doc(name, seed, duration, wind, direction, sea, vessel="osv83", failures=()):
+    s = SEAS[sea]
+    return {
+        "scenario": {"name": name, "duration_s": duration, "seed": seed, "vessel": vessel},
+        "wind": {"speed_mps": wind, "from_deg": direction},
+        "current": {"speed_mps": s["current"], "to_deg": direction + 210.0},
+        "waves": {"amplitude_m": s["waves"], "yaw_amplitude_deg": s["waves"]},
+        "failures": [dict(f) for f in failures],
+    }
+
+
+def _direction(seed: int, thruster: str) -> float:
+    """Wind direction for a case: varied with the seed, head-on-ish for mains so that they carry load."""
+    d = DIRECTIONS[seed % len(DIRECTIONS)]
+    return 20.0 + (seed % 3) * 10.0 if thruster.startswith("main") else d
+
+
+def failure_cases(thrusters, seeds, winds=WINDS, seas=tuple(SEAS), severities=tuple(SEVERITIES), vessel="osv83"):
+    out = []
+    for th, sev, wind, sea, seed in itertools.product(thrusters, severities, winds, seas, seeds):
+        name = f"{vessel}-{th}-{sev}-w{wind:g}-{sea}-s{seed}"
+        fail = {"thruster": th, "onset_s": ONSET_S, "effectiveness": SEVERITIES[sev]}
+        doc = _doc(name, 1000 + seed * 7919 + hash_small(name), FAILURE_DURATION_S, wind, _direction(seed, th), sea,
+                   vessel, [fail])
+        out.append(Case(name, vessel, doc, {"thruster": th, "severity": sev, "wind": wind, "sea": sea,
+                                            "vessel": vessel, "kind": "single"}))
+    return out
+
+
+def fault_free_cases(hours, seeds, winds=WINDS, seas=tuple(SEAS), vessel="osv83"):
+    out = []
+    for wind, sea, seed in itertools.product(winds, seas, seeds):
+        name = f"{vessel}-faultfree-w{wind:g}-{sea}-s{seed}"
+        doc = _doc(name, 5000 + seed * 104729 + hash_small(name), hours * 3600.0, wind,
+                   DIRECTIONS[seed % len(DIRECTIONS)], sea, vessel)
+        out.append(Case(name, vessel, doc, {"wind": wind, "sea": sea, "vessel": vessel, "kind": "fault_free"}))
+    return out
+
+
+def two_episode_cases(pairs, winds, seeds, sea="calm"):
+    out = []
+    for (a, b), wind, seed in itertools.product(pairs, winds, seeds):
+        name = f"osv83-two-{a}-{b}-w{wind:g}-{sea}-s{seed}"
+        fails = [{"thruster": a, "onset_s": ONSET_S, "effectiveness": 0.0, "end_s": ONSET_S + 500.0},
+                 {"thruster": b, "onset_s": ONSET_S + 1000.0, "effectiveness": 0.0}]
+        doc = _doc(name, 9000 + seed + hash_small(name), ONSET_S + 2000.0, wind, _direction(seed, a), sea, "osv83",
+                   fails)
+        out.append(Case(name, "osv83", doc, {"thruster": a, "severity": "total", "wind": wind, "sea": sea,
+                                             "vessel": "osv83", "kind": "two_episodes"}))
+    return out
+
+
+def hash_small(text: str) -> int:
+    """A stable small integer from a name (Python's hash() is salted per process)."""
+    return sum((i + 1) * ord(c) for i, c in enumerate(text)) % 100_000
+
+
+OSV = ("bow1", "bow2", "stern1", "stern2", "main_port", "main_stbd")
+PSV = ("bow", "azi_fwd", "stern", "main_port", "main_stbd")
+
+
+def matrix(subset: str) -> list[Case]:
+    if subset == "ci":
+        return (failure_cases(("bow1", "stern2", "main_port"), (1,), winds=(15.0,), seas=("calm",),
+                              severities=("total", "loss50"))
+                + fault_free_cases(0.75, (1,), winds=(10.0,), seas=("calm", "current")))
+    if subset == "full":
+        return (failure_cases(OSV, (1, 2))
+                + fault_free_cases(4.0, (1,))
+                + two_episode_cases((("bow1", "bow2"), ("main_port", "main_stbd"), ("stern1", "stern2")),
+                                    (10.0, 15.0), (1,))
+                + failure_cases(PSV, (1,), winds=(10.0, 15.0), seas=("calm",), severities=("total", "loss50"),
+                                vessel="psv5")
+                + fault_free_cases(2.0, (1,), winds=(10.0,), seas=("calm", "current"), vessel="psv5"))
+    raise ValueError(f"unknown subset {subset!r}: ci or full")

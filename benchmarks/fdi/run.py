@@ -1,0 +1,190 @@
+"""FDI quality benchmark: simulate the scenario matrix, analyse every log with each method and score it.
+
+    python -m benchmarks.fdi.run --subset ci      # minutes; what CI runs
+    python -m benchmarks.fdi.run --subset full    # the tables of docs/BENCHMARKS.md
+
+Logs are cached in benchmarks/data/fdi/ (regenerated when missing); results go to
+benchmarks/results/fdi-<subset>.json and a markdown report docs/benchmarks/fdi-<subset>.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import asdict, replace
+from pathlib import Path
+
+import numpy as np
+
+from dpfdi_batch.analysis import analyze_voyage
+from dpfdi_batch.errors import DpfdiError
+from dpfdi_batch.evaluation import CaseResult, Metrics, TrueFailure, first_excursion, match, reliability
+from dpfdi_batch.ingest import build_voyage
+from dpfdi_batch.logio import read_log
+from dpfdi_batch.methods import METHODS
+from dpfdi_batch.simulator import parse_scenario, resolve_vessel, write_simulated_log
+from dpfdi_batch.summary import build_summary
+
+from .matrix import Case, matrix
+
+ROOT = Path(__file__).resolve().parents[2]
+SWEEP = {
+    **{f"paper k={k:g}": replace(METHODS["paper"], k=k, name=f"paper k={k:g}") for k in (1.0, 3.0, 10.0)},
+    **{f"default margin={m:g}": replace(METHODS["default"], envelope_margin=m, name=f"default margin={m:g}")
+       for m in (1.5, 1.75, 2.0, 2.5)},
+}
+
+
+def excursion_episodes(t, eta, setpoint) -> list[dict]:
+    """The DP position/heading warning as a detector: an episode each time 3 m or 3 deg is crossed."""
+    dpos = np.hypot(eta[:, 0] - setpoint[:, 0], eta[:, 1] - setpoint[:, 1])
+    dpsi = np.rad2deg(np.abs(np.angle(np.exp(1j * (eta[:, 2] - setpoint[:, 2])))))
+    over = (dpos > 3.0) | (dpsi > 3.0)
+    starts = np.flatnonzero(np.diff(np.concatenate([[0], over.astype(int)])) == 1)
+    return [{"detected_at_s": float(t[i]), "thruster": None, "group": None, "probabilities": {},
+             "effectiveness": None} for i in starts]
+
+
+def _setpoint_on_grid(raw, voyage) -> np.ndarray:
+    sp = raw.topics.get("/dp/setpoint")
+    if sp is None:
+        return np.zeros((voyage.frame.height, 3))
+    t = (np.sort(sp.log_time_ns) - voyage.start_ns) / 1e9
+    idx = np.clip(np.searchsorted(t, voyage.t_s, side="right") - 1, 0, len(t) - 1)
+    return sp.frame.select("x", "y", "psi").to_numpy()[np.argsort(sp.log_time_ns, kind="stable")][idx]
+
+
+def run_case(case: Case, data_dir: Path, methods: dict) -> list[dict]:
+    path = data_dir / f"{case.name}.mcap"
+    vessel, vessel_text = resolve_vessel(case.vessel)
+    if not path.exists():
+        sc = parse_scenario(case.doc, case.name)
+        write_simulated_log(sc, json.dumps(case.doc), vessel, vessel_text, path)
+    raw = read_log(path)
+    voyage = build_voyage(raw, vessel)
+    groups = dict(zip(vessel.names, vessel.groups, strict=True))
+    failures = tuple(TrueFailure(f["thruster"], groups[f["thruster"]], f["onset_s"], f.get("end_s"),
+                                 f.get("effectiveness", 0.0)) for f in case.doc["failures"])
+    setpoint = _setpoint_on_grid(raw, voyage)
+    exc = tuple(first_excursion(voyage.t_s, voyage.eta, setpoint, f.onset_s) for f in failures)
+    hours = voyage.duration_s / 3600.0
+    out = []
+    for name, cfg in methods.items():
+        try:
+            episodes = build_summary(analyze_voyage(voyage, cfg), path.name, "benchmark")["episodes"]
+        except DpfdiError as err:
+            print(f"{case.name} {name}: {err}", file=sys.stderr)
+            episodes = []
+        matched, false = match(episodes, failures)
+        out.append(asdict(CaseResult(case.name, name, case.condition, hours, failures, tuple(matched), false, exc)))
+    matched, false = match(excursion_episodes(voyage.t_s, voyage.eta, setpoint), failures)
+    out.append(asdict(CaseResult(case.name, "dp warning 3 m/3 deg", case.condition, hours, failures,
+                                 tuple(matched), false, exc)))
+    return out
+
+
+def _result(d: dict) -> CaseResult:
+    return CaseResult(d["case"], d["method"], d["condition"], d["hours"],
+                      tuple(TrueFailure(**f) for f in d["failures"]), tuple(d["matched"]), d["false_alarms"],
+                      tuple(d["excursion_s"]))
+
+
+def aggregate(results: list[dict]) -> dict:
+    """Tables: overall per method, per condition, calibration and confusion."""
+    rs = [_result(d) for d in results]
+    methods = list(dict.fromkeys(r.method for r in rs))
+    tables: dict = {"overall": [], "by_condition": {}, "reliability": {}, "confusion": {}}
+    for m in methods:
+        agg = Metrics(m)
+        for r in rs:
+            if r.method == m:
+                agg.add(r)
+        tables["overall"].append(agg.row())
+        tables["reliability"][m] = reliability(agg.calibration)
+        tables["confusion"][m] = {f"{a} -> {b}": n for (a, b), n in sorted(agg.confusion.items())}
+    for key in ("severity", "wind", "sea", "vessel", "kind", "thruster"):
+        rows = []
+        values = sorted({str(r.condition.get(key)) for r in rs if r.failures and key in r.condition})
+        for val in values:
+            for m in methods:
+                agg = Metrics(m)
+                for r in rs:
+                    if r.method == m and str(r.condition.get(key)) == val:
+                        agg.add(r)
+                if agg.n_failures or agg.fault_free_hours:
+                    rows.append({key: val, **agg.row()})
+        tables["by_condition"][key] = rows
+    return tables
+
+
+def _fmt(v) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, float):
+        return f"{v:.3g}" if abs(v) < 100 else f"{v:.0f}"
+    return str(v)
+
+
+def markdown(tables: dict, subset: str, cases: int, seconds: float, command: str) -> str:
+    cols = ["method", "failures", "detection_rate", "false_alarms_per_hour", "fault_free_hours", "delay_median_s",
+            "delay_p95_s", "before_dp_warning", "thruster_accuracy", "named_right", "group_accuracy",
+            "effectiveness_mae", "brier"]
+    lines = [f"# FDI benchmark, subset `{subset}`", "", f"Command: `{command}`  ",
+             f"Date: {time.strftime('%Y-%m-%d')}; {cases} logs; {seconds:.0f} s on this machine.", "",
+             "## Overall", "", "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    lines += ["| " + " | ".join(_fmt(r.get(c)) for c in cols) + " |" for r in tables["overall"]]
+    for key, rows in tables["by_condition"].items():
+        if not rows:
+            continue
+        kc = [key, *cols]
+        lines += ["", f"## By {key}", "", "| " + " | ".join(kc) + " |", "|" + "---|" * len(kc)]
+        lines += ["| " + " | ".join(_fmt(r.get(c)) for c in kc) + " |" for r in rows]
+    lines += ["", "## Calibration of the stated probabilities (every thruster of every detected episode)", ""]
+    for m, rows in tables["reliability"].items():
+        if rows:
+            lines.append(f"- {m}: " + "; ".join(f"{r['bin']}: stated {r['stated']:.2f}, observed {r['observed']:.2f} "
+                                                 f"(n={r['n']})" for r in rows))
+    lines += ["", "## What each failure was reported as", ""]
+    for m, conf in tables["confusion"].items():
+        if conf:
+            lines.append(f"- {m}: " + ", ".join(f"{k}: {v}" for k, v in conf.items()))
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--subset", default="ci", choices=["ci", "full"])
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--data", type=Path, default=ROOT / "benchmarks" / "data" / "fdi")
+    ap.add_argument("--results", type=Path, default=ROOT / "benchmarks" / "results")
+    ap.add_argument("--report", type=Path, default=ROOT / "docs" / "benchmarks")
+    ap.add_argument("--sweep", action="store_true", help="also run the threshold sweep variants of both methods")
+    args = ap.parse_args(argv)
+    cases = matrix(args.subset)
+    methods = dict(METHODS) | (SWEEP if args.sweep else {})
+    args.data.mkdir(parents=True, exist_ok=True)
+    t0 = time.time()
+    results: list[dict] = []
+    with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+        futures = {pool.submit(run_case, c, args.data, methods): c for c in cases}
+        for i, fut in enumerate(as_completed(futures), 1):
+            results += fut.result()
+            print(f"\r[{i}/{len(cases)}] {futures[fut].name:<60}", end="", file=sys.stderr, flush=True)
+    print(file=sys.stderr)
+    seconds = time.time() - t0
+    tables = aggregate(results)
+    args.results.mkdir(parents=True, exist_ok=True)
+    (args.results / f"fdi-{args.subset}.json").write_text(json.dumps({"tables": tables, "cases": results}, indent=1))
+    command = f"python -m benchmarks.fdi.run --subset {args.subset}" + (" --sweep" if args.sweep else "")
+    args.report.mkdir(parents=True, exist_ok=True)
+    md = markdown(tables, args.subset, len(cases), seconds, command)
+    (args.report / f"fdi-{args.subset}.md").write_text(md)
+    print(md)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

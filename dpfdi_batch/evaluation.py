@@ -1,0 +1,159 @@
+"""Scoring analysis results against a simulator's truth: the metrics of the FDI benchmark.
+
+Pure functions over summaries (contract section 3) and lists of true failures, so the benchmark, its
+CI subset and the tests share one definition of "detected", "false alarm" and "right thruster".
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+MATCH_WINDOW_S = 300.0  # a detection up to this long after the onset counts for that failure
+DP_WARNING_M, DP_WARNING_DEG = 3.0, 3.0
+
+
+@dataclass(frozen=True)
+class TrueFailure:
+    thruster: str
+    group: str
+    onset_s: float
+    end_s: float | None
+    effectiveness: float
+
+
+@dataclass(frozen=True)
+class CaseResult:
+    """One log analysed by one method, matched against its truth."""
+
+    case: str
+    method: str
+    condition: dict
+    hours: float
+    failures: tuple[TrueFailure, ...]
+    matched: tuple[dict | None, ...]  # per true failure: the episode that detected it, or None
+    false_alarms: int
+    excursion_s: tuple[float | None, ...] = ()  # per failure: first 3 m / 3 deg excursion after onset
+
+
+def match(episodes: Sequence[dict], failures: Sequence[TrueFailure]) -> tuple[list[dict | None], int]:
+    """Each failure takes the first unused episode detected within MATCH_WINDOW_S of its onset (and before
+    its end); every episode left over is a false alarm."""
+    used: set[int] = set()
+    out: list[dict | None] = []
+    for f in failures:
+        latest = f.onset_s + MATCH_WINDOW_S
+        if f.end_s is not None:
+            latest = min(latest, f.end_s)
+        hit = next((i for i, e in enumerate(episodes)
+                    if i not in used and f.onset_s <= e["detected_at_s"] <= latest), None)
+        if hit is not None:
+            used.add(hit)
+        out.append(None if hit is None else episodes[hit])
+    # an episode detected while a failure is on and that did not match is the same failure seen again
+    def during_failure(e):
+        return any(f.onset_s <= e["detected_at_s"] <= (f.end_s if f.end_s is not None else np.inf) + 60.0
+                   for f in failures)
+
+    false = sum(1 for i, e in enumerate(episodes) if i not in used and not during_failure(e))
+    return out, false
+
+
+@dataclass
+class Metrics:
+    """Aggregated over many cases of one method (and optionally one condition)."""
+
+    method: str
+    n_failures: int = 0
+    detected: int = 0
+    fault_free_hours: float = 0.0
+    fault_free_alarms: int = 0
+    delays: list[float] = field(default_factory=list)
+    before_excursion: int = 0
+    thruster_right: int = 0
+    group_right: int = 0
+    thruster_named: int = 0
+    eff_errors: list[float] = field(default_factory=list)
+    calibration: list[tuple[float, bool]] = field(default_factory=list)
+    confusion: dict[tuple[str, str], int] = field(default_factory=dict)
+
+    def add(self, r: CaseResult) -> None:
+        if not r.failures:
+            self.fault_free_hours += r.hours
+            self.fault_free_alarms += r.false_alarms
+        for k, (f, e) in enumerate(zip(r.failures, r.matched, strict=True)):
+            self.n_failures += 1
+            if e is None:
+                self.confusion[(f.thruster, "missed")] = self.confusion.get((f.thruster, "missed"), 0) + 1
+                continue
+            self.detected += 1
+            delay = e["detected_at_s"] - f.onset_s
+            self.delays.append(delay)
+            exc = r.excursion_s[k] if k < len(r.excursion_s) else None
+            if exc is None or e["detected_at_s"] <= exc:
+                self.before_excursion += 1
+            said = e["thruster"] or f"{e['group']} (group)"
+            self.confusion[(f.thruster, said)] = self.confusion.get((f.thruster, said), 0) + 1
+            if e["thruster"] is not None:
+                self.thruster_named += 1
+                self.thruster_right += e["thruster"] == f.thruster
+            self.group_right += e["group"] == f.group
+            if e.get("effectiveness") is not None:
+                self.eff_errors.append(abs(e["effectiveness"] - f.effectiveness))
+            for name, p in e["probabilities"].items():
+                self.calibration.append((float(p), name == f.thruster))
+
+    def row(self) -> dict:
+        d = np.asarray(self.delays)
+        return {
+            "method": self.method,
+            "failures": self.n_failures,
+            "detection_rate": self.detected / self.n_failures if self.n_failures else None,
+            "false_alarms_per_hour": self.fault_free_alarms / self.fault_free_hours if self.fault_free_hours else None,
+            "fault_free_hours": self.fault_free_hours,
+            "delay_median_s": float(np.median(d)) if len(d) else None,
+            "delay_p95_s": float(np.percentile(d, 95)) if len(d) else None,
+            "before_dp_warning": self.before_excursion / self.detected if self.detected else None,
+            "thruster_accuracy": self.thruster_right / self.detected if self.detected else None,
+            "thruster_named": self.thruster_named / self.detected if self.detected else None,
+            "named_right": self.thruster_right / self.thruster_named if self.thruster_named else None,
+            "group_accuracy": self.group_right / self.detected if self.detected else None,
+            "effectiveness_mae": float(np.mean(self.eff_errors)) if self.eff_errors else None,
+            "brier": brier(self.calibration),
+        }
+
+
+def brier(pairs: Sequence[tuple[float, bool]]) -> float | None:
+    if not pairs:
+        return None
+    p = np.array([a for a, _ in pairs])
+    y = np.array([b for _, b in pairs], dtype=float)
+    return float(np.mean((p - y) ** 2))
+
+
+def reliability(pairs: Sequence[tuple[float, bool]], bins: int = 5) -> list[dict]:
+    """Calibration table: in each bin of stated probability, how often the thruster really was the one."""
+    if not pairs:
+        return []
+    p = np.array([a for a, _ in pairs])
+    y = np.array([b for _, b in pairs], dtype=float)
+    edges = np.linspace(0.0, 1.0, bins + 1)
+    which = np.clip(np.digitize(p, edges[1:-1]), 0, bins - 1)
+    out = []
+    for b in range(bins):
+        m = which == b
+        if m.any():
+            out.append({"bin": f"{edges[b]:.1f}-{edges[b + 1]:.1f}", "n": int(m.sum()),
+                        "stated": float(p[m].mean()), "observed": float(y[m].mean())})
+    return out
+
+
+def first_excursion(t: np.ndarray, eta: np.ndarray, setpoint: np.ndarray, after_s: float) -> float | None:
+    """First time after `after_s` that the measured pose is 3 m or 3 deg off its setpoint: what a DP
+    position/heading warning would see."""
+    dpos = np.hypot(eta[:, 0] - setpoint[:, 0], eta[:, 1] - setpoint[:, 1])
+    dpsi = np.rad2deg(np.abs(np.angle(np.exp(1j * (eta[:, 2] - setpoint[:, 2])))))
+    hit = np.flatnonzero((t >= after_s) & ((dpos > DP_WARNING_M) | (dpsi > DP_WARNING_DEG)))
+    return float(t[hit[0]]) if len(hit) else None

@@ -1,0 +1,114 @@
+"""The self-contained HTML report: verdict first, then episodes, figures, fit quality, input warnings and
+how the run was made. Figures are embedded; every string read from a log or a file is escaped."""
+
+from __future__ import annotations
+
+import base64
+import datetime as dt
+import html
+import platform
+
+FIGURE_CAPTIONS = {
+    "residual": "Healthy-model residual in consecutive windows against the threshold; episodes shaded.",
+    "probabilities": "Isolation probabilities per episode; colours are thruster groups.",
+    "thrust": "Commanded thrust of every thruster; isolated thrusters thick.",
+    "track": "Measured track and heading, with the model's heading per window.",
+    "windfit": "Wind coefficient curves used by the model: fit with 2-sigma band inside the covered angles, "
+               "prior outside.",
+}
+
+CSS = """
+body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;margin:2em auto;max-width:1150px;color:#222}
+h1{font-size:1.5em}h2{border-bottom:1px solid #ccc;padding-bottom:.2em;margin-top:1.6em}
+.verdict{padding:1em 1.2em;border-radius:6px;font-size:1.1em}
+.fail{background:#fde8e8;border-left:6px solid #c0392b}.ok{background:#e8f6ea;border-left:6px solid #27ae60}
+.warn{background:#fff6e0;border-left:6px solid #e6a100;padding:.6em 1em}
+table{border-collapse:collapse;margin:.6em 0}td,th{border:1px solid #ccc;padding:.3em .6em;text-align:left}
+th{background:#f3f3f3}figure{margin:1em 0}figure img{max-width:100%}figcaption{color:#555;font-size:.9em}
+code{background:#f3f3f3;padding:0 .2em}
+"""
+
+
+def _e(x) -> str:
+    return html.escape(str(x), quote=True)
+
+
+def _utc(start_ns: int, t_s: float | None) -> str:
+    if t_s is None:
+        return "end of log"
+    return dt.datetime.fromtimestamp(start_ns / 1e9 + t_s, tz=dt.UTC).strftime("%Y-%m-%d %H:%M:%S UTC")
+
+
+def render(summary: dict, verdict: str, figures: dict[str, bytes], command: str, input_sha256: str) -> str:
+    """The whole page as one string."""
+    eps = summary["episodes"]
+    klass = "fail" if eps else "ok"
+    parts = [
+        "<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>",
+        "<meta http-equiv='Content-Security-Policy' content=\"default-src 'none'; img-src data:; "
+        "style-src 'unsafe-inline'\">",
+        f"<title>dpfdi-batch: {_e(summary['input'])}</title><style>{CSS}</style></head><body>",
+        f"<h1>Thruster failure analysis of <code>{_e(summary['input'])}</code></h1>",
+        f"<p>Vessel <b>{_e(summary['vessel'])}</b> ({_e(summary['vessel_source'])}); log starts "
+        f"{_e(_utc(summary['start_ns'], 0.0))}, {summary['duration_s']:.0f} s long; method "
+        f"<b>{_e(summary['method'])}</b>.</p>",
+        f"<div id='verdict' class='verdict {klass}'>{_e(verdict)}</div>",
+    ]
+    if summary["status"] == "degraded":
+        parts.append("<p class='warn'><b>Input degraded.</b> See the warnings below.</p>")
+    parts.append("<h2>Episodes</h2>")
+    if not eps:
+        parts.append("<p>No episode: the healthy model explained every window.</p>")
+    else:
+        parts.append("<table><tr><th>#</th><th>detected</th><th>ended</th><th>thruster</th><th>group (p)</th>"
+                     "<th>effectiveness</th><th>most likely</th></tr>")
+        for k, e in enumerate(eps, 1):
+            top = sorted(e["probabilities"].items(), key=lambda kv: -kv[1])[:3]
+            eff = "-" if e["effectiveness"] is None else f"{e['effectiveness']:.0%}"
+            ended = "ongoing at end of log" if e["ended_at_s"] is None else f"{e['ended_at_s']:.1f} s"
+            parts.append(
+                f"<tr><td>{k}</td><td>{e['detected_at_s']:.1f} s<br>"
+                f"<small>{_e(_utc(summary['start_ns'], e['detected_at_s']))}</small></td><td>{_e(ended)}</td>"
+                f"<td>{_e(e['thruster'] or 'undecided')}</td>"
+                f"<td>{_e(e['group'])} ({e.get('group_probability') or 0:.2f})</td><td>{_e(eff)}</td>"
+                f"<td>{_e(', '.join(f'{n} {p:.2f}' for n, p in top))}</td></tr>")
+        parts.append("</table>")
+    parts.append("<h2>Evidence</h2>")
+    for key, png in figures.items():
+        caption = FIGURE_CAPTIONS.get(key) or f"Episode {key[5:]}: residual of each single-thruster failure mode."
+        data = base64.b64encode(png).decode()
+        parts.append(f"<figure id='fig-{_e(key)}'><img alt='{_e(caption)}' src='data:image/png;base64,{data}'>"
+                     f"<figcaption>{_e(caption)}</figcaption></figure>")
+    parts.append("<h2>Model and fit quality</h2>")
+    th = summary["threshold"]
+    parts.append(f"<p>Threshold: mu = {th['mu']:.3f} m, sigma = {th['sigma']:.3f} m, k = {th['k']:.2f}, "
+                 f"delta = {th['delta']:.3f} m at the end of a window; calibration span 0 to "
+                 f"{summary['calibration_end_s']:.0f} s.</p>")
+    wf = summary.get("wind_fit")
+    if wf:
+        flags = "; ".join(wf["flags"]) or "none"
+        parts.append(f"<p>Wind fit: Fourier order {wf['order']}, relative wind angles covered "
+                     f"{wf['gamma_range_deg'][0]:.1f} to {wf['gamma_range_deg'][1]:.1f} deg, flags: {_e(flags)}.</p>")
+    val = summary.get("validation")
+    if val:
+        parts.append(f"<p>Validation on the held-back part ({val['windows']} windows): position error RMS "
+                     f"{val['position_rms_m']:.2f} m (max {val['position_max_m']:.2f} m), heading error RMS "
+                     f"{val['heading_rms_deg']:.2f} deg (max {val['heading_max_deg']:.2f} deg).</p>")
+    parts.append("<h2>Input warnings</h2>")
+    if summary["warnings"]:
+        parts.append("<ul>" + "".join(f"<li>{_e(w)}</li>" for w in summary["warnings"]) + "</ul>")
+    else:
+        parts.append("<p>None.</p>")
+    params = ", ".join(f"{k} = {v}" for k, v in summary["parameters"].items())
+    parts += [
+        "<h2>How this run was made</h2><table>",
+        f"<tr><th>command</th><td><code>{_e(command)}</code></td></tr>",
+        f"<tr><th>tool</th><td>dpfdi-batch {_e(summary['tool_version'])}, "
+        f"Python {_e(platform.python_version())}</td></tr>",
+        f"<tr><th>input SHA-256</th><td><code>{_e(input_sha256)}</code></td></tr>",
+        f"<tr><th>pipeline</th><td>{_e(summary['pipeline'])}; velocity {_e(summary['velocity_source'])}</td></tr>",
+        f"<tr><th>parameters</th><td>{_e(params)}</td></tr>",
+        f"<tr><th>probabilities</th><td>{_e(summary['probabilities_kind'])}</td></tr></table>",
+        "</body></html>",
+    ]
+    return "\n".join(parts)

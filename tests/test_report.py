@@ -1,0 +1,156 @@
+"""Outputs: the annotated MCAP (checked by the mcap library and by Foxglove's TypeScript reader), the PNG
+figures and the self-contained HTML report (escaped, rendered in headless Chromium)."""
+
+import json
+import shutil
+import subprocess
+
+import pytest
+from mcap.reader import make_reader
+
+from dpfdi_batch.runner import analyze_file
+
+from .conftest import ROOT, sample_path
+
+NODE_DIR = ROOT / "tests" / "node"
+NEW_TOPICS = {"/dpfdi/residual", "/dpfdi/prediction", "/dpfdi/window", "/dpfdi/mode_residual", "/dpfdi/episodes"}
+
+
+@pytest.fixture(scope="module")
+def two(tmp_path_factory):
+    out = tmp_path_factory.mktemp("report")
+    result = analyze_file(sample_path("bow_two_episodes"), out, command="dpfdi-batch analyze bow_two_episodes.mcap")
+    return out, result.summary
+
+
+def _messages(path):
+    with open(path, "rb") as fh:
+        reader = make_reader(fh, validate_crcs=True)
+        return [(ch.topic, schema.name, m.log_time, m.publish_time, m.sequence, bytes(m.data))
+                for schema, ch, m in reader.iter_messages()]
+
+
+def test_annotated_mcap_keeps_every_original_message(two):
+    out, _summary = two
+    original = _messages(sample_path("bow_two_episodes"))
+    annotated = _messages(out / "bow_two_episodes.annotated.mcap")
+    kept = [m for m in annotated if m[0] not in NEW_TOPICS]
+    assert sorted(kept) == sorted(original)
+    counts = {t: sum(1 for m in annotated if m[0] == t) for t in NEW_TOPICS}
+    assert all(n > 0 for n in counts.values()), counts
+    logs = [json.loads(m[5]) for m in annotated if m[0] == "/dpfdi/episodes"]
+    assert [x["level"] for x in logs] == [4, 2, 4]  # detection, recovery, detection
+    assert logs[0]["message"].startswith("episode 1: bow")
+
+
+def test_annotated_mcap_summary_metadata_and_attachments(two):
+    out, summary = two
+    with open(out / "bow_two_episodes.annotated.mcap", "rb") as fh:
+        reader = make_reader(fh)
+        s = reader.get_summary()
+        assert s.chunk_indexes and {c.compression for c in s.chunk_indexes} == {"zstd"}
+        meta = {m.name: m.metadata for m in reader.iter_metadata()}
+        atts = {a.name: a for a in reader.iter_attachments()}
+    assert {"dpfdi.scenario", "dpfdi.analysis", "dpfdi.wind_fit"} <= set(meta)
+    assert meta["dpfdi.analysis"]["method"] == "default" and len(meta["dpfdi.analysis"]["input_sha256"]) == 64
+    assert json.loads(meta["dpfdi.wind_fit"]["fit"])["order"] == 5
+    assert json.loads(atts["bow_two_episodes.summary.json"].data)["episodes"] == summary["episodes"]
+    assert atts["bow_two_episodes.report.html"].data.startswith(b"<!DOCTYPE html>")
+    assert "vessel.toml" in atts
+
+
+@pytest.fixture(scope="module")
+def node_reader():
+    if shutil.which("node") is None or shutil.which("npm") is None:
+        pytest.fail("Node.js and npm are needed for the independent MCAP check (the machine image has them)")
+    if not (NODE_DIR / "node_modules" / "@mcap" / "core").exists():
+        subprocess.run(["npm", "ci", "--no-audit", "--no-fund", "--silent"], cwd=NODE_DIR, check=True)
+    return NODE_DIR / "read_mcap.mjs"
+
+
+def _node(reader, path):
+    return subprocess.run(["node", str(reader), str(path)], capture_output=True, text=True, cwd=NODE_DIR)
+
+
+def test_foxglove_typescript_reader_opens_the_annotated_mcap(two, node_reader):
+    out, _summary = two
+    path = out / "bow_two_episodes.annotated.mcap"
+    run = _node(node_reader, path)
+    assert run.returncode == 0, run.stderr
+    doc = json.loads(run.stdout)
+    with open(path, "rb") as fh:
+        py_counts = make_reader(fh).get_summary().statistics.channel_message_counts
+    with open(path, "rb") as fh:
+        chans = make_reader(fh).get_summary().channels
+    expected = {chans[c].topic: n for c, n in py_counts.items()}
+    assert {t: v["count"] for t, v in doc["topics"].items()} == expected
+    assert doc["topics"]["/dpfdi/episodes"]["schema"] == "foxglove.Log"
+    assert doc["firstEpisodeLog"]["level"] == 4
+    assert doc["attachments"]["bow_two_episodes.report.html"]["mediaType"] == "text/html"
+    assert "dpfdi.analysis" in doc["metadata"]
+    assert doc["compression"] == ["zstd"] and doc["messageCount"] == sum(expected.values())
+
+
+def test_foxglove_typescript_reader_rejects_a_truncated_file(tmp_path, node_reader):
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(sample_path("fault_free").read_bytes()[:5000])
+    run = _node(node_reader, cut)
+    assert run.returncode == 1 and "cut.mcap" in run.stderr
+
+
+def test_every_figure_is_a_png_and_embedded_in_the_report(two):
+    out, summary = two
+    pngs = sorted(p.name for p in out.glob("*.png"))
+    assert {"bow_two_episodes.residual.png", "bow_two_episodes.probabilities.png", "bow_two_episodes.modes1.png",
+            "bow_two_episodes.modes2.png", "bow_two_episodes.windfit.png", "bow_two_episodes.track.png",
+            "bow_two_episodes.thrust.png"} <= set(pngs)
+    for p in out.glob("*.png"):
+        assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    page = (out / "bow_two_episodes.report.html").read_text()
+    assert page.count("<img ") == len(pngs) and page.count("data:image/png;base64,") == len(pngs)
+    assert "http://" not in page and "https://" not in page  # nothing to fetch: opens from a USB stick
+    assert summary["outputs"] == [*(f"bow_two_episodes.{k}.png" for k in
+                                    ("residual", "track", "thrust", "windfit", "probabilities", "modes1", "modes2")),
+                                  "bow_two_episodes.report.html", "bow_two_episodes.annotated.mcap"]
+
+
+def test_text_from_the_log_is_escaped(tmp_path):
+    evil = "<script>alert(1)</script>"
+    text = (ROOT / "pipelines" / "vessels" / "osv83.toml").read_text().replace('name = "OSV-83"', f'name = "{evil}"')
+    vessel = tmp_path / "evil.toml"
+    vessel.write_text(text)
+    analyze_file(sample_path("bow1_total"), tmp_path, vessel_path=vessel, annotated=False)
+    page = (tmp_path / "bow1_total.report.html").read_text()
+    assert "<script" not in page.lower()
+    assert "&lt;script&gt;alert(1)&lt;/script&gt;" in page
+    assert json.loads((tmp_path / "bow1_total.summary.json").read_text())["vessel"] == evil
+
+
+def _chromium():
+    for name in ("chromium", "chromium-browser", "google-chrome"):
+        if shutil.which(name):
+            return shutil.which(name)
+    script = ROOT / "tests" / "browser" / "install_chromium.sh"
+    subprocess.run(["bash", str(script)], capture_output=True)
+    return shutil.which("chromium")
+
+
+def test_report_renders_in_headless_chromium(two, tmp_path):
+    browser = _chromium()
+    if browser is None:
+        pytest.skip("Chromium could not be installed here (tests/browser/install_chromium.sh failed)")
+    out, _summary = two
+    page = (out / "bow_two_episodes.report.html").resolve()
+    flags = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+             "--disable-background-networking", "--disable-component-update", "--disable-sync",
+             f"--user-data-dir={tmp_path / 'profile'}"]
+    dom = subprocess.run([browser, *flags, "--dump-dom", page.as_uri()], capture_output=True, text=True, timeout=120)
+    assert "id=\"verdict\"" in dom.stdout and "2 episode(s)" in dom.stdout
+    assert dom.stdout.count("<img ") == len(list(out.glob("*.png")))
+    shot = tmp_path / "shot.png"
+    subprocess.run([browser, *flags, f"--screenshot={shot}", "--window-size=1200,3000", page.as_uri()],
+                   capture_output=True, timeout=120)
+    import matplotlib.image as mpimg
+
+    img = mpimg.imread(shot)
+    assert img.shape[0] >= 2000 and img[..., :3].std() > 0.1  # a rendered page, not a blank one
