@@ -1,0 +1,33 @@
+"""The FDI benchmark's CI subset: the harness runs end to end, and the default method is not worse than the
+paper's on detection rate and false alarms there. Nothing about timing is asserted."""
+
+import json
+
+from benchmarks.fdi.run import main
+
+from dpfdi_batch.evaluation import TrueFailure, match
+
+
+def test_ci_subset_runs_and_default_is_not_worse_than_paper(tmp_path):
+    assert main(["--subset", "ci", "--jobs", "2", "--data", str(tmp_path / "data"), "--results",
+                 str(tmp_path / "results"), "--report", str(tmp_path / "report")]) == 0
+    tables = json.loads((tmp_path / "results" / "fdi-ci.json").read_text())["tables"]
+    rows = {r["method"]: r for r in tables["overall"]}
+    assert set(rows) == {"paper", "default", "dp warning 3 m/3 deg"}
+    assert rows["default"]["detection_rate"] >= rows["paper"]["detection_rate"]
+    assert rows["default"]["false_alarms_per_hour"] <= rows["paper"]["false_alarms_per_hour"]
+    assert rows["default"]["failures"] == 6 and rows["default"]["fault_free_hours"] > 1.4
+    assert (tmp_path / "report" / "fdi-ci.md").read_text().startswith("# FDI benchmark, subset `ci`")
+
+
+def test_matching_rules():
+    f = (TrueFailure("bow1", "bow", 1500.0, 1900.0, 0.0),)
+    early = {"detected_at_s": 1400.0}
+    right = {"detected_at_s": 1540.0}
+    again = {"detected_at_s": 1700.0}
+    late = {"detected_at_s": 2500.0}
+    matched, false = match([early, right, again, late], f)
+    assert matched == [right]
+    assert false == 2  # before the onset and long after the end; the one during the failure is not counted
+    matched, false = match([{"detected_at_s": 1850.0}], (TrueFailure("bow1", "bow", 1500.0, None, 0.0),))
+    assert matched == [None] and false == 0
