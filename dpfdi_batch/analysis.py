@@ -146,25 +146,40 @@ def analyze_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None) -> Ana
         return bias_for(st, usable)
 
     rule = AlarmRule(config.cusum_reference, config.cusum_limit, config.end_after_clean_windows)
-    v, spans = detect_episodes(residual_fn, starts, threshold, step, S, rule, bias_excluding if config.bias else None)
-    episodes = tuple(_isolate(span, v, model, drive, config, voyage, S, step, misfit0) for span in spans)
-    return Analysis(voyage, config, fit, validation, threshold, v, S, tuple(e for e in episodes if e),
+    isolations: dict[EpisodeSpan, Isolation] = {}
+
+    def isolate(span: EpisodeSpan, verdicts: WindowVerdicts) -> Isolation:
+        if span not in isolations:
+            isolations[span] = _isolation(span, verdicts, model, drive, config, voyage, S, step, misfit0)
+        return isolations[span]
+
+    def explained(span: EpisodeSpan, verdicts: WindowVerdicts) -> bool:
+        iso = isolate(span, verdicts)
+        return 1.0 - float(iso.score.min()) / max(iso.healthy_score, 1e-12) >= config.min_explained
+
+    v, spans = detect_episodes(residual_fn, starts, threshold, step, S, rule, bias_excluding if config.bias else None,
+                               explained if config.min_explained > 0 else None)
+    episodes = tuple(_episode(span, isolate(span, v), config, voyage) for span in spans)
+    return Analysis(voyage, config, fit, validation, threshold, v, S, episodes,
                     float(t[cal_end - 1]), voyage.warnings, model, drive)
 
 
-def _isolate(span: EpisodeSpan, v: WindowVerdicts, model, drive, config: MethodConfig, voyage: Voyage, S: int,
-             step: int, misfit0: float) -> Episode:
-    vessel = voyage.vessel
-    L = vessel.length_pp_m
-    n = voyage.frame.height
+def _isolation(span: EpisodeSpan, v: WindowVerdicts, model, drive, config: MethodConfig, voyage: Voyage, S: int,
+               step: int, misfit0: float) -> Isolation:
+    """Isolation of one episode: the paper's from t_d, or the posterior over the episode's windows."""
+    L = voyage.vessel.length_pp_m
     if config.isolation == "paper":
-        horizon = min(int(round(config.isolation_horizon_s / voyage.dt)) + 1, n - span.detected_sample)
-        iso = paper_isolation(model, drive, span.detected_sample, max(horizon, 2), config, L)
-    else:
-        per = max(1, int(round((S - 1) / step)))
-        idx = np.arange(span.first, span.last + 1, per)[: config.isolation_windows]
-        bias = v.bias[idx] if config.bias else None
-        iso = posterior_isolation(model, drive, v.starts[idx], S, config, L, bias, misfit0)
+        horizon = int(round(config.isolation_horizon_s / voyage.dt)) + 1
+        horizon = min(horizon, voyage.frame.height - span.detected_sample)
+        return paper_isolation(model, drive, span.detected_sample, max(horizon, 2), config, L)
+    per = max(1, int(round((S - 1) / step)))
+    idx = np.arange(span.first, span.last + 1, per)[: config.isolation_windows]
+    bias = v.bias[idx] if config.bias else None
+    return posterior_isolation(model, drive, v.starts[idx], S, config, L, bias, misfit0)
+
+
+def _episode(span: EpisodeSpan, iso: Isolation, config: MethodConfig, voyage: Voyage) -> Episode:
+    vessel = voyage.vessel
     names, groups = vessel.names, vessel.groups
     p = iso.probabilities
     best = int(np.argmax(p))

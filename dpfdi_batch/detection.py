@@ -166,13 +166,15 @@ def _onset(ratio: np.ndarray, rule: AlarmRule) -> tuple[int, bool] | None:
 
 
 def detect_episodes(residual_fn, starts: np.ndarray, threshold: Threshold, step: int, length: int,
-                    rule: AlarmRule, bias_fn=None) -> tuple[WindowVerdicts, list[EpisodeSpan]]:
+                    rule: AlarmRule, bias_fn=None, confirm=None) -> tuple[WindowVerdicts, list[EpisodeSpan]]:
     """Windows judged in order, one episode at a time: the bias (if any) learns only from samples outside
     episodes and is frozen at its value when an episode starts; the episode ends when `rule.end_after`
     windows in a row fit the healthy model again. Vectorised over windows; the loop is over episodes.
 
     `residual_fn(starts, bias)` returns residuals (B, S); `bias_fn(starts, excluded)` returns (B, 3) biases
-    learnt outside the excluded sample mask, or is None for a method without bias.
+    learnt outside the excluded sample mask, or is None for a method without bias. `confirm(span, verdicts)`,
+    if given, may reject a candidate (for example one that no thruster failure explains); the scan then goes on
+    after the candidate's windows as if it had not been raised.
     """
     B = len(starts)
     n_samples = int(starts[-1]) + length + 1 if B else 0
@@ -190,6 +192,7 @@ def detect_episodes(residual_fn, starts: np.ndarray, threshold: Threshold, step:
         a = pos + onset[0]
         # the time the evidence was in: the first exceedance, or the end of the window that tipped the sum
         detected = int(starts[a] + first[a]) if onset[1] else int(starts[a] + length - 1)
+        before = (ratio[a:].copy(), first[a:].copy(), r[a:].copy(), bias[a:].copy())
         if bias_fn:
             frozen = np.broadcast_to(bias[a], (B - a, 3)).copy()
             va = verdicts(residual_fn(starts[a:], frozen), threshold, starts[a:], frozen)
@@ -203,7 +206,12 @@ def detect_episodes(residual_fn, starts: np.ndarray, threshold: Threshold, step:
         end_sample = None
         if e is not None:
             end_sample = max(int(starts[e]), detected)
-        spans.append(EpisodeSpan(a, last, detected, end_sample))
+        span = EpisodeSpan(a, last, detected, end_sample)
+        if confirm is not None and not confirm(span, WindowVerdicts(starts, r, ratio, first, bias)):
+            ratio[a:], first[a:], r[a:], bias[a:] = before
+            pos = last + 1
+            continue
+        spans.append(span)
         if e is None:
             break
         if bias_fn:

@@ -32,6 +32,7 @@ class MethodConfig:
     effectiveness_grid: tuple[float, ...] = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9)
     window_dof: float = 0.25  # posterior isolation: independent samples per window, scales the likelihood
     decide_probability: float = 0.6  # name a thruster only when its probability reaches this
+    min_explained: float = 0.0  # reject an alarm unless the best failure mode removes this share of the misfit
     calibration_s: float = 1200.0  # leading fault-free span: wind fit, then thresholds
     fit_fraction: float = 0.6  # share of the calibration span used to fit; the rest validates
     wind: WindFitConfig = field(default_factory=lambda: WindFitConfig(bias=False))
@@ -42,6 +43,6 @@ PAPER = MethodConfig(name="paper")
 DEFAULT = replace(
     PAPER, name="default", step_s=30.0, residual="bow_metres", threshold="envelope", init="smoothed", bias=True,
     end_after_clean_windows=3, isolation="posterior", wind=WindFitConfig(bias=True), bias_memory_s=300.0,
-    envelope_margin=1.75, cusum_reference=0.7, cusum_limit=0.3,
+    envelope_margin=1.75, cusum_reference=0.7, cusum_limit=0.3, min_explained=0.5,
 )
 METHODS: dict[str, MethodConfig] = {"paper": PAPER, "default": DEFAULT}

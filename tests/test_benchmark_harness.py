@@ -4,7 +4,6 @@ paper's on detection rate and false alarms there. Nothing about timing is assert
 import json
 
 from benchmarks.fdi.run import main
-
 from dpfdi_batch.evaluation import TrueFailure, match
 
 

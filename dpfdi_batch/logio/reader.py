@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import io
 import struct
+from array import array
 import zlib
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -97,7 +98,7 @@ class _Collector:
     wanted: set[str] | None
     schemas: dict[int, Schema] = field(default_factory=dict)
     channels: dict[int, Channel] = field(default_factory=dict)
-    times: dict[int, list[int]] = field(default_factory=dict)
+    times: dict[int, array] = field(default_factory=dict)  # int64 log times: 8 bytes each, not a list
     pending: dict[int, list[bytes]] = field(default_factory=dict)
     frames: dict[int, list[pl.DataFrame]] = field(default_factory=dict)
     metadata: dict[str, dict[str, str]] = field(default_factory=dict)
@@ -107,7 +108,7 @@ class _Collector:
 
     def channel(self, ch: Channel) -> None:
         self.channels[ch.id] = ch
-        self.times.setdefault(ch.id, [])
+        self.times.setdefault(ch.id, array("q"))
         self.pending.setdefault(ch.id, [])
         self.frames.setdefault(ch.id, [])
 
@@ -170,7 +171,7 @@ def _frames_to_topic(col: _Collector, cid: int) -> TopicData:
     frames = [f for f in col.frames[cid] if f.width]
     frame = pl.concat(frames, how="diagonal_relaxed") if frames else pl.DataFrame()
     return TopicData(ch.topic, schema.name if schema else "", ch.message_encoding,
-                     np.asarray(col.times[cid], dtype=np.int64), frame)
+                     np.frombuffer(col.times[cid], dtype=np.int64).copy(), frame)
 
 
 def read_log(path: Path | str, topics: Iterable[str] | None = None) -> RawLog:
@@ -234,7 +235,7 @@ def read_log(path: Path | str, topics: Iterable[str] | None = None) -> RawLog:
         col.warnings.append("file has no footer: it was not closed properly; read what it holds")
     if stats is not None and not bad_chunks:
         for cid, n in stats.channel_message_counts.items():
-            got = len(col.times.get(cid, []))
+            got = len(col.times.get(cid, ()))
             if cid in result and got != n:
                 col.warnings.append(f"topic {col.channels[cid].topic}: read {got} messages, summary says {n}")
     if not any(t.count for t in result.values()):
