@@ -51,7 +51,7 @@ def paper_isolation(model: Model, drive: Drive, t_d: int, horizon: int, config: 
 def posterior_isolation(model: Model, drive: Drive, starts: np.ndarray, length: int, config: MethodConfig,
                         length_m: float, bias: np.ndarray | None, misfit0: float) -> Isolation:
     """Grid over (thruster, effectiveness) on the given windows; `misfit0` is the fault-free mean squared
-    residual per window, the likelihood's scale."""
+    residual per window, the likelihood's noise scale."""
     n_thr = drive.thrust.shape[1]
     grid = np.asarray(config.effectiveness_grid)
     E = len(grid)
@@ -66,7 +66,11 @@ def posterior_isolation(model: Model, drive: Drive, starts: np.ndarray, length: 
     best = per_thr.argmin(axis=1)
     eff = np.array([_refine(grid, per_thr[i], best[i]) for i in range(n_thr)])
     score = per_thr[np.arange(n_thr), best] / len(starts)
-    loglik = -config.window_dof * len(starts) * (score - score.min()) / (2.0 * max(misfit0, 1e-9))
+    # Likelihood scale: fault-free misfit plus a model-error share of the failure's own signature, so that two
+    # modes that differ by less than the model can resolve (a close tunnel pair) come out near even odds.
+    signature = max(float(J[:, 0].mean()) - float(score.min()), 0.0)
+    scale = max(misfit0, 1e-9) + config.model_error**2 * signature
+    loglik = -config.window_dof * len(starts) * (score - score.min()) / (2.0 * scale)
     p = np.exp(loglik - loglik.max())
     p /= p.sum()
     mode_r = r[:, 1:].mean(axis=0).reshape(n_thr, E, length)[np.arange(n_thr), best]

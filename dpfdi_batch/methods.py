@@ -31,6 +31,7 @@ class MethodConfig:
     isolation_windows: int = 6  # posterior isolation: at most this many non-overlapping windows
     effectiveness_grid: tuple[float, ...] = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9)
     window_dof: float = 0.25  # posterior isolation: independent samples per window, scales the likelihood
+    model_error: float = 0.15  # posterior isolation: relative model error on a failure's signature
     decide_probability: float = 0.6  # name a thruster only when its probability reaches this
     min_explained: float = 0.0  # reject an alarm unless the best failure mode removes this share of the misfit
     calibration_s: float = 1200.0  # leading fault-free span: wind fit, then thresholds
