@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import multiprocessing
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -168,7 +169,8 @@ def main(argv=None) -> int:
     args.data.mkdir(parents=True, exist_ok=True)
     t0 = time.time()
     results: list[dict] = []
-    with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+    # spawn, not fork: polars' thread pool does not survive a fork (workers deadlock)
+    with ProcessPoolExecutor(max_workers=args.jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
         futures = {pool.submit(run_case, c, args.data, methods): c for c in cases}
         for i, fut in enumerate(as_completed(futures), 1):
             results += fut.result()
