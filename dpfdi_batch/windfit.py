@@ -27,7 +27,7 @@ class WindFitConfig:
     order: int = 5
     prior_std: float = 0.15
     bias: bool = True
-    bias_segment_s: float = 600.0
+    bias_segment_s: float = 3600.0
     bias_prior_std_n: tuple[float, float, float] = (3e5, 3e5, 1e7)
     average_s: float = 20.0
     smooth_s: float = 20.0
@@ -85,6 +85,13 @@ class WindFit:
             c = cov[sl, sl]
             out.append(np.sqrt(np.einsum("...i,ij,...j->...", basis, c, basis)))
         return np.stack(out, axis=-1)
+
+
+def _ar1_inflation(res: np.ndarray) -> float:
+    if len(res) < 3 or not np.any(res):
+        return 1.0
+    rho = float(np.clip(np.corrcoef(res[:-1], res[1:])[0, 1], 0.0, 0.95))
+    return (1.0 + rho) / (1.0 - rho)
 
 
 def prior_curve(vessel: Vessel, order: int) -> FourierWind:
@@ -146,8 +153,9 @@ def fit_wind(vessel: Vessel, t: np.ndarray, eta: np.ndarray, nu: np.ndarray, thr
         res = y - X @ theta
         sigma = np.array([np.sqrt(np.mean(res[dof == j] ** 2)) + 1.0 for j in range(3)])
     cov = np.linalg.inv(A)
-    # Averaged samples are correlated over about n_avg / step samples: inflate the covariance honestly.
-    cov *= max(1.0, n_avg / max(1, n_avg // 2))
+    # The residuals are correlated (wave drift, gusts): inflate the covariance by the AR(1) variance factor
+    # (1 + rho) / (1 - rho) of the most correlated DOF, so the standard errors are not overconfident.
+    cov *= max(_ar1_inflation(res[dof == j]) for j in range(3))
     fitted = FourierWind(config.order, tuple(float(v) for v in theta[:k]))
     ok = valid & np.isfinite(gamma)
     centre, half = covered_range(gamma[ok])

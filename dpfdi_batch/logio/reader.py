@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import io
 import struct
-from array import array
 import zlib
+from array import array
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
