@@ -112,8 +112,10 @@ def analyze_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None) -> Ana
         fit = fit_wind(vessel, t[sl], eta[sl], nu[sl], np.nan_to_num(thrust[sl]), np.nan_to_num(wind[sl]),
                        valid[sl], config.wind)
         wind_curve = fit.curve_
-    elif wind_curve is None:
+    elif wind_curve is None and config.wind_model == "none":
         wind_curve = NoWind()
+    elif wind_curve is None:
+        raise AnalysisError(f"wind model {config.wind_model!r} needs the caller to pass its curves")
     model = Model.of(vessel, wind_curve)
     drive = make_drive(t, eta, nu, thrust, wind, vessel.T, dt, config.init)
     L = vessel.length_pp_m

@@ -37,7 +37,7 @@ class MethodConfig:
     calibration_s: float = 1200.0  # leading fault-free span: wind fit, then thresholds
     fit_fraction: float = 0.6  # share of the calibration span used to fit; the rest validates
     wind: WindFitConfig = field(default_factory=lambda: WindFitConfig(bias=False))
-    wind_model: str = "fitted"  # fitted | none | a name the caller resolves (the ablation's "true")
+    wind_model: str = "fitted"  # fitted | none | true (the caller passes the simulator's curves: ablation only)
 
 
 PAPER = MethodConfig(name="paper")

@@ -10,6 +10,7 @@ benchmarks/results/fdi-<subset>.json and a markdown report docs/benchmarks/fdi-<
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import multiprocessing
 import sys
@@ -28,6 +29,7 @@ from dpfdi_batch.logio import read_log
 from dpfdi_batch.methods import METHODS
 from dpfdi_batch.simulator import parse_scenario, resolve_vessel, write_simulated_log
 from dpfdi_batch.summary import build_summary
+from dpfdi_batch.windcoef import Blendermann
 
 from .matrix import Case, matrix
 
@@ -36,6 +38,13 @@ SWEEP = {
     **{f"paper k={k:g}": replace(METHODS["paper"], k=k, name=f"paper k={k:g}") for k in (1.0, 3.0, 10.0)},
     **{f"default margin={m:g}": replace(METHODS["default"], envelope_margin=m, name=f"default margin={m:g}")
        for m in (1.5, 1.75, 2.0, 2.5)},
+}
+
+
+ABLATION = {
+    "default, no wind model": replace(METHODS["default"], wind_model="none", name="default, no wind model"),
+    "default, true wind curves": replace(METHODS["default"], wind_model="true", name="default, true wind curves"),
+    "paper, true wind curves": replace(METHODS["paper"], wind_model="true", name="paper, true wind curves"),
 }
 
 
@@ -59,7 +68,8 @@ def _setpoint_on_grid(raw, voyage) -> np.ndarray:
 
 
 def run_case(case: Case, data_dir: Path, methods: dict) -> list[dict]:
-    path = data_dir / f"{case.name}.mcap"
+    digest = hashlib.sha1(json.dumps(case.doc, sort_keys=True).encode()).hexdigest()[:10]
+    path = data_dir / f"{case.name}-{digest}.mcap"  # the content is in the name: a changed case is regenerated
     vessel, vessel_text = resolve_vessel(case.vessel)
     if not path.exists():
         sc = parse_scenario(case.doc, case.name)
@@ -73,9 +83,11 @@ def run_case(case: Case, data_dir: Path, methods: dict) -> list[dict]:
     exc = tuple(first_excursion(voyage.t_s, voyage.eta, setpoint, f.onset_s) for f in failures)
     hours = voyage.duration_s / 3600.0
     out = []
+    truth_curve = Blendermann(frontal_area_m2=vessel.frontal_area_m2, lateral_area_m2=vessel.lateral_area_m2)
     for name, cfg in methods.items():
         try:
-            episodes = build_summary(analyze_voyage(voyage, cfg), path.name, "benchmark")["episodes"]
+            curve = truth_curve if cfg.wind_model == "true" else None
+            episodes = build_summary(analyze_voyage(voyage, cfg, curve), path.name, "benchmark")["episodes"]
         except DpfdiError as err:
             print(f"{case.name} {name}: {err}", file=sys.stderr)
             episodes = []
@@ -163,9 +175,11 @@ def main(argv=None) -> int:
     ap.add_argument("--results", type=Path, default=ROOT / "benchmarks" / "results")
     ap.add_argument("--report", type=Path, default=ROOT / "docs" / "benchmarks")
     ap.add_argument("--sweep", action="store_true", help="also run the threshold sweep variants of both methods")
+    ap.add_argument("--ablation", action="store_true",
+                    help="also run without a wind model and with the simulator's true wind curves")
     args = ap.parse_args(argv)
     cases = matrix(args.subset)
-    methods = dict(METHODS) | (SWEEP if args.sweep else {})
+    methods = dict(METHODS) | (SWEEP if args.sweep else {}) | (ABLATION if args.ablation else {})
     args.data.mkdir(parents=True, exist_ok=True)
     t0 = time.time()
     results: list[dict] = []
@@ -179,11 +193,13 @@ def main(argv=None) -> int:
     seconds = time.time() - t0
     tables = aggregate(results)
     args.results.mkdir(parents=True, exist_ok=True)
-    (args.results / f"fdi-{args.subset}.json").write_text(json.dumps({"tables": tables, "cases": results}, indent=1))
-    command = f"python -m benchmarks.fdi.run --subset {args.subset}" + (" --sweep" if args.sweep else "")
+    tag = args.subset + ("-sweep" if args.sweep else "") + ("-ablation" if args.ablation else "")
+    (args.results / f"fdi-{tag}.json").write_text(json.dumps({"tables": tables, "cases": results}, indent=1))
+    command = (f"python -m benchmarks.fdi.run --subset {args.subset}" + (" --sweep" if args.sweep else "")
+               + (" --ablation" if args.ablation else ""))
     args.report.mkdir(parents=True, exist_ok=True)
     md = markdown(tables, args.subset, len(cases), seconds, command)
-    (args.report / f"fdi-{args.subset}.md").write_text(md)
+    (args.report / f"fdi-{tag}.md").write_text(md)
     print(md)
     return 0
 

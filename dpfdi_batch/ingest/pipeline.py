@@ -37,6 +37,17 @@ class VelocityMap:
 
 
 @dataclass(frozen=True)
+class SetpointMap:
+    """The DP setpoint, local NED metres and heading in `unit` (optional: shown in reports, never analysed)."""
+
+    topic: str
+    north: str
+    east: str
+    heading: str
+    unit: str  # rad | deg
+
+
+@dataclass(frozen=True)
 class ThrustMap:
     layout: str  # array | per_thruster
     topic: str  # for per_thruster, contains "{name}"
@@ -67,6 +78,7 @@ class Pipeline:
     thrust: ThrustMap
     wind: WindMap
     velocity: VelocityMap | None = None
+    setpoint: SetpointMap | None = None
     source: str = ""
 
     def required_topics(self, thruster_names: tuple[str, ...]) -> list[str]:
@@ -79,6 +91,7 @@ class Pipeline:
 
 
 _CHOICES = {("position", "frame"): ("ned", "geodetic"), ("heading", "unit"): ("rad", "deg"),
+            ("setpoint", "unit"): ("rad", "deg"),
             ("thrust", "layout"): ("array", "per_thruster"), ("thrust", "unit"): ("N", "kN", "percent"),
             ("wind", "speed_unit"): ("mps", "kn"), ("wind", "angle_unit"): ("rad", "deg"),
             ("wind", "reference"): ("true", "relative")}
@@ -108,7 +121,7 @@ def _positive(doc: dict, key: str, name: str) -> float:
 
 def parse_pipeline(doc: dict, name: str) -> Pipeline:
     """Validate a parsed pipeline document; errors name the file and key."""
-    known = {"pipeline", "position", "heading", "velocity", "thrust", "wind"}
+    known = {"pipeline", "position", "heading", "velocity", "thrust", "wind", "setpoint"}
     for section in doc:
         if section not in known:
             raise PipelineFileError(f"{name}: unknown section [{section}] (known: {sorted(known)})")
@@ -126,9 +139,12 @@ def parse_pipeline(doc: dict, name: str) -> Pipeline:
     velocity = None
     if "velocity" in doc:
         velocity = VelocityMap(*(_str(doc, "velocity", k, name) for k in ("topic", "u", "v", "r")))
+    setpoint = None
+    if "setpoint" in doc:
+        setpoint = SetpointMap(*(_str(doc, "setpoint", k, name) for k in ("topic", "north", "east", "heading", "unit")))
     description = doc["pipeline"].get("description", "")
     return Pipeline(pname, str(description), _positive(doc, "rate_hz", name), _positive(doc, "max_gap_s", name),
-                    position, heading, thrust, wind, velocity, name)
+                    position, heading, thrust, wind, velocity, setpoint, name)
 
 
 def load_pipeline(path) -> Pipeline:

@@ -21,6 +21,7 @@ from .resample import SignalQuality, clean, hold, interpolate, invalid_spans
 
 STATE_COLUMNS = ("x_m", "y_m", "psi_rad", "u_mps", "v_mps", "r_radps")
 WIND_COLUMNS = ("wind_speed_mps", "wind_from_rad")
+SETPOINT_COLUMNS = ("setpoint_x_m", "setpoint_y_m", "setpoint_psi_rad")  # optional: reports only
 VELOCITY_SMOOTHING_S = 10.0
 MAX_GRID_POINTS = 20_000_000
 
@@ -77,6 +78,13 @@ class Voyage:
     @property
     def valid(self) -> np.ndarray:
         return self.frame["valid"].to_numpy()
+
+    @property
+    def setpoint(self) -> np.ndarray | None:
+        """(n, 3) DP setpoint (x, y, psi) where the log has one, else None."""
+        if SETPOINT_COLUMNS[0] not in self.frame.columns:
+            return None
+        return self.frame.select(SETPOINT_COLUMNS).to_numpy()
 
 
 def _topic(raw: RawLog, topic: str, fields: list[str], pipeline: Pipeline) -> TopicData:
@@ -221,9 +229,17 @@ def build_voyage(raw: RawLog, vessel: Vessel, pipeline: Pipeline | None = None) 
     valid = np.logical_and.reduce(masks)
     for c_ in cols.values():
         valid &= np.isfinite(c_)
+    sm = pipeline.setpoint
+    if sm is not None and sm.topic in raw.topics and raw.topics[sm.topic].count:
+        df = cleaned(sm.topic, [sm.north, sm.east, sm.heading])
+        v, _ok = hold(grid, df, [sm.north, sm.east, sm.heading], np.iinfo(np.int64).max // 2)
+        heading = v[sm.heading]
+        cols.update({"setpoint_x_m": v[sm.north], "setpoint_y_m": v[sm.east],
+                     "setpoint_psi_rad": deg_to_rad_wrapped(heading) if sm.unit == "deg" else wrap(heading)})
     frame = pl.DataFrame({"log_time_ns": grid, "t_s": t_s, **{k: cols[k] for k in STATE_COLUMNS},
                           **{k: cols[k] for k in WIND_COLUMNS},
-                          **{thrust_column(nm): cols[thrust_column(nm)] for nm in names}, "valid": valid})
+                          **{thrust_column(nm): cols[thrust_column(nm)] for nm in names}, "valid": valid,
+                          **{k: cols[k] for k in SETPOINT_COLUMNS if k in cols}})
     warnings += quality_warnings(qualities)
     if not valid.any():
         raise LogReadError(f"{raw.path}: no stretch of the log has every needed signal at once (all gap)")

@@ -132,12 +132,15 @@ def wind_fit_figure(analysis: Analysis, true_curve=None) -> bytes:
 
 
 def track_figure(analysis: Analysis, ev: Evidence) -> bytes:
-    """Measured track and heading, with the healthy model's predictions (Fig. 4b)."""
+    """Measured track and heading with the DP setpoint where logged, and the healthy model's heading (Fig. 4b)."""
     plt = _plt()
     voy = analysis.voyage
     eta = voy.eta
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 4), gridspec_kw={"width_ratios": [1, 2]})
     a1.plot(eta[:, 1], eta[:, 0], lw=0.6, color="tab:blue", label="measured")
+    sp = voy.setpoint
+    if sp is not None:
+        a1.plot(sp[:, 1], sp[:, 0], "k+", ms=12, mew=2, label="DP setpoint")
     a1.set_xlabel("east y [m]")
     a1.set_ylabel("north x [m]")
     a1.set_aspect("equal", adjustable="datalim")
@@ -146,6 +149,8 @@ def track_figure(analysis: Analysis, ev: Evidence) -> bytes:
     a1.legend(fontsize=8)
     a2.plot(voy.t_s, np.rad2deg(eta[:, 2]), lw=0.6, color="tab:blue", label="measured heading")
     a2.plot(ev.t_s, np.rad2deg(ev.predicted[:, 2]), lw=0.8, color="tab:orange", label="model, per window")
+    if sp is not None:
+        a2.plot(voy.t_s, np.rad2deg(sp[:, 2]), lw=1.2, color="k", ls="--", label="heading setpoint")
     _shade_episodes(a2, analysis, voy.duration_s)
     a2.set_xlabel("time since start of log [s]")
     a2.set_ylabel("heading psi [deg]")
