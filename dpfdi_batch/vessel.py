@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import tomllib
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
 from .errors import VesselFileError
+from .tomlfile import read_toml
 
 THRUSTER_KINDS = ("tunnel", "main", "azimuth")
 
@@ -161,12 +161,8 @@ def parse_vessel(doc: dict, path: str) -> Vessel:
 
 def load_vessel(path) -> Vessel:
     """Read and validate a vessel TOML file (a path or an importlib Traversable)."""
-    name = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8") if isinstance(path, (str, Path)) else path.read_text()
-    except OSError as err:
-        raise VesselFileError(f"{name}: cannot read vessel file: {err.strerror or err}") from err
-    return vessel_from_text(text, name)
+    doc, _text = read_toml(path, VesselFileError, "vessel file")
+    return parse_vessel(doc, str(path))
 
 
 def vessel_from_text(text: str, name: str) -> Vessel:

@@ -3,12 +3,11 @@ analysis needs, with their units. The contract's two styles are pipelines like a
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass
-from pathlib import Path
 
 from ..errors import PipelineFileError
 from ..resources import data_dir
+from ..tomlfile import read_toml
 
 BUILTIN = ("osc", "vessel")
 
@@ -151,15 +150,8 @@ def load_pipeline(path) -> Pipeline:
     """Read a pipeline TOML from a path, or a built-in one by name ("osc", "vessel")."""
     if isinstance(path, str) and path in BUILTIN:
         path = data_dir("pipelines") / f"{path}.toml"
-    name = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8") if isinstance(path, (str, Path)) else path.read_text()
-        doc = tomllib.loads(text)
-    except OSError as err:
-        raise PipelineFileError(f"{name}: cannot read pipeline: {err.strerror or err}") from err
-    except tomllib.TOMLDecodeError as err:
-        raise PipelineFileError(f"{name}: not valid TOML: {err}") from err
-    return parse_pipeline(doc, name)
+    doc, _text = read_toml(path, PipelineFileError, "pipeline")
+    return parse_pipeline(doc, str(path))
 
 
 def detect_pipeline(topics: set[str]) -> Pipeline | None:

@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass, field
-from pathlib import Path
 
 from ..errors import PipelineFileError
+from ..tomlfile import read_toml
 
 
 @dataclass(frozen=True)
@@ -154,12 +153,5 @@ def parse_scenario(doc: dict, name: str, **overrides) -> Scenario:
 
 def load_scenario(path, **overrides) -> tuple[Scenario, str]:
     """Read a scenario TOML (path or Traversable); returns the scenario and its text for the log's metadata."""
-    name = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8") if isinstance(path, (str, Path)) else path.read_text()
-        doc = tomllib.loads(text)
-    except OSError as err:
-        raise PipelineFileError(f"{name}: cannot read scenario: {err}") from err
-    except tomllib.TOMLDecodeError as err:
-        raise PipelineFileError(f"{name}: not valid TOML: {err}") from err
-    return parse_scenario(doc, name, **overrides), text
+    doc, text = read_toml(path, PipelineFileError, "scenario")
+    return parse_scenario(doc, str(path), **overrides), text
