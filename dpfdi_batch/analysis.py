@@ -17,6 +17,7 @@ from .detection import (
     calibrate,
     detect_episodes,
     equation_error,
+    first_alarm,
     make_drive,
     trailing_bias,
     window_residuals,
@@ -26,9 +27,10 @@ from .ingest.voyage import Voyage
 from .isolation import Isolation, paper_isolation, posterior_isolation
 from .methods import MethodConfig
 from .model import Model, wrap
+from .residual import RESIDUALS
 from .windcoef import NoWind
 from .windfit import WindFit, fit_wind
-from .windows import Drive, predict, valid_starts
+from .windows import Drive, gather, predict, valid_starts
 
 CALIBRATION_ENVELOPE_STEP_S = 5.0
 
@@ -161,7 +163,12 @@ def analyze_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None) -> Ana
 
     v, spans = detect_episodes(residual_fn, starts, threshold, step, S, rule, bias_excluding if config.bias else None,
                                explained if config.min_explained > 0 else None)
-    episodes = tuple(_episode(span, isolate(span, v), config, voyage) for span in spans)
+    found = [(span, isolate(span, v)) for span in spans]
+    if config.isolation == "posterior" and config.later_failures:
+        for span, iso in list(found):
+            found += _later_failures(span, iso, v, model, drive, config, voyage, threshold, rule, S, step, misfit0)
+    found.sort(key=lambda si: si[0].detected_sample)
+    episodes = tuple(_episode(span, iso, config, voyage) for span, iso in found)
     return Analysis(voyage, config, fit, validation, threshold, v, S, episodes,
                     float(t[cal_end - 1]), voyage.warnings, model, drive)
 
@@ -178,6 +185,48 @@ def _isolation(span: EpisodeSpan, v: WindowVerdicts, model, drive, config: Metho
     idx = np.arange(span.first, span.last + 1, per)[: config.isolation_windows]
     bias = v.bias[idx] if config.bias else None
     return posterior_isolation(model, drive, v.starts[idx], S, config, L, bias, misfit0)
+
+
+def _later_failures(span: EpisodeSpan, iso: Isolation, v: WindowVerdicts, model, drive, config: MethodConfig,
+                    voyage: Voyage, threshold: Threshold, rule: AlarmRule, S: int, step: int, misfit0: float,
+                    depth: int = 2) -> list[tuple[EpisodeSpan, Isolation]]:
+    """A second failure while an episode lasts: the later windows of the episode are judged with the isolated
+    failure in the model; where that model stops explaining them, a new episode starts and is isolated with
+    the first failure as its baseline."""
+    if depth == 0:
+        return []
+    best = int(np.argmax(iso.probabilities))
+    base = np.ones(len(voyage.vessel.names)) if iso.base is None else iso.base.copy()
+    base[best] = iso.effectiveness[best]  # already a fraction of the command, earlier failures included
+    per = max(1, int(round((S - 1) / step)))
+    first = span.first + per * config.isolation_windows  # after the windows the failure was fitted on
+    end = len(v.starts) if span.end_sample is None else int(np.searchsorted(v.starts, span.end_sample))
+    if first >= end:
+        return []
+    idx = np.arange(first, end)
+    bias = v.bias[idx] if config.bias else None
+    pred = predict(model, drive, v.starts[idx], S, base[None], bias)[:, 0]
+    r = RESIDUALS[config.residual](pred, gather(drive.meas, v.starts[idx], S), voyage.vessel.length_pp_m)
+    ratio = threshold.ratio(r)
+    onset = first_alarm(ratio.max(axis=1), rule)
+    if onset is None:
+        return []
+    k = int(idx[onset[0]])
+    over = ratio[onset[0]] > 1.0
+    detected = int(v.starts[k] + (int(over.argmax()) if onset[1] else S - 1))
+    new_span = EpisodeSpan(k, span.last if span.last >= k else end - 1, detected, span.end_sample)
+    widx = np.arange(k, end, per)[: config.isolation_windows]
+    new_iso = posterior_isolation(model, drive, v.starts[widx], S, config, voyage.vessel.length_pp_m,
+                                  v.bias[widx] if config.bias else None, misfit0, base)
+    if 1.0 - float(new_iso.score.min()) / max(new_iso.healthy_score, 1e-12) < config.min_explained:
+        return []
+    groups = voyage.vessel.groups
+    again = int(np.argmax(new_iso.probabilities))
+    undecided = iso.probabilities[best] < config.decide_probability
+    if again == best or (undecided and groups[again] == groups[best]):
+        return []  # the first failure, not a new one: its thruster could not be told from its partner
+    return [(new_span, new_iso), *_later_failures(new_span, new_iso, v, model, drive, config, voyage, threshold,
+                                                  rule, S, step, misfit0, depth - 1)]
 
 
 def _episode(span: EpisodeSpan, iso: Isolation, config: MethodConfig, voyage: Voyage) -> Episode:

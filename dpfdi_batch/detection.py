@@ -155,7 +155,7 @@ class AlarmRule:
     end_after: int = 3
 
 
-def _onset(ratio: np.ndarray, rule: AlarmRule) -> tuple[int, bool] | None:
+def first_alarm(ratio: np.ndarray, rule: AlarmRule) -> tuple[int, bool] | None:
     """First window that raises an alarm, and whether it was the residual crossing its limit."""
     g = cusum(ratio - rule.reference)
     hit = np.flatnonzero((ratio > 1.0) | (g > rule.cusum_limit))
@@ -186,7 +186,7 @@ def detect_episodes(residual_fn, starts: np.ndarray, threshold: Threshold, step:
     spans: list[EpisodeSpan] = []
     pos = 0
     while pos < B:
-        onset = _onset(ratio[pos:], rule)
+        onset = first_alarm(ratio[pos:], rule)
         if onset is None:
             break
         a = pos + onset[0]

@@ -36,11 +36,13 @@ class CaseResult:
     matched: tuple[dict | None, ...]  # per true failure: the episode that detected it, or None
     false_alarms: int
     excursion_s: tuple[float | None, ...] = ()  # per failure: first 3 m / 3 deg excursion after onset
+    repeats: int = 0  # episodes that reported a failure already matched, while it lasted
 
 
-def match(episodes: Sequence[dict], failures: Sequence[TrueFailure]) -> tuple[list[dict | None], int]:
+def match(episodes: Sequence[dict], failures: Sequence[TrueFailure]) -> tuple[list[dict | None], int, int]:
     """Each failure takes the first unused episode detected within MATCH_WINDOW_S of its onset (and before
-    its end); every episode left over is a false alarm."""
+    its end); an episode left over while a failure lasts is a repeat (the same failure reported again), any
+    other left over is a false alarm. Returns the matches, the false alarms and the repeats."""
     used: set[int] = set()
     out: list[dict | None] = []
     for f in failures:
@@ -57,8 +59,9 @@ def match(episodes: Sequence[dict], failures: Sequence[TrueFailure]) -> tuple[li
         return any(f.onset_s <= e["detected_at_s"] <= (f.end_s if f.end_s is not None else np.inf) + 60.0
                    for f in failures)
 
-    false = sum(1 for i, e in enumerate(episodes) if i not in used and not during_failure(e))
-    return out, false
+    left = [e for i, e in enumerate(episodes) if i not in used]
+    false = sum(1 for e in left if not during_failure(e))
+    return out, false, len(left) - false
 
 
 @dataclass
@@ -70,6 +73,7 @@ class Metrics:
     detected: int = 0
     fault_free_hours: float = 0.0
     fault_free_alarms: int = 0
+    repeats: int = 0
     delays: list[float] = field(default_factory=list)
     before_excursion: int = 0
     thruster_right: int = 0
@@ -83,6 +87,7 @@ class Metrics:
         if not r.failures:
             self.fault_free_hours += r.hours
             self.fault_free_alarms += r.false_alarms
+        self.repeats += r.repeats
         for k, (f, e) in enumerate(zip(r.failures, r.matched, strict=True)):
             self.n_failures += 1
             if e is None:
@@ -113,6 +118,7 @@ class Metrics:
             "detection_rate": self.detected / self.n_failures if self.n_failures else None,
             "false_alarms_per_hour": self.fault_free_alarms / self.fault_free_hours if self.fault_free_hours else None,
             "fault_free_hours": self.fault_free_hours,
+            "repeats_per_failure": self.repeats / self.n_failures if self.n_failures else None,
             "delay_median_s": float(np.median(d)) if len(d) else None,
             "delay_p95_s": float(np.percentile(d, 95)) if len(d) else None,
             "before_dp_warning": self.before_excursion / self.detected if self.detected else None,

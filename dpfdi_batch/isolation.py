@@ -31,6 +31,7 @@ class Isolation:
     healthy_score: float
     mode_residuals: np.ndarray  # (N, S) residual of each thruster's best mode, mean over the isolation windows
     t_offsets_s: np.ndarray  # (S,)
+    base: np.ndarray | None = None  # effectiveness of an earlier, still lasting failure the modes started from
 
 
 def paper_isolation(model: Model, drive: Drive, t_d: int, horizon: int, config: MethodConfig,
@@ -49,15 +50,18 @@ def paper_isolation(model: Model, drive: Drive, t_d: int, horizon: int, config: 
 
 
 def posterior_isolation(model: Model, drive: Drive, starts: np.ndarray, length: int, config: MethodConfig,
-                        length_m: float, bias: np.ndarray | None, misfit0: float) -> Isolation:
+                        length_m: float, bias: np.ndarray | None, misfit0: float,
+                        base: np.ndarray | None = None) -> Isolation:
     """Grid over (thruster, effectiveness) on the given windows; `misfit0` is the fault-free mean squared
-    residual per window, the likelihood's noise scale."""
+    residual per window, the likelihood's noise scale. `base` (N,) is the effectiveness already known (an
+    earlier failure that still lasts): every mode, the reference one included, starts from it."""
     n_thr = drive.thrust.shape[1]
     grid = np.asarray(config.effectiveness_grid)
     E = len(grid)
-    modes = np.ones((1 + n_thr * E, n_thr))
+    base = np.ones(n_thr) if base is None else np.asarray(base, dtype=float)
+    modes = np.tile(base, (1 + n_thr * E, 1))
     for i in range(n_thr):
-        modes[1 + i * E: 1 + (i + 1) * E, i] = grid
+        modes[1 + i * E: 1 + (i + 1) * E, i] = base[i] * grid
     pred = predict(model, drive, starts, length, modes, bias)  # (B, M, S, 3)
     meas = gather(drive.meas, starts, length)[:, None]
     r = RESIDUALS[config.residual](pred, meas, length_m)  # (B, M, S)
@@ -74,7 +78,9 @@ def posterior_isolation(model: Model, drive: Drive, starts: np.ndarray, length: 
     p = np.exp(loglik - loglik.max())
     p /= p.sum()
     mode_r = r[:, 1:].mean(axis=0).reshape(n_thr, E, length)[np.arange(n_thr), best]
-    return Isolation(p, score, eff, float(J[:, 0].mean()), mode_r, np.arange(length) * drive.dt)
+    eff = eff * base  # of the commanded thrust, including what an earlier failure already took
+    return Isolation(p, score, eff, float(J[:, 0].mean()), mode_r, np.arange(length) * drive.dt,
+                     None if np.all(base == 1.0) else base)
 
 
 def _refine(grid: np.ndarray, cost: np.ndarray, i: int) -> float:

@@ -34,6 +34,7 @@ class MethodConfig:
     model_error: float = 0.15  # posterior isolation: relative model error on a failure's signature
     decide_probability: float = 0.6  # name a thruster only when its probability reaches this
     min_explained: float = 0.0  # reject an alarm unless the best failure mode removes this share of the misfit
+    later_failures: bool = False  # look for a second failure while an episode lasts (posterior isolation only)
     calibration_s: float = 1200.0  # leading fault-free span: wind fit, then thresholds
     fit_fraction: float = 0.6  # share of the calibration span used to fit; the rest validates
     wind: WindFitConfig = field(default_factory=lambda: WindFitConfig(bias=False))
@@ -45,5 +46,6 @@ DEFAULT = replace(
     PAPER, name="default", step_s=30.0, residual="bow_metres", threshold="envelope", init="smoothed", bias=True,
     end_after_clean_windows=3, isolation="posterior", wind=WindFitConfig(bias=True), bias_memory_s=300.0,
     envelope_margin=1.75, cusum_reference=0.7, cusum_limit=0.3, min_explained=0.5,
+    later_failures=True,
 )
 METHODS: dict[str, MethodConfig] = {"paper": PAPER, "default": DEFAULT}

@@ -108,3 +108,19 @@ def test_inspect_shows_style_topics_and_rates():
     result = runner.invoke(app, ["inspect", str(sample_path("vessel_style_main_port"))])
     assert result.exit_code == 0, result.output
     assert "style: vessel" in result.output and "/gnss/fix" in result.output and "2.00 Hz" in result.output
+
+
+def test_a_second_failure_while_the_first_lasts_is_its_own_episode(tmp_path):
+    from .conftest import make_log
+
+    path = make_log(tmp_path / "seq.mcap", scenario={"duration_s": 3000.0, "seed": 31},
+                    wind={"speed_mps": 15.0, "from_deg": 70.0},
+                    failures=[{"thruster": "bow1", "onset_s": 1500.0}, {"thruster": "stern2", "onset_s": 2200.0}])
+    voyage, _ = load_voyage(path)
+    episodes = analyze_voyage(voyage, METHODS["default"]).episodes
+    assert [e.group for e in episodes] == ["bow", "stern"]
+    assert 1500.0 <= episodes[0].detected_at_s <= 1500.0 + DETECTION_DELAY_MAX_S
+    assert 2200.0 <= episodes[1].detected_at_s <= 2200.0 + DETECTION_DELAY_MAX_S
+    assert episodes[0].ended_at_s is None and episodes[1].ended_at_s is None  # neither recovers
+    assert episodes[1].effectiveness == pytest.approx(0.0, abs=0.3)
+    assert episodes[1].isolation.base is not None  # isolated with the bow failure in the model

@@ -16,6 +16,7 @@ def test_ci_subset_runs_and_default_is_not_worse_than_paper(tmp_path):
     assert rows["default"]["detection_rate"] >= rows["paper"]["detection_rate"]
     assert rows["default"]["false_alarms_per_hour"] <= rows["paper"]["false_alarms_per_hour"]
     assert rows["default"]["failures"] == 6 and rows["default"]["fault_free_hours"] > 1.4
+    assert rows["default"]["repeats_per_failure"] <= 0.5
     assert (tmp_path / "report" / "fdi-ci.md").read_text().startswith("# FDI benchmark, subset `ci`")
 
 
@@ -25,8 +26,9 @@ def test_matching_rules():
     right = {"detected_at_s": 1540.0}
     again = {"detected_at_s": 1700.0}
     late = {"detected_at_s": 2500.0}
-    matched, false = match([early, right, again, late], f)
+    matched, false, repeats = match([early, right, again, late], f)
     assert matched == [right]
-    assert false == 2  # before the onset and long after the end; the one during the failure is not counted
-    matched, false = match([{"detected_at_s": 1850.0}], (TrueFailure("bow1", "bow", 1500.0, None, 0.0),))
-    assert matched == [None] and false == 0
+    assert false == 2  # before the onset and long after the end
+    assert repeats == 1  # the one during the failure reports it again
+    matched, false, repeats = match([{"detected_at_s": 1850.0}], (TrueFailure("bow1", "bow", 1500.0, None, 0.0),))
+    assert matched == [None] and false == 0 and repeats == 1

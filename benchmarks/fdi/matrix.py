@@ -76,6 +76,19 @@ def two_episode_cases(pairs, winds, seeds, sea="calm"):
     return out
 
 
+def sequential_cases(pairs, winds, seas, seeds):
+    """A second thruster fails while the first is still down (no recovery in between)."""
+    out = []
+    for (a, b), wind, sea, seed in itertools.product(pairs, winds, seas, seeds):
+        name = f"osv83-seq-{a}-{b}-w{wind:g}-{sea}-s{seed}"
+        fails = [{"thruster": a, "onset_s": ONSET_S, "effectiveness": 0.0},
+                 {"thruster": b, "onset_s": ONSET_S + 700.0, "effectiveness": 0.0}]
+        doc = _doc(name, 12000 + seed + hash_small(name), ONSET_S + 1500.0, wind, 70.0, sea, "osv83", fails)
+        out.append(Case(name, "osv83", doc, {"thruster": a, "severity": "total", "wind": wind, "sea": sea,
+                                             "vessel": "osv83", "kind": "sequential"}))
+    return out
+
+
 def hash_small(text: str) -> int:
     """A stable small integer from a name (Python's hash() is salted per process)."""
     return sum((i + 1) * ord(c) for i, c in enumerate(text)) % 100_000
@@ -95,6 +108,7 @@ def matrix(subset: str) -> list[Case]:
                 + fault_free_cases(4.0, (1,))
                 + two_episode_cases((("bow1", "bow2"), ("main_port", "main_stbd"), ("stern1", "stern2")),
                                     (10.0, 15.0), (1,))
+                + sequential_cases((("bow1", "stern2"), ("stern1", "bow2")), (10.0, 15.0), tuple(SEAS), (1,))
                 + failure_cases(PSV, (1,), winds=(10.0, 15.0), seas=("calm",), severities=("total", "loss50"),
                                 vessel="psv5")
                 + fault_free_cases(2.0, (1,), winds=(10.0,), seas=("calm", "current"), vessel="psv5"))

@@ -45,6 +45,8 @@ ABLATION = {
     "default, no wind model": replace(METHODS["default"], wind_model="none", name="default, no wind model"),
     "default, true wind curves": replace(METHODS["default"], wind_model="true", name="default, true wind curves"),
     "paper, true wind curves": replace(METHODS["paper"], wind_model="true", name="paper, true wind curves"),
+    "default, no second-failure search": replace(METHODS["default"], later_failures=False,
+                                                 name="default, no second-failure search"),
 }
 
 
@@ -91,18 +93,19 @@ def run_case(case: Case, data_dir: Path, methods: dict) -> list[dict]:
         except DpfdiError as err:
             print(f"{case.name} {name}: {err}", file=sys.stderr)
             episodes = []
-        matched, false = match(episodes, failures)
-        out.append(asdict(CaseResult(case.name, name, case.condition, hours, failures, tuple(matched), false, exc)))
-    matched, false = match(excursion_episodes(voyage.t_s, voyage.eta, setpoint), failures)
+        matched, false, repeats = match(episodes, failures)
+        out.append(asdict(CaseResult(case.name, name, case.condition, hours, failures, tuple(matched), false, exc,
+                                     repeats)))
+    matched, false, repeats = match(excursion_episodes(voyage.t_s, voyage.eta, setpoint), failures)
     out.append(asdict(CaseResult(case.name, "dp warning 3 m/3 deg", case.condition, hours, failures,
-                                 tuple(matched), false, exc)))
+                                 tuple(matched), false, exc, repeats)))
     return out
 
 
 def _result(d: dict) -> CaseResult:
     return CaseResult(d["case"], d["method"], d["condition"], d["hours"],
                       tuple(TrueFailure(**f) for f in d["failures"]), tuple(d["matched"]), d["false_alarms"],
-                      tuple(d["excursion_s"]))
+                      tuple(d["excursion_s"]), d["repeats"])
 
 
 def aggregate(results: list[dict]) -> dict:
@@ -142,7 +145,8 @@ def _fmt(v) -> str:
 
 
 def markdown(tables: dict, subset: str, cases: int, seconds: float, command: str) -> str:
-    cols = ["method", "failures", "detection_rate", "false_alarms_per_hour", "fault_free_hours", "delay_median_s",
+    cols = ["method", "failures", "detection_rate", "false_alarms_per_hour", "fault_free_hours", "repeats_per_failure",
+            "delay_median_s",
             "delay_p95_s", "before_dp_warning", "thruster_accuracy", "named_right", "group_accuracy",
             "effectiveness_mae", "brier"]
     lines = [f"# FDI benchmark, subset `{subset}`", "", f"Command: `{command}`  ",
