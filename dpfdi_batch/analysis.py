@@ -76,10 +76,6 @@ class Analysis:
     model: Model
     drive: Drive
 
-    @property
-    def status(self) -> str:
-        return "degraded" if self.warnings else "ok"
-
 
 def _validate(model, drive, valid, lo, hi, S, bias_fn) -> Validation | None:
     starts = valid_starts(valid, S, S - 1, lo, hi - S + 1)
@@ -250,9 +246,4 @@ def _episode(span: EpisodeSpan, iso: Isolation, config: MethodConfig, voyage: Vo
         isolation=iso,
         span=span,
     )
-
-
-def window_times(analysis: Analysis) -> np.ndarray:
-    """Start time (s) of every detection window."""
-    return analysis.voyage.t_s[analysis.verdicts.starts]
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from ..errors import PipelineFileError
 from ..tomlfile import read_toml
@@ -71,7 +71,6 @@ class Scenario:
     log_velocity: bool = True
     origin_lat_deg: float = 60.0
     origin_lon_deg: float = 2.0
-    extra: dict = field(default_factory=dict, compare=False, hash=False)
 
 
 _SECTIONS = {
