@@ -70,6 +70,7 @@ class Analysis:
     threshold: Threshold
     verdicts: WindowVerdicts
     window_samples: int
+    window_step: int  # samples between window starts
     episodes: tuple[Episode, ...]
     calibration_end_s: float
     warnings: tuple[str, ...]
@@ -154,8 +155,7 @@ def analyze_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None) -> Ana
         return isolations[span]
 
     def explained(span: EpisodeSpan, verdicts: WindowVerdicts) -> bool:
-        iso = isolate(span, verdicts)
-        return 1.0 - float(iso.score.min()) / max(iso.healthy_score, 1e-12) >= config.min_explained
+        return isolate(span, verdicts).explained >= config.min_explained
 
     v, spans = detect_episodes(residual_fn, starts, threshold, step, S, rule, bias_excluding if config.bias else None,
                                explained if config.min_explained > 0 else None)
@@ -165,7 +165,7 @@ def analyze_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None) -> Ana
             found += _later_failures(span, iso, v, model, drive, config, voyage, threshold, rule, S, step, misfit0)
     found.sort(key=lambda si: si[0].detected_sample)
     episodes = tuple(_episode(span, iso, config, voyage) for span, iso in found)
-    return Analysis(voyage, config, fit, validation, threshold, v, S, episodes,
+    return Analysis(voyage, config, fit, validation, threshold, v, S, step, episodes,
                     float(t[cal_end - 1]), voyage.warnings, model, drive)
 
 
@@ -177,10 +177,22 @@ def _isolation(span: EpisodeSpan, v: WindowVerdicts, model, drive, config: Metho
         horizon = int(round(config.isolation_horizon_s / voyage.dt)) + 1
         horizon = min(horizon, voyage.frame.height - span.detected_sample)
         return paper_isolation(model, drive, span.detected_sample, max(horizon, 2), config, L)
-    per = max(1, int(round((S - 1) / step)))
-    idx = np.arange(span.first, span.last + 1, per)[: config.isolation_windows]
+    return _posterior(v, span.first, span.last + 1, model, drive, config, voyage, S, step, misfit0)
+
+
+def _windows_per_length(S: int, step: int) -> int:
+    """How many window starts one window length spans: every `per`-th window does not overlap the last."""
+    return max(1, int(round((S - 1) / step)))
+
+
+def _posterior(v: WindowVerdicts, lo: int, hi: int, model, drive, config: MethodConfig, voyage: Voyage, S: int,
+               step: int, misfit0: float, base: np.ndarray | None = None) -> Isolation:
+    """Posterior isolation over non-overlapping windows among v's windows lo..hi-1, at most
+    `config.isolation_windows` of them."""
+    idx = np.arange(lo, hi, _windows_per_length(S, step))[: config.isolation_windows]
     bias = v.bias[idx] if config.bias else None
-    return posterior_isolation(model, drive, v.starts[idx], S, config, L, bias, misfit0)
+    return posterior_isolation(model, drive, v.starts[idx], S, config, voyage.vessel.length_pp_m, bias, misfit0,
+                               base)
 
 
 def _later_failures(span: EpisodeSpan, iso: Isolation, v: WindowVerdicts, model, drive, config: MethodConfig,
@@ -194,8 +206,7 @@ def _later_failures(span: EpisodeSpan, iso: Isolation, v: WindowVerdicts, model,
     best = int(np.argmax(iso.probabilities))
     base = np.ones(len(voyage.vessel.names)) if iso.base is None else iso.base.copy()
     base[best] = iso.effectiveness[best]  # already a fraction of the command, earlier failures included
-    per = max(1, int(round((S - 1) / step)))
-    first = span.first + per * config.isolation_windows  # after the windows the failure was fitted on
+    first = span.first + _windows_per_length(S, step) * config.isolation_windows  # after the fitted windows
     end = len(v.starts) if span.end_sample is None else int(np.searchsorted(v.starts, span.end_sample))
     if first >= end:
         return []
@@ -211,10 +222,8 @@ def _later_failures(span: EpisodeSpan, iso: Isolation, v: WindowVerdicts, model,
     over = ratio[onset[0]] > 1.0
     detected = int(v.starts[k] + (int(over.argmax()) if onset[1] else S - 1))
     new_span = EpisodeSpan(k, span.last if span.last >= k else end - 1, detected, span.end_sample)
-    widx = np.arange(k, end, per)[: config.isolation_windows]
-    new_iso = posterior_isolation(model, drive, v.starts[widx], S, config, voyage.vessel.length_pp_m,
-                                  v.bias[widx] if config.bias else None, misfit0, base)
-    if 1.0 - float(new_iso.score.min()) / max(new_iso.healthy_score, 1e-12) < config.min_explained:
+    new_iso = _posterior(v, k, end, model, drive, config, voyage, S, step, misfit0, base)
+    if new_iso.explained < config.min_explained:
         return []
     groups = voyage.vessel.groups
     again = int(np.argmax(new_iso.probabilities))

@@ -192,7 +192,7 @@ def detect_episodes(residual_fn, starts: np.ndarray, threshold: Threshold, step:
         a = pos + onset[0]
         # the time the evidence was in: the first exceedance, or the end of the window that tipped the sum
         detected = int(starts[a] + first[a]) if onset[1] else int(starts[a] + length - 1)
-        before = (ratio[a:].copy(), first[a:].copy(), r[a:].copy(), bias[a:].copy())
+        before = (ratio[a:].copy(), first[a:].copy(), r[a:].copy(), bias[a:].copy()) if confirm else None
         if bias_fn:
             frozen = np.broadcast_to(bias[a], (B - a, 3)).copy()
             va = verdicts(residual_fn(starts[a:], frozen), threshold, starts[a:], frozen)

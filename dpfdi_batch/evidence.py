@@ -25,8 +25,7 @@ class Evidence:
 
 def evidence(analysis: Analysis) -> Evidence:
     """Tile the log with consecutive windows (every (S-1)/step-th detection window) and predict each."""
-    v, S = analysis.verdicts, analysis.window_samples
-    step = max(1, int(round(analysis.method.step_s / analysis.voyage.dt)))
+    v, S, step = analysis.verdicts, analysis.window_samples, analysis.window_step
     per = -(-(S - 1) // step)  # windows on slots that are multiples of `per` do not overlap
     idx = np.flatnonzero((v.starts // step) % per == 0)
     starts = v.starts[idx]

@@ -33,6 +33,11 @@ class Isolation:
     t_offsets_s: np.ndarray  # (S,)
     base: np.ndarray | None = None  # effectiveness of an earlier, still lasting failure the modes started from
 
+    @property
+    def explained(self) -> float:
+        """Share of the healthy model's misfit that the best failure mode removes (0: none, 1: all)."""
+        return 1.0 - float(self.score.min()) / max(self.healthy_score, 1e-12)
+
 
 def paper_isolation(model: Model, drive: Drive, t_d: int, horizon: int, config: MethodConfig,
                     length_m: float) -> Isolation:

@@ -24,10 +24,10 @@ def probabilities_kind(analysis: Analysis) -> str:
     return "posterior over thrusters from the misfit of each thruster's best effectiveness (uniform prior)"
 
 
-def build_summary(analysis: Analysis, input_name: str, vessel_source: str, extra_warnings=()) -> dict:
+def build_summary(analysis: Analysis, input_name: str, vessel_source: str) -> dict:
     """The summary document; required keys first, then what an investigator also needs."""
     voyage = analysis.voyage
-    warnings = list(analysis.warnings) + list(extra_warnings)
+    warnings = list(analysis.warnings)
     th = analysis.threshold
     episodes = []
     for e in analysis.episodes:
