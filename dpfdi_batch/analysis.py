@@ -5,7 +5,7 @@ Pure: takes a Voyage and a MethodConfig, returns an Analysis; no files, no print
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -29,7 +29,7 @@ from .methods import MethodConfig
 from .model import Model, wrap
 from .residual import RESIDUALS
 from .windcoef import NoWind
-from .windfit import WindFit, fit_wind
+from .windfit import WindFit, WindPrior, fit_wind
 from .windows import Drive, gather, predict, valid_starts
 
 CALIBRATION_ENVELOPE_STEP_S = 5.0
@@ -44,6 +44,13 @@ class Validation:
     position_max_m: float
     heading_rms_deg: float
     heading_max_deg: float
+    starts: np.ndarray = field(repr=False)  # (B,) sample index of each validation window's start
+    predicted: np.ndarray = field(repr=False)  # (B, S, 3) the model's eta over each window
+
+    def scores(self) -> dict:
+        """The numbers, for JSON."""
+        return {"windows": self.windows, "position_rms_m": self.position_rms_m, "position_max_m": self.position_max_m,
+                "heading_rms_deg": self.heading_rms_deg, "heading_max_deg": self.heading_max_deg}
 
 
 @dataclass(frozen=True)
@@ -83,16 +90,18 @@ def _validate(model, drive, valid, lo, hi, S, bias_fn) -> Validation | None:
     if not len(starts):
         return None
     n_thr = drive.thrust.shape[1]
-    pred = predict(model, drive, starts, S, np.ones((1, n_thr)), bias_fn(starts))[:, 0, -1]
-    meas = drive.meas[starts + S - 1]
+    traj = predict(model, drive, starts, S, np.ones((1, n_thr)), bias_fn(starts))[:, 0, :, :3]
+    pred, meas = traj[:, -1], drive.meas[starts + S - 1]
     pos = np.hypot(pred[:, 0] - meas[:, 0], pred[:, 1] - meas[:, 1])
     hdg = np.rad2deg(np.abs(wrap(pred[:, 2] - meas[:, 2])))
     return Validation(len(starts), float(np.sqrt(np.mean(pos**2))), float(pos.max()),
-                      float(np.sqrt(np.mean(hdg**2))), float(hdg.max()))
+                      float(np.sqrt(np.mean(hdg**2))), float(hdg.max()), starts, traj)
 
 
-def analyze_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None) -> Analysis:
-    """Run the configured method on a voyage. `wind_curve` overrides the fit (ablations: true curves)."""
+def analyze_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind_prior: WindPrior | None = None
+                   ) -> Analysis:
+    """Run the configured method on a voyage. `wind_curve` overrides the fit (ablations: true curves);
+    `wind_prior` replaces the fit's Blendermann prior (the vessel's last good fit)."""
     vessel, dt = voyage.vessel, voyage.dt
     n = voyage.frame.height
     S = int(round(config.window_s / dt)) + 1
@@ -109,7 +118,7 @@ def analyze_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None) -> Ana
     if wind_curve is None and config.wind_model == "fitted":
         sl = slice(0, fit_end)
         fit = fit_wind(vessel, t[sl], eta[sl], nu[sl], np.nan_to_num(thrust[sl]), np.nan_to_num(wind[sl]),
-                       valid[sl], config.wind)
+                       valid[sl], config.wind, wind_prior)
         wind_curve = fit.curve_
     elif wind_curve is None and config.wind_model == "none":
         wind_curve = NoWind()

@@ -90,11 +90,15 @@ def analyze(
     pipeline: PipelineOpt = None,
     report: Annotated[bool, typer.Option(help="Write the PNG figures and the HTML report.")] = True,
     mcap: Annotated[bool, typer.Option(help="Write the annotated MCAP copy of the log.")] = True,
+    wind_store: Annotated[Path | None, typer.Option("--wind-store", help="Folder of saved wind fits, one "
+                          "subfolder per vessel: the vessel's last good fit there is the prior of this voyage's "
+                          "fit, and this voyage's fit is added if good. For nightly runs.")] = None,
 ) -> None:
     """Detect and isolate thruster failures in one log.
 
-    Writes into OUT: <stem>.summary.json (contract section 3), <stem>.report.html with its PNG figures,
-    and <stem>.annotated.mcap (the log plus the analysis under /dpfdi/, for Foxglove).
+    Writes into OUT: <stem>.summary.json (contract section 3), <stem>.windfit.json (the voyage's wind
+    fit), <stem>.report.html with its PNG figures, and <stem>.annotated.mcap (the log plus the analysis
+    under /dpfdi/, for Foxglove).
 
     Exit status: 0 no failure found, 1 failure found, 2 bad input or usage.
     """
@@ -105,7 +109,8 @@ def analyze(
     from .summary import verdict_text
 
     command = shlex.join(["dpfdi-batch", *sys.argv[1:]])
-    result = _run(str(log), lambda: analyze_file(log, out, vessel, method, pipeline, report, mcap, command))
+    result = _run(str(log), lambda: analyze_file(log, out, vessel, method, pipeline, report, mcap, command,
+                                                                   wind_store))
     typer.echo(verdict_text(result.summary))
     typer.echo(f"summary: {result.summary_path}")
     raise typer.Exit(EXIT_FAILURE_FOUND if result.summary["episodes"] else EXIT_OK)
@@ -127,11 +132,13 @@ def fit_wind_cmd(
     span: Annotated[float, typer.Option(help="Leading fault-free span to use, s (fit on 60 %, validate on 40 %).")]
     = 900.0,
     out: Annotated[Path | None, typer.Option("--out", "-o", help="Folder for <stem>.windfit.json.")] = None,
+    store: Annotated[Path | None, typer.Option("--wind-store", help="Add the fit, if good, to this store of "
+                     "wind fits (as `analyze --wind-store` reads it), e.g. from a trial in open water.")] = None,
 ) -> None:
     """Identify the wind coefficient curves C_X, C_Y, C_N from a fault-free span and validate them."""
     from .inspection import wind_fit_report
 
-    text = _run(str(log), lambda: wind_fit_report(log, vessel, pipeline, span, out))
+    text = _run(str(log), lambda: wind_fit_report(log, vessel, pipeline, span, out, store))
     typer.echo(text)
 
 

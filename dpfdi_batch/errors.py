@@ -19,3 +19,7 @@ class LogReadError(DpfdiError):
 
 class AnalysisError(DpfdiError):
     """The log was read but cannot be analysed (too short, all gap, no calibration span)."""
+
+
+class WindFitFileError(DpfdiError):
+    """A saved wind fit that cannot be read."""

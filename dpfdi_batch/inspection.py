@@ -2,17 +2,16 @@
 
 from __future__ import annotations
 
-import json
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from .analysis import analyze_voyage
+from .fitstore import SUFFIX, fit_document, save_fit, store_path
 from .ingest import build_voyage, detect_pipeline, load_pipeline
 from .ingest.resample import invalid_spans
 from .logio.reader import read_log
-from .logio.writer import write_bytes_atomic
 from .methods import DEFAULT
 from .runner import resolve_vessel
 from .windcoef import Blendermann
@@ -49,7 +48,7 @@ def describe(log: Path, vessel_path: Path | None, pipeline: str | None) -> str:
 
 
 def wind_fit_report(log: Path, vessel_path: Path | None, pipeline: str | None, span_s: float,
-                    out: Path | None) -> str:
+                    out: Path | None, store: Path | None = None) -> str:
     raw = read_log(log)
     vessel, source = resolve_vessel(raw, vessel_path)
     voyage = build_voyage(raw, vessel, load_pipeline(pipeline) if pipeline else None)
@@ -75,13 +74,11 @@ def wind_fit_report(log: Path, vessel_path: Path | None, pipeline: str | None, s
                      f"position RMS {val.position_rms_m:.2f} m (max {val.position_max_m:.2f}), heading RMS "
                      f"{val.heading_rms_deg:.2f} deg (max {val.heading_max_deg:.2f})")
     lines.append("flags: " + ("; ".join(fit.flags_) if fit.flags_ else "none: the fit can be trusted"))
+    doc = fit_document(fit, val, analysis.method.wind, vessel.name, Path(log).name, voyage.start_ns)
+    lines.append(f"reusable as a later voyage's prior: {'yes' if doc['good'] else 'no'} ({doc['good_reason']})")
     if out is not None:
-        doc = {"input": Path(log).name, "vessel": vessel.name, "order": fit.curve_.fitted.order,
-               "theta": list(fit.curve_.fitted.theta), "theta_std": list(fit.theta_std_),
-               "prior_theta": list(fit.curve_.prior.theta), "gamma_range_deg": list(fit.gamma_range_deg_),
-               "span_s": list(fit.span_s_), "flags": list(fit.flags_), "bias_n": fit.bias_n_.tolist(),
-               "validation": None if val is None else val.__dict__}
-        path = Path(out) / f"{Path(log).stem}.windfit.json"
-        write_bytes_atomic(path, (json.dumps(doc, indent=2) + "\n").encode())
-        lines.append(f"saved {path}")
+        lines.append(f"saved {save_fit(Path(out) / f'{Path(log).stem}{SUFFIX}', doc)}")
+    if store is not None and doc["good"]:
+        where = save_fit(store_path(store, vessel.name, voyage.start_ns, Path(log).stem), doc)
+        lines.append(f"added to the wind store: {where}")
     return "\n".join(lines)

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from .analysis import Analysis, analyze_voyage
 from .errors import DpfdiError, LogReadError, VesselFileError
+from .fitstore import SUFFIX, fit_document, last_good_fit, save_fit, store_path
 from .ingest import Voyage, build_voyage, load_pipeline
 from .logio.reader import RawLog, read_log
 from .logio.writer import write_bytes_atomic
@@ -16,6 +17,7 @@ from .methods import METHODS
 from .resources import default_vessel_path
 from .summary import build_summary, verdict_text
 from .vessel import Vessel, load_vessel, vessel_from_text
+from .windfit import WindPrior
 
 DEFAULT_OUT = Path("dpfdi-out")
 EMBEDDED_VESSEL = "vessel.toml"
@@ -57,20 +59,49 @@ def file_sha256(path: Path) -> str:
     return h.hexdigest()
 
 
+def _wind_prior(voyage: Voyage, config, log: Path, wind_store: Path | None) -> tuple[WindPrior | None, list[str]]:
+    """The vessel's last good fit from the store, as the prior of this voyage's fit."""
+    if wind_store is None or config.wind_model != "fitted":
+        return None, []
+    saved, warnings = last_good_fit(wind_store, voyage.vessel.name, voyage.start_ns, log.name)
+    return (None if saved is None else saved.as_prior()), warnings
+
+
+def _save_fit(analysis: Analysis, log: Path, out_dir: Path, wind_store: Path | None) -> tuple[list[str], dict]:
+    """Write `<stem>.windfit.json` beside the summary and, when the fit is good, into the store."""
+    cfg = analysis.method.wind
+    voyage = analysis.voyage
+    doc = fit_document(analysis.fit, analysis.validation, cfg, voyage.vessel.name, log.name, voyage.start_ns)
+    save_fit(out_dir / f"{log.stem}{SUFFIX}", doc)
+    stored = None
+    if wind_store is not None and doc["good"]:
+        stored = str(save_fit(store_path(wind_store, voyage.vessel.name, voyage.start_ns, log.stem), doc))
+    return [f"{log.stem}{SUFFIX}"], {"good": doc["good"], "good_reason": doc["good_reason"], "stored_as": stored}
+
+
 def analyze_file(log: Path, out_dir: Path = DEFAULT_OUT, vessel_path: Path | None = None, method: str = "default",
                  pipeline: Path | str | None = None, report: bool = True, annotated: bool = True,
-                 command: str = "") -> RunResult:
-    """Analyse one log; write into `out_dir` the PNG figures and HTML report, the annotated MCAP and, last,
-    `<stem>.summary.json`. Every file appears whole under its final name or not at all."""
+                 command: str = "", wind_store: Path | None = None) -> RunResult:
+    """Analyse one log; write into `out_dir` the wind fit, the PNG figures and HTML report, the annotated MCAP
+    and, last, `<stem>.summary.json`. Every file appears whole under its final name or not at all. With a
+    `wind_store`, the vessel's last good fit there is the wind fit's prior, and a good fit is added to it."""
     if method not in METHODS:
         raise DpfdiError(f"unknown method {method!r}; choose one of {sorted(METHODS)}")
     log, out_dir = Path(log), Path(out_dir)
     voyage, source = load_voyage(log, vessel_path, pipeline)
-    analysis = analyze_voyage(voyage, METHODS[method])
+    prior, store_warnings = _wind_prior(voyage, METHODS[method], log, wind_store)
+    analysis = analyze_voyage(voyage, METHODS[method], wind_prior=prior)
     summary = build_summary(analysis, log.name, source)
     stem = log.stem
     outputs: list[str] = []
     extra_warnings: list[str] = []
+    if store_warnings:
+        summary["warnings"] = summary["warnings"] + store_warnings
+        summary["status"] = "degraded"
+    if analysis.fit is not None:
+        written, saved = _save_fit(analysis, log, out_dir, wind_store)
+        outputs += written
+        summary["wind_fit"].update(saved)
     if report or annotated:
         from .evidence import evidence
 

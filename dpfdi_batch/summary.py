@@ -76,6 +76,7 @@ def build_summary(analysis: Analysis, input_name: str, vessel_source: str) -> di
             "gamma_range_deg": [_num(v, 2) for v in fit.gamma_range_deg_],
             "span_s": [_num(v, 2) for v in fit.span_s_],
             "flags": list(fit.flags_),
+            "prior": fit.prior_source_,
             "bias_n": np.round(fit.bias_n_, 1).tolist(),
         }
     if analysis.validation is not None:
@@ -103,6 +104,9 @@ def verdict_text(doc: dict) -> str:
             eff = "" if e["effectiveness"] is None else f", delivering about {e['effectiveness']:.0%} of command"
             parts.append(f"{who} from {e['detected_at_s']:.1f} s {end} (p = {p:.2f}{eff})")
         text = head + f"{len(eps)} episode(s): " + "; ".join(parts) + "."
+    prior = doc.get("wind_fit", {}).get("prior", "")
+    if prior.startswith("last good fit"):
+        text += f" Wind curves start from the {prior.rsplit(',', 1)[0]}."
     if doc["status"] == "degraded":
         text += f" Input degraded: {len(doc['warnings'])} warning(s), see the summary."
     return text

@@ -86,3 +86,24 @@ class NoWind:
 
     def __call__(self, gamma: np.ndarray) -> np.ndarray:
         return np.zeros((*np.shape(gamma), 3))
+
+
+@dataclass(frozen=True)
+class TabulatedWind:
+    """Any curve as a table on a uniform grid of `len(values)` angles from -pi, interpolated periodically: how a
+    saved fit keeps its prior (which may itself be an earlier fit) without nesting."""
+
+    values: tuple[tuple[float, float, float], ...]
+
+    @classmethod
+    def of(cls, curve, n: int = 360) -> TabulatedWind:
+        g = -np.pi + 2 * np.pi * np.arange(n) / n
+        return cls(tuple(tuple(float(v) for v in row) for row in curve(g)))
+
+    def __call__(self, gamma: np.ndarray) -> np.ndarray:
+        table = np.asarray(self.values)
+        n = len(table)
+        x = (np.angle(np.exp(1j * np.asarray(gamma, dtype=float))) + np.pi) * n / (2 * np.pi)
+        i = np.floor(x).astype(int) % n
+        f = (x - np.floor(x))[..., None]
+        return (1.0 - f) * table[i] + f * table[(i + 1) % n]

@@ -34,6 +34,19 @@ class WindFitConfig:
     blend_deg: float = 15.0
     min_span_s: float = 300.0
     min_coverage_deg: float = 30.0
+    good_position_rms_m: float = 5.0  # a fit is worth reusing when its validation error is within these
+    good_heading_rms_deg: float = 3.0
+
+
+BLENDERMANN_PRIOR = "Blendermann offshore supply vessel (table row)"
+
+
+@dataclass(frozen=True)
+class WindPrior:
+    """The curves the fit starts from and falls back to outside the covered range, and where they came from."""
+
+    curve: object  # any curve: gamma (rad) -> [C_X, C_Y, C_N]
+    source: str
 
 
 @dataclass(frozen=True)
@@ -41,7 +54,7 @@ class CoveredCurve:
     """The fitted curve inside the covered angle range, blending to the prior outside it."""
 
     fitted: FourierWind
-    prior: FourierWind
+    prior: object  # any curve: the Blendermann row in Fourier form, or an earlier fit as a table
     center_rad: float
     half_width_rad: float
     blend_rad: float
@@ -69,6 +82,7 @@ class WindFit:
     residual_rms_n_: tuple[float, float, float]
     flags_: tuple[str, ...]
     n_samples_: int
+    prior_source_: str = BLENDERMANN_PRIOR
 
     @property
     def trusted(self) -> bool:
@@ -109,8 +123,10 @@ def covered_range(gamma: np.ndarray) -> tuple[float, float]:
 
 
 def fit_wind(vessel: Vessel, t: np.ndarray, eta: np.ndarray, nu: np.ndarray, thrust: np.ndarray,
-             wind_ne: np.ndarray, valid: np.ndarray, config: WindFitConfig = WindFitConfig()) -> WindFit:
-    """Fit on the given samples (already restricted to the fit span by the caller); SI arrays on one grid."""
+             wind_ne: np.ndarray, valid: np.ndarray, config: WindFitConfig = WindFitConfig(),
+             prior: WindPrior | None = None) -> WindFit:
+    """Fit on the given samples (already restricted to the fit span by the caller); SI arrays on one grid.
+    `prior` replaces the Blendermann prior, e.g. with the vessel's last good fit."""
     dt = float(t[1] - t[0])
     nu_s = smooth(nu, dt, config.smooth_s)
     nu_dot = smooth(nu, dt, config.smooth_s, deriv=1)
@@ -140,8 +156,11 @@ def fit_wind(vessel: Vessel, t: np.ndarray, eta: np.ndarray, nu: np.ndarray, thr
         ys.append(y)
         dofs.append(np.full(len(y), j))
     X, y, dof = np.concatenate(rows), np.concatenate(ys), np.concatenate(dofs)
-    prior = prior_curve(vessel, config.order)
-    mean0 = np.concatenate([np.asarray(prior.theta), np.zeros(3 * n_seg)])
+    prior = WindPrior(prior_curve(vessel, config.order), BLENDERMANN_PRIOR) if prior is None else prior
+    prior_source, prior = prior.source, prior.curve
+    prior_theta = prior.theta if isinstance(prior, FourierWind) and prior.order == config.order else \
+        FourierWind.project(prior, config.order).theta
+    mean0 = np.concatenate([np.asarray(prior_theta), np.zeros(3 * n_seg)])
     prior_var = np.concatenate([np.full(k, config.prior_std**2),
                                 np.tile(np.asarray(config.bias_prior_std_n) ** 2, n_seg)])
     sigma = np.array([np.std(y[dof == j]) + 1.0 for j in range(3)])
@@ -170,4 +189,4 @@ def fit_wind(vessel: Vessel, t: np.ndarray, eta: np.ndarray, nu: np.ndarray, thr
     lo, hi = np.rad2deg(centre - half), np.rad2deg(centre + half)
     return WindFit(curve, tuple(float(s) for s in np.sqrt(np.diag(cov))[:k]), cov, (float(lo), float(hi)),
                    (float(t[0]), float(t[-1])), theta[k:].reshape(-1, 3) if n_seg else np.zeros((0, 3)),
-                   tuple(float(s) for s in sigma), tuple(flags), len(y))
+                   tuple(float(s) for s in sigma), tuple(flags), len(y), prior_source)

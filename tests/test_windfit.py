@@ -12,12 +12,24 @@ from dpfdi_batch.windcoef import Blendermann, FourierWind
 
 from .conftest import make_log
 
+# A vessel whose true curves are 10 to 30 % off the Blendermann row the fit starts from (its prior)
+TRUTH = {"cdt": 0.78, "cdl_af_bow": 0.45, "cdl_af_stern": 0.70, "delta": 0.65, "sl_over_loa": 0.08}
+TRUE_CURVE = Blendermann(*TRUTH.values(), frontal_area_m2=300.0, lateral_area_m2=900.0)
+PRIOR_CURVE = Blendermann(frontal_area_m2=300.0, lateral_area_m2=900.0)
+PEAK = np.abs(TRUE_CURVE(np.linspace(-np.pi, np.pi, 721))).max(axis=0)
+
+
+def rms_error(curve, lo_deg, hi_deg) -> np.ndarray:
+    """RMS error of C_X, C_Y, C_N against the truth over an angle range, as a fraction of each one's peak."""
+    g = np.deg2rad(np.linspace(lo_deg, hi_deg, 50))
+    return np.sqrt(np.mean((curve(g) - TRUE_CURVE(g)) ** 2, axis=0)) / PEAK
+
 
 @pytest.fixture(scope="module")
 def wandering(tmp_path_factory):
     """30 min fault-free in 14 m/s wind whose direction wanders 20 deg: a wider angle range than DP usually sees."""
     path = make_log(tmp_path_factory.mktemp("wind") / "wander.mcap", scenario={"duration_s": 1800.0, "seed": 8},
-                    wind={"speed_mps": 14.0, "from_deg": 60.0, "wander_deg": 20.0})
+                    wind={"speed_mps": 14.0, "from_deg": 60.0, "wander_deg": 20.0}, wind_coefficients=TRUTH)
     return load_voyage(path)[0]
 
 
@@ -28,14 +40,14 @@ def test_fitted_curves_recover_the_truth_over_the_covered_range(wandering, confi
     lo, hi = fit.gamma_range_deg_
     assert hi - lo > 25.0
     g = np.deg2rad(np.linspace(lo, hi, 50))
-    truth = Blendermann(frontal_area_m2=300.0, lateral_area_m2=900.0)(g)
-    err = fit.curve_(g) - truth
-    peak = np.abs(truth).max(axis=0)
-    rms = np.sqrt(np.mean(err**2, axis=0))
-    # C_Y, the load that matters most for station keeping, to within a tenth of its peak
-    assert rms[1] < 0.1 * peak[1], (rms, peak)
-    # C_X and C_N are weakly identified by DP data (surge wind load is of the order of the wave drift force):
-    # there the promise is honest standard errors, the truth within three of them on average
+    err = fit.curve_(g) - TRUE_CURVE(g)
+    rms, rms_prior = rms_error(fit.curve_, lo, hi), rms_error(PRIOR_CURVE, lo, hi)
+    # C_Y and C_N, the loads that matter most for station keeping, to within a tenth of their peak, and learnt
+    # from the data: at most half the prior's error
+    assert np.all(rms[1:] < 0.1) and np.all(rms[1:] < 0.5 * rms_prior[1:]), (rms, rms_prior)
+    # C_X is weakly identified by DP data (the surge wind load is of the order of the wave drift force, and with
+    # a bias force its level is confounded with it): there the promise is honest standard errors, the truth
+    # within three of them on average
     sd = fit.coefficient_std(g)
     assert np.all(sd > 0) and np.all(np.isfinite(sd))
     assert np.all(np.mean(np.abs(err) / sd, axis=0) < 3.0)

@@ -14,6 +14,13 @@ SEVERITIES = {"total": 0.0, "loss50": 0.5, "loss30": 0.7}  # effectiveness left
 WINDS = (5.0, 10.0, 15.0)
 SEAS = {"calm": {"current": 0.0, "waves": 0.0}, "current": {"current": 0.5, "waves": 0.3}}
 DIRECTIONS = (30.0, 60.0, 90.0, 120.0, 150.0)
+# True wind coefficients of the simulated vessel (Blendermann's parameters), 10 to 30 % off the offshore-supply
+# row that the wind fit takes as its prior: a real vessel is never exactly its table row.
+WIND_TRUTHS = (
+    {"cdt": 0.78, "cdl_af_bow": 0.45, "cdl_af_stern": 0.70, "delta": 0.65, "sl_over_loa": 0.08},
+    {"cdt": 1.02, "cdl_af_bow": 0.65, "cdl_af_stern": 0.92, "delta": 0.45, "sl_over_loa": 0.02},
+    {"cdt": 0.85, "cdl_af_bow": 0.70, "cdl_af_stern": 0.75, "delta": 0.70, "sl_over_loa": 0.06},
+)
 
 
 @dataclass(frozen=True)
@@ -29,6 +36,7 @@ def _doc(name, seed, duration, wind, direction, sea, vessel="osv83", failures=()
     return {
         "scenario": {"name": name, "duration_s": duration, "seed": seed, "vessel": vessel},
         "wind": {"speed_mps": wind, "from_deg": direction},
+        "wind_coefficients": dict(WIND_TRUTHS[seed % len(WIND_TRUTHS)]),
         "current": {"speed_mps": s["current"], "to_deg": direction + 210.0},
         "waves": {"amplitude_m": s["waves"], "yaw_amplitude_deg": s["waves"]},
         "failures": [dict(f) for f in failures],
@@ -112,4 +120,6 @@ def matrix(subset: str) -> list[Case]:
                 + failure_cases(PSV, (1,), winds=(10.0, 15.0), seas=("calm",), severities=("total", "loss50"),
                                 vessel="psv5")
                 + fault_free_cases(2.0, (1,), winds=(10.0,), seas=("calm", "current"), vessel="psv5"))
-    raise ValueError(f"unknown subset {subset!r}: ci or full")
+    if subset == "holdout":  # seeds the full matrix never uses: to check settings chosen on it
+        return failure_cases(OSV, (3,)) + fault_free_cases(4.0, (2,))
+    raise ValueError(f"unknown subset {subset!r}: ci, full or holdout")

@@ -29,7 +29,6 @@ from dpfdi_batch.logio import read_log
 from dpfdi_batch.methods import METHODS
 from dpfdi_batch.simulator import parse_scenario, resolve_vessel, write_simulated_log
 from dpfdi_batch.summary import build_summary
-from dpfdi_batch.windcoef import Blendermann
 
 from .matrix import Case, matrix
 
@@ -73,8 +72,8 @@ def run_case(case: Case, data_dir: Path, methods: dict) -> list[dict]:
     digest = hashlib.sha1(json.dumps(case.doc, sort_keys=True).encode()).hexdigest()[:10]
     path = data_dir / f"{case.name}-{digest}.mcap"  # the content is in the name: a changed case is regenerated
     vessel, vessel_text = resolve_vessel(case.vessel)
+    sc = parse_scenario(case.doc, case.name)
     if not path.exists():
-        sc = parse_scenario(case.doc, case.name)
         write_simulated_log(sc, json.dumps(case.doc), vessel, vessel_text, path)
     raw = read_log(path)
     voyage = build_voyage(raw, vessel)
@@ -85,7 +84,7 @@ def run_case(case: Case, data_dir: Path, methods: dict) -> list[dict]:
     exc = tuple(first_excursion(voyage.t_s, voyage.eta, setpoint, f.onset_s) for f in failures)
     hours = voyage.duration_s / 3600.0
     out = []
-    truth_curve = Blendermann(frontal_area_m2=vessel.frontal_area_m2, lateral_area_m2=vessel.lateral_area_m2)
+    truth_curve = sc.wind_curve(vessel.frontal_area_m2, vessel.lateral_area_m2)
     for name, cfg in methods.items():
         try:
             curve = truth_curve if cfg.wind_model == "true" else None
@@ -173,7 +172,7 @@ def markdown(tables: dict, subset: str, cases: int, seconds: float, command: str
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--subset", default="ci", choices=["ci", "full"])
+    ap.add_argument("--subset", default="ci", choices=["ci", "full", "holdout"])
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--data", type=Path, default=ROOT / "benchmarks" / "data" / "fdi")
     ap.add_argument("--results", type=Path, default=ROOT / "benchmarks" / "results")

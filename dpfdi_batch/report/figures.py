@@ -112,13 +112,15 @@ def wind_fit_figure(analysis: Analysis, true_curve=None) -> bytes:
     deg = np.rad2deg(g)
     c, sd, prior = fit.curve_(g), fit.coefficient_std(g), fit.curve_.prior(g)
     w = fit.curve_.weight(g)
+    prior_label = "prior: " + ("Blendermann OSV row" if fit.prior_source_.startswith("Blendermann")
+                               else "vessel's last good fit")
     fig, axes = plt.subplots(1, 3, figsize=(12, 3.4), sharex=True)
     lo, hi = fit.gamma_range_deg_
     for j, (ax, lab) in enumerate(zip(axes, ("C_X", "C_Y", "C_N"), strict=True)):
         band = 2 * np.where(w > 0, sd[:, j], np.nan)
         ax.fill_between(deg, c[:, j] - band, c[:, j] + band, color="tab:blue", alpha=0.2, label="fit +- 2 se")
         ax.plot(deg, c[:, j], color="tab:blue", label="used by the model")
-        ax.plot(deg, prior[:, j], color="gray", ls="--", label="prior (Blendermann OSV)")
+        ax.plot(deg, prior[:, j], color="gray", ls="--", label=prior_label)
         if true_curve is not None:
             ax.plot(deg, true_curve(g)[:, j], color="k", ls=":", label="truth")
         ax.axvspan(lo, hi, color="tab:green", alpha=0.15, label="angles the voyage covered")
@@ -131,8 +133,37 @@ def wind_fit_figure(analysis: Analysis, true_curve=None) -> bytes:
     return _png(fig)
 
 
+def validation_figure(analysis: Analysis) -> bytes:
+    """The fitted model against the measured trajectory on the held-back part of the calibration span, one curve
+    per window re-initialised from the measured state (Fig. 4b)."""
+    plt = _plt()
+    val, voy = analysis.validation, analysis.voyage
+    t, eta = voy.t_s, voy.eta
+    lo, hi = int(val.starts[0]), int(val.starts[-1]) + val.predicted.shape[1]
+    ref = eta[lo:hi, :2].mean(axis=0)
+    fig, axes = plt.subplots(3, 1, figsize=(11, 6.5), sharex=True)
+    labels = ("north x - mean [m]", "east y - mean [m]", "heading psi [deg]")
+    for j, (ax, lab) in enumerate(zip(axes, labels, strict=True)):
+        meas = np.rad2deg(eta[lo:hi, 2]) if j == 2 else eta[lo:hi, j] - ref[j]
+        ax.plot(t[lo:hi], meas, color="tab:blue", lw=0.8, label="measured")
+        for b, st in enumerate(val.starts):
+            tt = t[st: st + val.predicted.shape[1]]
+            pred = np.rad2deg(np.unwrap(val.predicted[b, :, 2])) if j == 2 else val.predicted[b, :, j] - ref[j]
+            ax.plot(tt[: len(pred)], pred[: len(tt)], color="tab:orange", lw=1.2,
+                    label="model from the measured state, per window" if b == 0 else None)
+            ax.plot(tt[0], pred[0], "o", color="tab:orange", ms=3)
+        ax.set_ylabel(lab)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    axes[-1].set_xlabel("time since start of log [s]")
+    fig.suptitle(f"Model validation on the held-back span {t[lo]:.0f} to {t[hi - 1]:.0f} s: error at window end "
+                 f"RMS {val.position_rms_m:.2f} m, {val.heading_rms_deg:.2f} deg ({val.windows} windows)")
+    fig.tight_layout()
+    return _png(fig)
+
+
 def track_figure(analysis: Analysis, ev: Evidence) -> bytes:
-    """Measured track and heading with the DP setpoint where logged, and the healthy model's heading (Fig. 4b)."""
+    """Measured track and heading with the DP setpoint where logged, and the healthy model's heading."""
     plt = _plt()
     voy = analysis.voyage
     eta = voy.eta
@@ -186,6 +217,8 @@ def all_figures(analysis: Analysis, ev: Evidence) -> dict[str, bytes]:
             "thrust": thrust_figure(analysis)}
     if analysis.fit is not None:
         figs["windfit"] = wind_fit_figure(analysis)
+    if analysis.validation is not None:
+        figs["validation"] = validation_figure(analysis)
     if analysis.episodes:
         figs["probabilities"] = probability_figure(analysis)
         for k in range(len(analysis.episodes)):

@@ -15,6 +15,8 @@ FIGURE_CAPTIONS = {
     "track": "Measured track and heading, with the model's heading per window.",
     "windfit": "Wind coefficient curves used by the model: fit with 2-sigma band inside the covered angles, "
                "prior outside.",
+    "validation": "Model validation (as the paper's Fig. 4b): the fitted model, started from the measured state "
+                  "at each window, against the measured trajectory on the held-back part of the calibration span.",
 }
 
 CSS = """
@@ -87,8 +89,13 @@ def render(summary: dict, verdict: str, figures: dict[str, bytes], command: str,
     wf = summary.get("wind_fit")
     if wf:
         flags = "; ".join(wf["flags"]) or "none"
+        reuse = ""
+        if "good" in wf:
+            reuse = (f" Reusable as a later voyage's prior: {'yes' if wf['good'] else 'no'} ({_e(wf['good_reason'])})"
+                     + (f", saved to {_e(wf['stored_as'])}" if wf.get("stored_as") else "") + ".")
         parts.append(f"<p>Wind fit: Fourier order {wf['order']}, relative wind angles covered "
-                     f"{wf['gamma_range_deg'][0]:.1f} to {wf['gamma_range_deg'][1]:.1f} deg, flags: {_e(flags)}.</p>")
+                     f"{wf['gamma_range_deg'][0]:.1f} to {wf['gamma_range_deg'][1]:.1f} deg, flags: {_e(flags)}. "
+                     f"Prior (used outside the covered range): {_e(wf.get('prior', ''))}.{reuse}</p>")
     val = summary.get("validation")
     if val:
         parts.append(f"<p>Validation on the held-back part ({val['windows']} windows): position error RMS "

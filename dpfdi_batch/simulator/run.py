@@ -71,7 +71,7 @@ def simulate_run(scenario: Scenario, vessel: Vessel, curve: Blendermann | None =
     dt = scenario.dt_s
     n = int(round(scenario.duration_s / dt)) + 1
     t = np.arange(n) * dt
-    curve = curve or Blendermann(frontal_area_m2=vessel.frontal_area_m2, lateral_area_m2=vessel.lateral_area_m2)
+    curve = curve or scenario.wind_curve(vessel.frontal_area_m2, vessel.lateral_area_m2)
     table, per_rad = _curve_table(curve)
     ws, wf = wind_series(rng, n, dt, scenario.wind_speed_mps, np.deg2rad(scenario.wind_from_deg),
                          scenario.gust_intensity, scenario.gust_time_constant_s,

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 from ..errors import PipelineFileError
 from ..tomlfile import read_toml
+from ..windcoef import Blendermann
 
 
 @dataclass(frozen=True)
@@ -44,6 +45,13 @@ class Scenario:
     gust_time_constant_s: float = 20.0
     wind_wander_deg: float = 6.0
     wind_wander_time_constant_s: float = 600.0
+    # the vessel's true wind coefficients (Blendermann's parameters; default: his offshore-supply-vessel row,
+    # which is also the fit's prior, so a scenario that should test the fit sets other values)
+    wind_cdt: float = 0.90
+    wind_cdl_af_bow: float = 0.55
+    wind_cdl_af_stern: float = 0.80
+    wind_delta: float = 0.55
+    wind_sl_over_loa: float = 0.05
     current_speed_mps: float = 0.0
     current_to_deg: float = 0.0
     drift_force_std_n: tuple[float, float, float] = (4.0e3, 8.0e3, 1.5e5)
@@ -72,6 +80,11 @@ class Scenario:
     origin_lat_deg: float = 60.0
     origin_lon_deg: float = 2.0
 
+    def wind_curve(self, frontal_area_m2: float, lateral_area_m2: float) -> Blendermann:
+        """The true wind coefficient curves of the simulated vessel."""
+        return Blendermann(self.wind_cdt, self.wind_cdl_af_bow, self.wind_cdl_af_stern, self.wind_delta,
+                           self.wind_sl_over_loa, frontal_area_m2, lateral_area_m2)
+
 
 _SECTIONS = {
     "scenario": {"name": "name", "duration_s": "duration_s", "seed": "seed", "vessel": "vessel", "dt_s": "dt_s",
@@ -79,6 +92,8 @@ _SECTIONS = {
     "wind": {"speed_mps": "wind_speed_mps", "from_deg": "wind_from_deg", "gust_intensity": "gust_intensity",
              "gust_time_constant_s": "gust_time_constant_s", "wander_deg": "wind_wander_deg",
              "wander_time_constant_s": "wind_wander_time_constant_s"},
+    "wind_coefficients": {"cdt": "wind_cdt", "cdl_af_bow": "wind_cdl_af_bow", "cdl_af_stern": "wind_cdl_af_stern",
+                          "delta": "wind_delta", "sl_over_loa": "wind_sl_over_loa"},
     "current": {"speed_mps": "current_speed_mps", "to_deg": "current_to_deg"},
     "waves": {"drift_force_std_n": "drift_force_std_n", "drift_time_constant_s": "drift_time_constant_s",
               "amplitude_m": "wave_amplitude_m", "period_s": "wave_period_s",
