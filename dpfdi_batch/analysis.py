@@ -133,6 +133,13 @@ def analyze_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind_p
     def bias_for(starts, usable=valid):
         return trailing_bias(err, usable, starts, memory) if config.bias else None
 
+    def bias_with_failure(starts, effectiveness):
+        """The bias learnt with a failure in the model (thrusters delivering `effectiveness` of their command)."""
+        if not config.bias:
+            return None
+        missing = ((1.0 - effectiveness)[None, :] * drive.thrust) @ drive.T.T
+        return trailing_bias(err + missing, valid, starts, memory)
+
     validation = _validate(model, drive, valid, fit_end, cal_end, S, bias_for)
     cal_step = S - 1 if config.threshold == "mu_k_sigma" else max(1, int(round(CALIBRATION_ENVELOPE_STEP_S / dt)))
     # Calibration windows see the bias as operation does: learnt from the past only, never from themselves.
@@ -171,7 +178,8 @@ def analyze_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind_p
     found = [(span, isolate(span, v)) for span in spans]
     if config.isolation == "posterior" and config.later_failures:
         for span, iso in list(found):
-            found += _later_failures(span, iso, v, model, drive, config, voyage, threshold, rule, S, step, misfit0)
+            found += _later_failures(span, iso, v, model, drive, config, voyage, threshold, rule, S, step, misfit0,
+                                     bias_with_failure)
     found.sort(key=lambda si: si[0].detected_sample)
     episodes = tuple(_episode(span, iso, config, voyage) for span, iso in found)
     return Analysis(voyage, config, fit, validation, threshold, v, S, step, episodes,
@@ -195,18 +203,22 @@ def _windows_per_length(S: int, step: int) -> int:
 
 
 def _posterior(v: WindowVerdicts, lo: int, hi: int, model, drive, config: MethodConfig, voyage: Voyage, S: int,
-               step: int, misfit0: float, base: np.ndarray | None = None) -> Isolation:
+               step: int, misfit0: float, base: np.ndarray | None = None, bias: np.ndarray | None = None
+               ) -> Isolation:
     """Posterior isolation over non-overlapping windows among v's windows lo..hi-1, at most
-    `config.isolation_windows` of them."""
+    `config.isolation_windows` of them; `bias` (3,) replaces the windows' own bias."""
     idx = np.arange(lo, hi, _windows_per_length(S, step))[: config.isolation_windows]
-    bias = v.bias[idx] if config.bias else None
+    if config.bias:
+        bias = v.bias[idx] if bias is None else np.broadcast_to(bias, (len(idx), 3))
+    else:
+        bias = None
     return posterior_isolation(model, drive, v.starts[idx], S, config, voyage.vessel.length_pp_m, bias, misfit0,
                                base)
 
 
 def _later_failures(span: EpisodeSpan, iso: Isolation, v: WindowVerdicts, model, drive, config: MethodConfig,
                     voyage: Voyage, threshold: Threshold, rule: AlarmRule, S: int, step: int, misfit0: float,
-                    depth: int = 2) -> list[tuple[EpisodeSpan, Isolation]]:
+                    bias_with_failure, depth: int = 2) -> list[tuple[EpisodeSpan, Isolation]]:
     """A second failure while an episode lasts: the later windows of the episode are judged with the isolated
     failure in the model; where that model stops explaining them, a new episode starts and is isolated with
     the first failure as its baseline."""
@@ -220,9 +232,20 @@ def _later_failures(span: EpisodeSpan, iso: Isolation, v: WindowVerdicts, model,
     if first >= end:
         return []
     idx = np.arange(first, end)
-    bias = v.bias[idx] if config.bias else None
-    pred = predict(model, drive, v.starts[idx], S, base[None], bias)[:, 0]
-    r = RESIDUALS[config.residual](pred, gather(drive.meas, v.starts[idx], S), voyage.vessel.length_pp_m)
+    bias = bias_with_failure(v.starts[idx], base)
+    # The first failure's effectiveness, re-estimated on these later windows: its command may have grown since
+    # (the DP controller asks more of a thruster that does not deliver), so a small error in the first estimate
+    # would otherwise grow into a misfit that looks like a second failure.
+    levels = np.unique(np.concatenate([[base[best]], np.asarray(config.effectiveness_grid)]))
+    bases = np.tile(base, (len(levels), 1))
+    bases[:, best] = levels
+    pred = predict(model, drive, v.starts[idx], S, bases, bias)
+    meas = gather(drive.meas, v.starts[idx], S)
+    r_all = np.stack([RESIDUALS[config.residual](pred[:, m], meas, voyage.vessel.length_pp_m)
+                      for m in range(len(levels))], axis=1)  # (B, levels, S)
+    m_best = int(np.argmin(np.mean(r_all**2, axis=(0, 2))))
+    base[best] = levels[m_best]
+    r = r_all[:, m_best]
     ratio = threshold.ratio(r)
     onset = first_alarm(ratio.max(axis=1), rule)
     if onset is None:
@@ -231,7 +254,8 @@ def _later_failures(span: EpisodeSpan, iso: Isolation, v: WindowVerdicts, model,
     over = ratio[onset[0]] > 1.0
     detected = int(v.starts[k] + (int(over.argmax()) if onset[1] else S - 1))
     new_span = EpisodeSpan(k, span.last if span.last >= k else end - 1, detected, span.end_sample)
-    new_iso = _posterior(v, k, end, model, drive, config, voyage, S, step, misfit0, base)
+    frozen = None if bias is None else bias[onset[0]]  # learnt up to the new onset, with the first failure
+    new_iso = _posterior(v, k, end, model, drive, config, voyage, S, step, misfit0, base, frozen)
     if new_iso.explained < config.min_explained:
         return []
     groups = voyage.vessel.groups
@@ -240,7 +264,7 @@ def _later_failures(span: EpisodeSpan, iso: Isolation, v: WindowVerdicts, model,
     if again == best or (undecided and groups[again] == groups[best]):
         return []  # the first failure, not a new one: its thruster could not be told from its partner
     return [(new_span, new_iso), *_later_failures(new_span, new_iso, v, model, drive, config, voyage, threshold,
-                                                  rule, S, step, misfit0, depth - 1)]
+                                                  rule, S, step, misfit0, bias_with_failure, depth - 1)]
 
 
 def _episode(span: EpisodeSpan, iso: Isolation, config: MethodConfig, voyage: Voyage) -> Episode:

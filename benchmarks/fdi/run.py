@@ -37,6 +37,8 @@ SWEEP = {
     **{f"paper k={k:g}": replace(METHODS["paper"], k=k, name=f"paper k={k:g}") for k in (1.0, 3.0, 10.0)},
     **{f"default margin={m:g}": replace(METHODS["default"], envelope_margin=m, name=f"default margin={m:g}")
        for m in (1.5, 1.75, 2.0, 2.5)},
+    **{f"default bias memory={m:g} s": replace(METHODS["default"], bias_memory_s=m,
+                                               name=f"default bias memory={m:g} s") for m in (150.0, 600.0)},
 }
 
 
@@ -68,13 +70,21 @@ def _setpoint_on_grid(raw, voyage) -> np.ndarray:
     return sp.frame.select("x", "y", "psi").to_numpy()[np.argsort(sp.log_time_ns, kind="stable")][idx]
 
 
-def run_case(case: Case, data_dir: Path, methods: dict) -> list[dict]:
+def case_log(case: Case, data_dir: Path) -> Path:
+    """The case's log in the cache, simulated first if missing; the content is in the name, so a changed case
+    is regenerated."""
     digest = hashlib.sha1(json.dumps(case.doc, sort_keys=True).encode()).hexdigest()[:10]
-    path = data_dir / f"{case.name}-{digest}.mcap"  # the content is in the name: a changed case is regenerated
-    vessel, vessel_text = resolve_vessel(case.vessel)
-    sc = parse_scenario(case.doc, case.name)
+    path = data_dir / f"{case.name}-{digest}.mcap"
     if not path.exists():
-        write_simulated_log(sc, json.dumps(case.doc), vessel, vessel_text, path)
+        vessel, vessel_text = resolve_vessel(case.vessel)
+        write_simulated_log(parse_scenario(case.doc, case.name), json.dumps(case.doc), vessel, vessel_text, path)
+    return path
+
+
+def run_case(case: Case, data_dir: Path, methods: dict) -> list[dict]:
+    path = case_log(case, data_dir)
+    vessel, _ = resolve_vessel(case.vessel)
+    sc = parse_scenario(case.doc, case.name)
     raw = read_log(path)
     voyage = build_voyage(raw, vessel)
     groups = dict(zip(vessel.names, vessel.groups, strict=True))
@@ -180,9 +190,17 @@ def main(argv=None) -> int:
     ap.add_argument("--sweep", action="store_true", help="also run the threshold sweep variants of both methods")
     ap.add_argument("--ablation", action="store_true",
                     help="also run without a wind model and with the simulator's true wind curves")
+    ap.add_argument("--only", nargs="+", metavar="METHOD",
+                    help="run just these methods (names as in the tables, from any of the sets above)")
     args = ap.parse_args(argv)
     cases = matrix(args.subset)
     methods = dict(METHODS) | (SWEEP if args.sweep else {}) | (ABLATION if args.ablation else {})
+    if args.only:
+        known = dict(METHODS) | SWEEP | ABLATION
+        unknown = [m for m in args.only if m not in known]
+        if unknown:
+            ap.error(f"unknown method(s) {unknown}; known: {sorted(known)}")
+        methods = {m: known[m] for m in args.only}
     args.data.mkdir(parents=True, exist_ok=True)
     t0 = time.time()
     results: list[dict] = []
@@ -196,10 +214,12 @@ def main(argv=None) -> int:
     seconds = time.time() - t0
     tables = aggregate(results)
     args.results.mkdir(parents=True, exist_ok=True)
-    tag = args.subset + ("-sweep" if args.sweep else "") + ("-ablation" if args.ablation else "")
+    tag = args.subset + ("-sweep" if args.sweep else "") + ("-ablation" if args.ablation else "") + (
+        "-only" if args.only else "")
     (args.results / f"fdi-{tag}.json").write_text(json.dumps({"tables": tables, "cases": results}, indent=1))
     command = (f"python -m benchmarks.fdi.run --subset {args.subset}" + (" --sweep" if args.sweep else "")
-               + (" --ablation" if args.ablation else ""))
+               + (" --ablation" if args.ablation else "")
+               + (" --only " + " ".join(f"'{m}'" for m in args.only) if args.only else ""))
     args.report.mkdir(parents=True, exist_ok=True)
     md = markdown(tables, args.subset, len(cases), seconds, command)
     (args.report / f"fdi-{tag}.md").write_text(md)
