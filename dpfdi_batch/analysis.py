@@ -83,6 +83,7 @@ class Analysis:
     warnings: tuple[str, ...]
     model: Model
     drive: Drive
+    wind_curve_source: str = ""
 
 
 def _validate(model, drive, valid, lo, hi, S, bias_fn) -> Validation | None:
@@ -115,13 +116,17 @@ def analyze_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind_p
                             f"mostly usable plus at least two windows of {config.window_s:.0f} s after it; the log "
                             f"has {voyage.duration_s:.0f} s ({valid[:cal_end].mean():.0%} of the span usable)")
     fit = None
+    curve_source = "given by the caller"
     if wind_curve is None and config.wind_model == "fitted":
         sl = slice(0, fit_end)
         fit = fit_wind(vessel, t[sl], eta[sl], nu[sl], np.nan_to_num(thrust[sl]), np.nan_to_num(wind[sl]),
                        valid[sl], config.wind, wind_prior)
-        wind_curve = fit.curve_
+        wind_curve, curve_source = fit.curve_, "the voyage's fit (its prior outside the covered angles)"
+        if fit.flags_ and config.untrusted_fit == "prior":
+            wind_curve = fit.curve_.prior
+            curve_source = f"the fit's prior ({fit.prior_source_}), the fit not being trusted"
     elif wind_curve is None and config.wind_model == "none":
-        wind_curve = NoWind()
+        wind_curve, curve_source = NoWind(), "none (no wind model)"
     elif wind_curve is None:
         raise AnalysisError(f"wind model {config.wind_model!r} needs the caller to pass its curves")
     model = Model.of(vessel, wind_curve)
@@ -183,7 +188,7 @@ def analyze_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind_p
     found.sort(key=lambda si: si[0].detected_sample)
     episodes = tuple(_episode(span, iso, config, voyage) for span, iso in found)
     return Analysis(voyage, config, fit, validation, threshold, v, S, step, episodes,
-                    float(t[cal_end - 1]), voyage.warnings, model, drive)
+                    float(t[cal_end - 1]), voyage.warnings, model, drive, curve_source)
 
 
 def _isolation(span: EpisodeSpan, v: WindowVerdicts, model, drive, config: MethodConfig, voyage: Voyage, S: int,

@@ -117,6 +117,53 @@ def analyze(
 
 
 @app.command()
+def batch(
+    inputs: Annotated[list[Path], typer.Argument(help="MCAP logs, or folders searched for *.mcap (never modified).")],
+    out: Annotated[Path, typer.Option("--out", "-o", help="Folder for the results; each log's outputs go below it "
+                                      "in the log's own folder structure.")] = Path("dpfdi-out"),
+    vessel: VesselOpt = None,
+    method: Annotated[str, typer.Option(help="default or paper.")] = "default",
+    pipeline: PipelineOpt = None,
+    report: Annotated[bool, typer.Option(help="Write each log's PNG figures and HTML report.")] = True,
+    mcap: Annotated[bool, typer.Option(help="Write each log's annotated MCAP copy.")] = False,
+    wind_store: Annotated[Path | None, typer.Option("--wind-store", help="Store of wind fits shared by the batch "
+                          "(see analyze). With --jobs 1 the logs are analysed in name order, so each voyage can "
+                          "start from the fits of the ones before it.")] = None,
+    jobs: Annotated[int, typer.Option(help="Logs analysed in parallel (processes).", min=1)] = 1,
+) -> None:
+    """Analyse many logs, a nightly run over a fleet's logs: one bad log never stops the others.
+
+    Writes each log's outputs as `analyze` does, then OUT/batch.json and OUT/batch.html, an index of every log
+    with its status, episodes and warnings or error, linking to each report.
+
+    Exit status: 1 a failure found in some log, else 2 some log could not be analysed, else 0.
+    """
+    import shlex
+    import sys
+    import time
+
+    from .batch import exit_status, find_logs, plan, run_batch, write_index
+
+    command = shlex.join(["dpfdi-batch", *sys.argv[1:]])
+    started = time.strftime("%Y-%m-%d %H:%M:%S %Z")
+    logs = find_logs(inputs)
+    missing = [p for p in logs if not p.exists()]
+    if missing or not logs:
+        raise _fail(DpfdiError(f"no such log: {missing[0]}" if missing else "no *.mcap found in the inputs given"))
+    todo = plan(logs, out, vessel=vessel, method=method, pipeline=pipeline, report=report, annotated=mcap,
+                wind_store=wind_store, command=command)
+    with typer.progressbar(length=len(todo), label=f"analysing {len(todo)} logs") as bar:
+        items = run_batch(todo, out, jobs, progress=lambda item: bar.update(1))
+    index, page = write_index(out, items, command, started)
+    for it in items:
+        found = f"{len(it.episodes)} episode(s)" if it.episodes else "no failure"
+        warned = f", {len(it.warnings)} warning(s)" if it.warnings else ""
+        typer.echo(f"{it.status:>8}  " + (it.error if it.error else f"{it.log}: {found}{warned}"))
+    typer.echo(f"index: {page} and {index}")
+    raise typer.Exit(exit_status(items))
+
+
+@app.command()
 def inspect(log: LogArg, vessel: VesselOpt = None, pipeline: PipelineOpt = None) -> None:
     """Show what a log holds before analysing it: style, topics with rates and counts, duration, gaps, warnings."""
     from .inspection import describe

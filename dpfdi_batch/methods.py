@@ -37,6 +37,8 @@ class MethodConfig:
     later_failures: bool = False  # look for a second failure while an episode lasts (posterior isolation only)
     calibration_s: float = 1200.0  # leading fault-free span: wind fit, then thresholds
     fit_fraction: float = 0.6  # share of the calibration span used to fit; the rest validates
+    untrusted_fit: str = "use"  # use | prior: what the model takes when the wind fit is flagged (too short a span,
+    # too narrow an angle range): the fit anyway (paper), or its prior (the table row or the vessel's last good fit)
     wind: WindFitConfig = field(default_factory=lambda: WindFitConfig(bias=False))
     wind_model: str = "fitted"  # fitted | none | true (the caller passes the simulator's curves: ablation only)
 

@@ -67,6 +67,7 @@ def build_summary(analysis: Analysis, input_name: str, vessel_source: str) -> di
         "velocity_source": voyage.velocity_source,
         "calibration_end_s": _num(analysis.calibration_end_s, 3),
         "windows": {"count": len(analysis.verdicts.starts), "alarms": int(analysis.verdicts.alarm.sum())},
+        "wind_curves_used": analysis.wind_curve_source,
     }
     if fit is not None:
         doc["wind_fit"] = {

@@ -25,6 +25,7 @@ class WindFitConfig:
     """Settings of the fit; angles in rad, times in s."""
 
     order: int = 5
+    form: str = "fourier"  # fourier (linear, local) | blendermann (the parametric form, nonlinear, 5 parameters)
     prior_std: float = 0.15
     bias: bool = True
     bias_segment_s: float = 3600.0
@@ -122,6 +123,53 @@ def covered_range(gamma: np.ndarray) -> tuple[float, float]:
     return float(wrap(c + 0.5 * (lo + hi))), float(0.5 * (hi - lo))
 
 
+BLENDERMANN_PARAMS = ("cdt", "cdl_af_bow", "cdl_af_stern", "delta", "sl_over_loa")
+BLENDERMANN_PRIOR_STD = (0.18, 0.11, 0.16, 0.15, 0.05)  # about 20 % of the offshore-supply row
+BLENDERMANN_BOUNDS = ((0.3, 1.5), (0.1, 1.2), (0.1, 1.5), (0.0, 1.0), (-0.2, 0.3))
+
+
+def _blendermann(vessel: Vessel, p) -> Blendermann:
+    return Blendermann(*(float(v) for v in p), frontal_area_m2=vessel.frontal_area_m2,
+                       lateral_area_m2=vessel.lateral_area_m2)
+
+
+def _blendermann_jacobian(vessel: Vessel, p: np.ndarray, gamma: np.ndarray) -> np.ndarray:
+    """d[C_X, C_Y, C_N]/dp at each angle (..., 3, 5), by central differences."""
+    out = []
+    for i in range(len(p)):
+        h = 1e-4 * max(1.0, abs(p[i]))
+        up, dn = p.copy(), p.copy()
+        up[i] += h
+        dn[i] -= h
+        out.append((_blendermann(vessel, up)(gamma) - _blendermann(vessel, dn)(gamma)) / (2 * h))
+    return np.stack(out, axis=-1)
+
+
+def _averaged_rows(per_dof: list[np.ndarray], offset: np.ndarray, tau_w: np.ndarray, seg: np.ndarray, n_seg: int,
+                   n_avg: int, keep: np.ndarray):
+    """The regression rows of all three DOFs, averaged over `n_avg` samples: y = tau_w - offset on the per-DOF
+    design columns plus one bias column per DOF and segment."""
+    n, m = per_dof[0].shape
+    rows, ys, dofs = [], [], []
+    for j in range(3):
+        X = np.zeros((n, m + 3 * n_seg))
+        X[:, :m] = per_dof[j]
+        if n_seg:
+            X[np.arange(n), m + 3 * seg + j] = 1.0
+        rows.append(moving_average(X, n_avg)[keep])
+        ys.append(moving_average(tau_w[:, j] - offset[:, j], n_avg)[keep])
+        dofs.append(np.full(len(keep), j))
+    return np.concatenate(rows), np.concatenate(ys), np.concatenate(dofs)
+
+
+def _ridge(X, y, dof, mean0, prior_var, sigma):
+    """Weighted least squares with a Gaussian prior; returns the estimate, its information matrix and residuals."""
+    w = 1.0 / sigma[dof] ** 2
+    A = (X.T * w) @ X + np.diag(1.0 / prior_var)
+    theta = np.linalg.solve(A, (X.T * w) @ y + mean0 / prior_var)
+    return theta, A, y - X @ theta
+
+
 def fit_wind(vessel: Vessel, t: np.ndarray, eta: np.ndarray, nu: np.ndarray, thrust: np.ndarray,
              wind_ne: np.ndarray, valid: np.ndarray, config: WindFitConfig = WindFitConfig(),
              prior: WindPrior | None = None) -> WindFit:
@@ -133,49 +181,27 @@ def fit_wind(vessel: Vessel, t: np.ndarray, eta: np.ndarray, nu: np.ndarray, thr
     tau_w = nu_dot @ vessel.M.T + nu_s @ vessel.D.T - thrust @ vessel.T.T
     speed, gamma = relative_wind(eta[:, 2], nu_s[:, 0], nu_s[:, 1], wind_ne[:, 0], wind_ne[:, 1])
     k = FourierWind.n_params(config.order)
-    bases = fourier_basis(gamma, config.order)
     q = speed[:, None] ** 2 * vessel.wind_scale  # (n, 3)
     use = valid & np.all(np.isfinite(tau_w), axis=1) & np.isfinite(gamma)
     tau_w, q = np.where(use[:, None], tau_w, 0.0), np.where(use[:, None], q, 0.0)
-    bases = tuple(np.where(use[:, None], np.nan_to_num(b), 0.0) for b in bases)
+    gamma_ok = np.where(use, np.nan_to_num(gamma), 0.0)
     n_avg = max(1, int(round(config.average_s / dt)))
     seg = np.floor((t - t[0]) / config.bias_segment_s).astype(int) if config.bias else np.zeros(len(t), int)
     n_seg = int(seg.max()) + 1 if config.bias else 0
-    rows, ys, dofs = [], [], []
-    slices = FourierWind(config.order, (0.0,) * k).slices
     ok_avg = moving_average(use.astype(float), n_avg) > 0.999
     keep = np.flatnonzero(ok_avg)[:: max(1, n_avg // 2)]
-    for j in range(3):
-        X = np.zeros((len(t), k + 3 * n_seg))
-        X[:, slices[j]] = q[:, j:j + 1] * bases[j]
-        if config.bias:
-            X[np.arange(len(t)), k + 3 * seg + j] = 1.0
-        X = moving_average(X, n_avg)[keep]
-        y = moving_average(tau_w[:, j], n_avg)[keep]
-        rows.append(X)
-        ys.append(y)
-        dofs.append(np.full(len(y), j))
-    X, y, dof = np.concatenate(rows), np.concatenate(ys), np.concatenate(dofs)
     prior = WindPrior(prior_curve(vessel, config.order), BLENDERMANN_PRIOR) if prior is None else prior
     prior_source, prior = prior.source, prior.curve
-    prior_theta = prior.theta if isinstance(prior, FourierWind) and prior.order == config.order else \
-        FourierWind.project(prior, config.order).theta
-    mean0 = np.concatenate([np.asarray(prior_theta), np.zeros(3 * n_seg)])
-    prior_var = np.concatenate([np.full(k, config.prior_std**2),
-                                np.tile(np.asarray(config.bias_prior_std_n) ** 2, n_seg)])
-    sigma = np.array([np.std(y[dof == j]) + 1.0 for j in range(3)])
-    for _ in range(2):  # estimate the noise level of each DOF, then refit with it
-        w = 1.0 / sigma[dof] ** 2
-        A = (X.T * w) @ X + np.diag(1.0 / prior_var)
-        b = (X.T * w) @ y + mean0 / prior_var
-        theta = np.linalg.solve(A, b)
-        res = y - X @ theta
-        sigma = np.array([np.sqrt(np.mean(res[dof == j] ** 2)) + 1.0 for j in range(3)])
-    cov = np.linalg.inv(A)
+    bias_var = np.tile(np.asarray(config.bias_prior_std_n) ** 2, n_seg)
+    if config.form == "blendermann":
+        fitted, cov, res, dof, sigma, bias = _fit_blendermann(vessel, q, gamma_ok, use, tau_w, seg, n_seg, n_avg,
+                                                              keep, bias_var, config)
+    else:
+        fitted, cov, res, dof, sigma, bias = _fit_fourier(q, gamma_ok, use, tau_w, seg, n_seg, n_avg, keep, prior,
+                                                          bias_var, config)
     # The residuals are correlated (wave drift, gusts): inflate the covariance by the AR(1) variance factor
     # (1 + rho) / (1 - rho) of the most correlated DOF, so the standard errors are not overconfident.
-    cov *= max(_ar1_inflation(res[dof == j]) for j in range(3))
-    fitted = FourierWind(config.order, tuple(float(v) for v in theta[:k]))
+    cov = cov * max(_ar1_inflation(res[dof == j]) for j in range(3))
     ok = valid & np.isfinite(gamma)
     centre, half = covered_range(gamma[ok])
     curve = CoveredCurve(fitted, prior, centre, half, np.deg2rad(config.blend_deg))
@@ -188,5 +214,64 @@ def fit_wind(vessel: Vessel, t: np.ndarray, eta: np.ndarray, nu: np.ndarray, thr
                      "curves outside it are the prior")
     lo, hi = np.rad2deg(centre - half), np.rad2deg(centre + half)
     return WindFit(curve, tuple(float(s) for s in np.sqrt(np.diag(cov))[:k]), cov, (float(lo), float(hi)),
-                   (float(t[0]), float(t[-1])), theta[k:].reshape(-1, 3) if n_seg else np.zeros((0, 3)),
-                   tuple(float(s) for s in sigma), tuple(flags), len(y), prior_source)
+                   (float(t[0]), float(t[-1])), bias, tuple(float(s) for s in sigma), tuple(flags), len(res),
+                   prior_source)
+
+
+def _fit_fourier(q, gamma, use, tau_w, seg, n_seg, n_avg, keep, prior, bias_var, config: WindFitConfig):
+    """The Fourier form: linear in its coefficients, each DOF its own, with the prior curve as their mean."""
+    k = FourierWind.n_params(config.order)
+    slices = FourierWind(config.order, (0.0,) * k).slices
+    per_dof = []
+    for j, b in enumerate(fourier_basis(gamma, config.order)):
+        cols = np.zeros((len(gamma), k))
+        cols[:, slices[j]] = np.where(use[:, None], q[:, j:j + 1] * b, 0.0)
+        per_dof.append(cols)
+    X, y, dof = _averaged_rows(per_dof, np.zeros_like(tau_w), tau_w, seg, n_seg, n_avg, keep)
+    prior_theta = prior.theta if isinstance(prior, FourierWind) and prior.order == config.order else \
+        FourierWind.project(prior, config.order).theta
+    mean0 = np.concatenate([np.asarray(prior_theta), np.zeros(3 * n_seg)])
+    prior_var = np.concatenate([np.full(k, config.prior_std**2), bias_var])
+    sigma = np.array([np.std(y[dof == j]) + 1.0 for j in range(3)])
+    for _ in range(2):  # estimate the noise level of each DOF, then refit with it
+        theta, A, res = _ridge(X, y, dof, mean0, prior_var, sigma)
+        sigma = np.array([np.sqrt(np.mean(res[dof == j] ** 2)) + 1.0 for j in range(3)])
+    fitted = FourierWind(config.order, tuple(float(v) for v in theta[:k]))
+    return fitted, np.linalg.inv(A), res, dof, sigma, theta[k:].reshape(-1, 3) if n_seg else np.zeros((0, 3))
+
+
+def _fit_blendermann(vessel, q, gamma, use, tau_w, seg, n_seg, n_avg, keep, bias_var, config: WindFitConfig):
+    """Blendermann's parametric form, nonlinear in its five parameters (shared by the three DOFs), by
+    Gauss-Newton with a Gaussian prior about the offshore-supply row; returned in Fourier form (projected, the
+    covariance carried through the projection) so that everything downstream sees one form."""
+    p0 = np.array([getattr(Blendermann(), name) for name in BLENDERMANN_PARAMS])
+    lo, hi = np.array(BLENDERMANN_BOUNDS).T
+    prior_var = np.concatenate([np.asarray(BLENDERMANN_PRIOR_STD) ** 2, bias_var])
+    mean0 = np.concatenate([p0, np.zeros(3 * n_seg)])
+    p, sigma = p0.copy(), None
+    for _ in range(8):
+        C = _blendermann(vessel, p)(gamma)
+        J = _blendermann_jacobian(vessel, p, gamma)  # (n, 3, 5)
+        per_dof = [np.where(use[:, None], q[:, j:j + 1] * J[:, j, :], 0.0) for j in range(3)]
+        offset = np.where(use[:, None], q * C, 0.0) - np.stack([per_dof[j] @ p for j in range(3)], axis=1)
+        X, y, dof = _averaged_rows(per_dof, offset, tau_w, seg, n_seg, n_avg, keep)
+        if sigma is None:
+            sigma = np.array([np.std(y[dof == j]) + 1.0 for j in range(3)])
+        theta, A, res = _ridge(X, y, dof, mean0, prior_var, sigma)
+        sigma = np.array([np.sqrt(np.mean(res[dof == j] ** 2)) + 1.0 for j in range(3)])
+        step = np.clip(theta[:5], lo, hi) - p
+        p = p + step
+        if np.max(np.abs(step)) < 1e-4:
+            break
+    cov_p = np.linalg.inv(A)
+    # Fourier projection: theta = P vec(C(grid)), so cov(theta) = D cov(p) D' with D = P dC/dp on the grid
+    order, k = config.order, FourierWind.n_params(config.order)
+    g = np.linspace(-np.pi, np.pi, 721)
+    Jg = _blendermann_jacobian(vessel, p, g)  # (721, 3, 5)
+    P = [np.linalg.pinv(b) for b in fourier_basis(g, order)]
+    D = np.concatenate([P[j] @ Jg[:, j, :] for j in range(3)])  # (k, 5)
+    T = np.zeros((k + 3 * n_seg, 5 + 3 * n_seg))
+    T[:k, :5] = D
+    T[k:, 5:] = np.eye(3 * n_seg)
+    fitted = FourierWind.project(_blendermann(vessel, p), order)
+    return fitted, T @ cov_p @ T.T, res, dof, sigma, theta[5:].reshape(-1, 3) if n_seg else np.zeros((0, 3))

@@ -122,4 +122,6 @@ def matrix(subset: str) -> list[Case]:
                 + fault_free_cases(2.0, (1,), winds=(10.0,), seas=("calm", "current"), vessel="psv5"))
     if subset == "holdout":  # seeds the full matrix never uses: to check settings chosen on it
         return failure_cases(OSV, (3,)) + fault_free_cases(4.0, (2,))
-    raise ValueError(f"unknown subset {subset!r}: ci, full or holdout")
+    if subset == "long":  # whole days without a failure: false alarms over a nightly log's length
+        return fault_free_cases(24.0, (3,), winds=(15.0,), seas=("calm", "current"))
+    raise ValueError(f"unknown subset {subset!r}: ci, full, holdout or long")

@@ -48,6 +48,10 @@ ABLATION = {
     "paper, true wind curves": replace(METHODS["paper"], wind_model="true", name="paper, true wind curves"),
     "default, no second-failure search": replace(METHODS["default"], later_failures=False,
                                                  name="default, no second-failure search"),
+    "default, Blendermann-form fit": replace(METHODS["default"], name="default, Blendermann-form fit",
+                                             wind=replace(METHODS["default"].wind, form="blendermann")),
+    "default, prior when the fit is untrusted": replace(METHODS["default"], untrusted_fit="prior",
+                                                        name="default, prior when the fit is untrusted"),
 }
 
 
@@ -182,7 +186,7 @@ def markdown(tables: dict, subset: str, cases: int, seconds: float, command: str
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--subset", default="ci", choices=["ci", "full", "holdout"])
+    ap.add_argument("--subset", default="ci", choices=["ci", "full", "holdout", "long"])
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--data", type=Path, default=ROOT / "benchmarks" / "data" / "fdi")
     ap.add_argument("--results", type=Path, default=ROOT / "benchmarks" / "results")

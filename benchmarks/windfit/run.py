@@ -32,11 +32,16 @@ from dpfdi_batch.windfit import WindFitConfig
 from ..fdi.matrix import matrix
 from ..fdi.run import ROOT, case_log
 
+_FIT = replace(DEFAULT, untrusted_fit="use")  # the model takes the fit, flagged or not (the default's choice too)
 VARIANTS = {
-    "fit with bias force (default)": replace(DEFAULT, name="fit with bias"),
-    "fit without bias (paper's assumption)": replace(DEFAULT, name="fit without bias", wind=WindFitConfig(bias=False)),
-    "fit with bias, 60 s averaging": replace(DEFAULT, name="fit with bias, 60 s",
+    "fit with bias force (default)": replace(_FIT, name="fit with bias"),
+    "fit without bias (paper's assumption)": replace(_FIT, name="fit without bias", wind=WindFitConfig(bias=False)),
+    "fit with bias, 60 s averaging": replace(_FIT, name="fit with bias, 60 s",
                                              wind=WindFitConfig(bias=True, average_s=60.0)),
+    "Blendermann-form fit with bias": replace(_FIT, name="Blendermann form",
+                                              wind=WindFitConfig(bias=True, form="blendermann")),
+    "Blendermann-form fit without bias": replace(_FIT, name="Blendermann form, no bias",
+                                                 wind=WindFitConfig(bias=False, form="blendermann")),
 }
 
 

@@ -112,6 +112,8 @@ def wind_fit_figure(analysis: Analysis, true_curve=None) -> bytes:
     deg = np.rad2deg(g)
     c, sd, prior = fit.curve_(g), fit.coefficient_std(g), fit.curve_.prior(g)
     w = fit.curve_.weight(g)
+    fit_used = analysis.model.wind_curve is fit.curve_
+    used = analysis.model.wind_curve(g)
     prior_label = "prior: " + ("Blendermann OSV row" if fit.prior_source_.startswith("Blendermann")
                                else "vessel's last good fit")
     fig, axes = plt.subplots(1, 3, figsize=(12, 3.4), sharex=True)
@@ -119,7 +121,9 @@ def wind_fit_figure(analysis: Analysis, true_curve=None) -> bytes:
     for j, (ax, lab) in enumerate(zip(axes, ("C_X", "C_Y", "C_N"), strict=True)):
         band = 2 * np.where(w > 0, sd[:, j], np.nan)
         ax.fill_between(deg, c[:, j] - band, c[:, j] + band, color="tab:blue", alpha=0.2, label="fit +- 2 se")
-        ax.plot(deg, c[:, j], color="tab:blue", label="used by the model")
+        ax.plot(deg, c[:, j], color="tab:blue", label="fit" if not fit_used else "fit, used by the model")
+        if not fit_used:
+            ax.plot(deg, used[:, j], color="tab:red", lw=1.0, label="used by the model (fit not trusted)")
         ax.plot(deg, prior[:, j], color="gray", ls="--", label=prior_label)
         if true_curve is not None:
             ax.plot(deg, true_curve(g)[:, j], color="k", ls=":", label="truth")

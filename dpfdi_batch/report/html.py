@@ -95,7 +95,8 @@ def render(summary: dict, verdict: str, figures: dict[str, bytes], command: str,
                      + (f", saved to {_e(wf['stored_as'])}" if wf.get("stored_as") else "") + ".")
         parts.append(f"<p>Wind fit: Fourier order {wf['order']}, relative wind angles covered "
                      f"{wf['gamma_range_deg'][0]:.1f} to {wf['gamma_range_deg'][1]:.1f} deg, flags: {_e(flags)}. "
-                     f"Prior (used outside the covered range): {_e(wf.get('prior', ''))}.{reuse}</p>")
+                     f"Prior (used outside the covered range): {_e(wf.get('prior', ''))}.{reuse} "
+                     f"Curves the model used: {_e(summary.get('wind_curves_used', ''))}.</p>")
     val = summary.get("validation")
     if val:
         parts.append(f"<p>Validation on the held-back part ({val['windows']} windows): position error RMS "

@@ -1,0 +1,166 @@
+"""A nightly run over many logs: each analysed on its own, so one bad log never stops the batch, and an index of
+every result (JSON and a self-contained HTML page) written last."""
+
+from __future__ import annotations
+
+import html
+import json
+import multiprocessing
+import os
+import time
+from collections.abc import Callable, Iterable
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from . import __version__
+from .errors import DpfdiError
+from .logio.writer import write_bytes_atomic
+
+INDEX_FORMAT = "dpfdi.batch/1"
+
+
+@dataclass(frozen=True)
+class BatchJob:
+    """One log to analyse and where its outputs go; everything else is the same for the whole batch."""
+
+    log: Path
+    out_dir: Path
+    vessel: Path | None
+    method: str
+    pipeline: str | None
+    report: bool
+    annotated: bool
+    wind_store: Path | None
+    command: str
+
+
+@dataclass(frozen=True)
+class BatchItem:
+    """What became of one log: `status` is ok, degraded or error; paths relative to the batch's out folder."""
+
+    log: str
+    status: str
+    summary: str | None
+    report: str | None
+    vessel: str | None
+    duration_s: float | None
+    episodes: list[dict]
+    warnings: list[str]
+    error: str | None
+    seconds: float
+
+
+def find_logs(inputs: Iterable[Path]) -> list[Path]:
+    """MCAP files named on the command line, and every *.mcap below the folders named (annotated copies that an
+    earlier run wrote are left out); sorted, each once."""
+    found: set[Path] = set()
+    for p in map(Path, inputs):
+        if p.is_dir():
+            found |= {q for q in p.rglob("*.mcap") if not q.name.endswith(".annotated.mcap")}
+        else:
+            found.add(p)
+    return sorted(found, key=lambda q: str(q))
+
+
+def plan(logs: list[Path], out: Path, **common) -> list[BatchJob]:
+    """Outputs mirror the logs' folders below their common parent, so two logs with one name never collide."""
+    parents = [str(p.resolve().parent) for p in logs]
+    root = Path(os.path.commonpath(parents)) if parents else Path(".")
+    return [BatchJob(p, Path(out) / p.resolve().parent.relative_to(root), **common) for p in logs]
+
+
+def _relative(path: Path, out: Path) -> str:
+    return str(Path(path).relative_to(out))
+
+
+def run_job(job: BatchJob, out: Path) -> BatchItem:
+    """Analyse one log; any error becomes the item's error message, never an exception."""
+    from .runner import analyze_file
+
+    t0 = time.perf_counter()
+    try:
+        res = analyze_file(job.log, job.out_dir, job.vessel, job.method, job.pipeline, job.report, job.annotated,
+                           job.command, job.wind_store)
+    except DpfdiError as err:
+        return BatchItem(str(job.log), "error", None, None, None, None, [], [], str(err), time.perf_counter() - t0)
+    except Exception as err:  # a bug must not stop the other logs; it is reported like bad input
+        return BatchItem(str(job.log), "error", None, None, None, None, [], [],
+                         f"{job.log}: internal error ({type(err).__name__}: {err}); please report it",
+                         time.perf_counter() - t0)
+    s = res.summary
+    report = job.out_dir / f"{job.log.stem}.report.html"
+    return BatchItem(str(job.log), s["status"], _relative(res.summary_path, out),
+                     _relative(report, out) if job.report else None,
+                     s["vessel"], s["duration_s"], s["episodes"], s["warnings"], None, time.perf_counter() - t0)
+
+
+def run_batch(jobs: list[BatchJob], out: Path, workers: int = 1,
+              progress: Callable[[BatchItem], None] | None = None) -> list[BatchItem]:
+    """Every job, in order with one worker (so a wind store fills voyage by voyage), else in parallel processes."""
+    items: list[BatchItem] = []
+    if workers <= 1:
+        for job in jobs:
+            items.append(run_job(job, out))
+            if progress:
+                progress(items[-1])
+        return items
+    # spawn, not fork: polars' thread pool does not survive a fork
+    with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+        futures = {pool.submit(run_job, job, out): i for i, job in enumerate(jobs)}
+        done: dict[int, BatchItem] = {}
+        for fut in as_completed(futures):
+            done[futures[fut]] = fut.result()
+            if progress:
+                progress(done[futures[fut]])
+    return [done[i] for i in range(len(jobs))]
+
+
+def exit_status(items: list[BatchItem]) -> int:
+    """1 if any log shows a failure, else 2 if any log could not be analysed, else 0."""
+    if any(it.episodes for it in items):
+        return 1
+    return 2 if any(it.status == "error" for it in items) else 0
+
+
+def _episode_text(e: dict) -> str:
+    who = e["thruster"] or f"{e['group']} group"
+    end = "to the end" if e["ended_at_s"] is None else f"to {e['ended_at_s']:.0f} s"
+    return f"{who} from {e['detected_at_s']:.0f} s {end}"
+
+
+def index_html(items: list[BatchItem], command: str, started: str) -> str:
+    """One self-contained page listing every log of the batch; everything read from a log is escaped."""
+    e = html.escape
+    n_fail = sum(1 for it in items if it.episodes)
+    n_err = sum(1 for it in items if it.status == "error")
+    rows = []
+    for it in items:
+        name = e(Path(it.log).name)
+        link = f"<a href='{e(it.report)}'>{name}</a>" if it.report else name
+        eps = "<br>".join(e(_episode_text(x)) for x in it.episodes) or ("-" if it.status != "error" else "")
+        note = e(it.error) if it.error else "<br>".join(e(w) for w in it.warnings)
+        cls = "err" if it.status == "error" else ("fail" if it.episodes else "")
+        dur = "" if it.duration_s is None else f"{it.duration_s / 3600:.2f}"
+        rows.append(f"<tr class='{cls}'><td>{link}<br><small>{e(it.log)}</small></td><td>{e(it.vessel or '')}</td>"
+                    f"<td>{dur}</td><td>{e(it.status)}</td><td>{eps}</td><td><small>{note}</small></td></tr>")
+    return ("<!doctype html><html><head><meta charset='utf-8'><title>dpfdi-batch: batch index</title><style>"
+            "body{font-family:system-ui,sans-serif;margin:2em auto;max-width:1200px;color:#222}"
+            "table{border-collapse:collapse;width:100%}td,th{border:1px solid #ccc;padding:.3em .5em;"
+            "vertical-align:top;text-align:left}tr.fail{background:#fff3e0}tr.err{background:#fde8e8}"
+            "</style></head><body><h1>Batch index</h1>"
+            f"<p>{len(items)} logs: {n_fail} with a thruster failure, {n_err} could not be analysed. "
+            f"Started {e(started)}; dpfdi-batch {e(__version__)}; command <code>{e(command)}</code>.</p>"
+            "<table><tr><th>log</th><th>vessel</th><th>duration [h]</th><th>status</th><th>episodes</th>"
+            "<th>warnings / error</th></tr>" + "".join(rows) + "</table></body></html>\n")
+
+
+def write_index(out: Path, items: list[BatchItem], command: str, started: str) -> tuple[Path, Path]:
+    """`batch.json` and `batch.html` in the out folder, each written whole or not at all."""
+    doc = {"format": INDEX_FORMAT, "tool_version": __version__, "command": command, "started": started,
+           "logs": len(items), "with_failure": sum(1 for it in items if it.episodes),
+           "errors": sum(1 for it in items if it.status == "error"), "items": [asdict(it) for it in items]}
+    j, h = Path(out) / "batch.json", Path(out) / "batch.html"
+    write_bytes_atomic(j, (json.dumps(doc, indent=2) + "\n").encode())
+    write_bytes_atomic(h, index_html(items, command, started).encode())
+    return j, h

@@ -1,0 +1,57 @@
+"""The nightly batch: every log analysed on its own, bad ones reported without stopping the rest, one index."""
+
+import json
+import shutil
+
+from typer.testing import CliRunner
+
+from dpfdi_batch.batch import BatchItem, exit_status, find_logs
+from dpfdi_batch.cli import app
+
+from .conftest import sample_path
+
+
+def test_a_batch_survives_bad_logs_and_indexes_every_one(tmp_path):
+    logs = tmp_path / "fleet"
+    (logs / "osv" / "day1").mkdir(parents=True)
+    (logs / "osv" / "day2").mkdir(parents=True)
+    shutil.copy(sample_path("bow1_total"), logs / "osv" / "day1" / "voyage.mcap")
+    shutil.copy(sample_path("fault_free"), logs / "osv" / "day2" / "voyage.mcap")  # same name, other folder
+    shutil.copy(sample_path("fault_free"), logs / "osv" / "day2" / "a&<b>.mcap")  # a name that needs escaping
+    (logs / "osv" / "day2" / "broken.mcap").write_bytes(b"\x89MCAP0\r\n" + b"\x00" * 100)
+    before = {p: p.read_bytes() for p in logs.rglob("*.mcap")}
+    out = tmp_path / "out"
+    result = CliRunner().invoke(app, ["batch", str(logs), "--out", str(out), "--no-report", "--jobs", "2"])
+    assert result.exit_code == 1, result.output  # a failure was found (bad logs do not hide it)
+    assert {p: p.read_bytes() for p in logs.rglob("*.mcap")} == before  # inputs never modified
+
+    index = json.loads((out / "batch.json").read_text())
+    assert index["format"] == "dpfdi.batch/1" and index["logs"] == 4
+    by_name = {(it["log"].split("/")[-2], it["log"].split("/")[-1]): it for it in index["items"]}
+    failed = by_name[("day1", "voyage.mcap")]
+    assert failed["status"] == "ok" and [e["group"] for e in failed["episodes"]] == ["bow"]
+    assert 1500.0 < failed["episodes"][0]["detected_at_s"] < 1650.0
+    summary = json.loads((out / failed["summary"]).read_text())
+    assert summary["input"] == "voyage.mcap" and summary["episodes"] == failed["episodes"]
+    assert by_name[("day2", "voyage.mcap")]["episodes"] == []
+    assert (out / "day1" / "voyage.summary.json").is_file() and (out / "day2" / "voyage.summary.json").is_file()
+    broken = by_name[("day2", "broken.mcap")]
+    assert broken["status"] == "error" and "broken.mcap" in broken["error"] and broken["summary"] is None
+    assert not list(out.rglob("broken.*"))  # nothing half-written for the bad log
+
+    page = (out / "batch.html").read_text()
+    assert "a&amp;&lt;b&gt;.mcap" in page and "<b>" not in page
+    assert "4 logs: 1 with a thruster failure, 1 could not be analysed" in page
+
+
+def test_exit_status_puts_a_found_failure_first():
+    ok = BatchItem("a", "ok", "a.json", None, "V", 1.0, [], [], None, 0.1)
+    bad = BatchItem("b", "error", None, None, None, None, [], [], "b: broken", 0.1)
+    fail = BatchItem("c", "ok", "c.json", None, "V", 1.0, [{"thruster": "bow1"}], [], None, 0.1)
+    assert exit_status([ok]) == 0 and exit_status([ok, bad]) == 2 and exit_status([bad, fail]) == 1
+
+
+def test_find_logs_skips_annotated_copies(tmp_path):
+    (tmp_path / "x.mcap").write_bytes(b"")
+    (tmp_path / "x.annotated.mcap").write_bytes(b"")
+    assert find_logs([tmp_path]) == [tmp_path / "x.mcap"]
