@@ -59,7 +59,7 @@ def fit_document(fit: WindFit, validation, config: WindFitConfig, vessel: str, i
     k = FourierWind.n_params(c.fitted.order)
     return {
         "format": FORMAT, "input": input_name, "vessel": vessel, "log_start_ns": int(log_start_ns),
-        "order": c.fitted.order, "theta": list(c.fitted.theta), "theta_std": list(fit.theta_std_),
+        "form": fit.form_, "order": c.fitted.order, "theta": list(c.fitted.theta), "theta_std": list(fit.theta_std_),
         "theta_covariance": fit.covariance_[:k, :k].tolist(),
         "prior_source": fit.prior_source_, "prior_table": [list(r) for r in TabulatedWind.of(c.prior).values],
         "covered": {"center_deg": float(np.rad2deg(c.center_rad)),

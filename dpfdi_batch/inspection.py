@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from .analysis import analyze_voyage
+from .errors import DpfdiError
 from .fitstore import SUFFIX, fit_document, save_fit, store_path
 from .ingest import build_voyage, detect_pipeline, load_pipeline
 from .ingest.resample import invalid_spans
@@ -48,18 +49,21 @@ def describe(log: Path, vessel_path: Path | None, pipeline: str | None) -> str:
 
 
 def wind_fit_report(log: Path, vessel_path: Path | None, pipeline: str | None, span_s: float,
-                    out: Path | None, store: Path | None = None) -> str:
+                    out: Path | None, store: Path | None = None, form: str = "fourier") -> str:
+    if form not in ("fourier", "blendermann"):
+        raise DpfdiError(f"unknown wind curve form {form!r}: fourier or blendermann")
     raw = read_log(log)
     vessel, source = resolve_vessel(raw, vessel_path)
     voyage = build_voyage(raw, vessel, load_pipeline(pipeline) if pipeline else None)
-    analysis = analyze_voyage(voyage, replace(DEFAULT, calibration_s=span_s))
+    analysis = analyze_voyage(voyage, replace(DEFAULT, calibration_s=span_s, wind=replace(DEFAULT.wind, form=form)))
     fit, val = analysis.fit, analysis.validation
     g = np.deg2rad(np.linspace(fit.gamma_range_deg_[0], fit.gamma_range_deg_[1], 5))
     c, sd = fit.curve_(g), fit.coefficient_std(g)
     prior = Blendermann(frontal_area_m2=vessel.frontal_area_m2, lateral_area_m2=vessel.lateral_area_m2)(g)
     lines = [f"wind fit of {log} ({vessel.name} from {source})",
              f"fit span {fit.span_s_[0]:.0f}..{fit.span_s_[1]:.0f} s, {fit.n_samples_} averaged samples, "
-             f"Fourier order {fit.curve_.fitted.order}",
+             + ("Blendermann form (5 parameters), shown in " if form == "blendermann" else "")
+             + f"Fourier order {fit.curve_.fitted.order}",
              f"relative wind angle covered: {fit.gamma_range_deg_[0]:.1f} .. {fit.gamma_range_deg_[1]:.1f} deg "
              "(outside it the curves blend to the Blendermann prior)",
              "  gamma_deg    C_X (+-se)        C_Y (+-se)        C_N (+-se)      prior C_X   C_Y    C_N"]

@@ -71,6 +71,7 @@ def build_summary(analysis: Analysis, input_name: str, vessel_source: str) -> di
     }
     if fit is not None:
         doc["wind_fit"] = {
+            "form": fit.form_,
             "order": fit.curve_.fitted.order,
             "theta": [_num(v) for v in fit.curve_.fitted.theta],
             "theta_std": [_num(v) for v in fit.theta_std_],

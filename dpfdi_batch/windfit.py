@@ -84,6 +84,7 @@ class WindFit:
     flags_: tuple[str, ...]
     n_samples_: int
     prior_source_: str = BLENDERMANN_PRIOR
+    form_: str = "fourier"  # the form fitted; the curve is always held in Fourier form
 
     @property
     def trusted(self) -> bool:
@@ -193,6 +194,8 @@ def fit_wind(vessel: Vessel, t: np.ndarray, eta: np.ndarray, nu: np.ndarray, thr
     prior = WindPrior(prior_curve(vessel, config.order), BLENDERMANN_PRIOR) if prior is None else prior
     prior_source, prior = prior.source, prior.curve
     bias_var = np.tile(np.asarray(config.bias_prior_std_n) ** 2, n_seg)
+    if config.form not in ("fourier", "blendermann"):
+        raise ValueError(f"unknown wind curve form {config.form!r}")
     if config.form == "blendermann":
         fitted, cov, res, dof, sigma, bias = _fit_blendermann(vessel, q, gamma_ok, use, tau_w, seg, n_seg, n_avg,
                                                               keep, bias_var, config)
@@ -215,7 +218,7 @@ def fit_wind(vessel: Vessel, t: np.ndarray, eta: np.ndarray, nu: np.ndarray, thr
     lo, hi = np.rad2deg(centre - half), np.rad2deg(centre + half)
     return WindFit(curve, tuple(float(s) for s in np.sqrt(np.diag(cov))[:k]), cov, (float(lo), float(hi)),
                    (float(t[0]), float(t[-1])), bias, tuple(float(s) for s in sigma), tuple(flags), len(res),
-                   prior_source)
+                   prior_source, config.form)
 
 
 def _fit_fourier(q, gamma, use, tau_w, seg, n_seg, n_avg, keep, prior, bias_var, config: WindFitConfig):

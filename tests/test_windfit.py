@@ -66,3 +66,15 @@ def test_fourier_prior_represents_blendermann():
     g = np.linspace(-np.pi, np.pi, 721)
     err = FourierWind.project(b, 5)(g) - b(g)
     assert np.sqrt(np.mean(err**2)) < 0.01
+
+
+def test_the_blendermann_form_recovers_all_three_curves(wandering):
+    """Five shared parameters instead of sixteen free coefficients: with the bias force, C_X as well."""
+    cfg = replace(DEFAULT, calibration_s=1500.0, wind=replace(DEFAULT.wind, form="blendermann"))
+    fit = analyze_voyage(wandering, cfg).fit
+    lo, hi = fit.gamma_range_deg_
+    rms, rms_prior = rms_error(fit.curve_, lo, hi), rms_error(PRIOR_CURVE, lo, hi)
+    assert fit.form_ == "blendermann"
+    assert np.all(rms < 0.1) and np.all(rms[1:] < 0.5 * rms_prior[1:]), (rms, rms_prior)
+    g = np.deg2rad(np.linspace(lo, hi, 50))
+    assert np.all(np.mean(np.abs(fit.curve_(g) - TRUE_CURVE(g)) / fit.coefficient_std(g), axis=0) < 3.0)
