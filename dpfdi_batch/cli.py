@@ -78,6 +78,7 @@ VesselOpt = Annotated[Path | None, typer.Option("--vessel", help="Vessel TOML fi
                       "Default: the vessel attached to the log, else the paper's OSV-83.")]
 PipelineOpt = Annotated[str | None, typer.Option("--pipeline", help="Pipeline TOML mapping the log's topics, or "
                         "osc / vessel. Default: recognised from the topics.")]
+MethodOpt = Annotated[str, typer.Option(help="default (this project's method) or paper (the paper's, exactly).")]
 
 
 @app.command()
@@ -85,8 +86,7 @@ def analyze(
     log: LogArg,
     vessel: VesselOpt = None,
     out: Annotated[Path, typer.Option("--out", "-o", help="Folder for the summary and reports.")] = Path("dpfdi-out"),
-    method: Annotated[str, typer.Option(help="default (this project's method) or paper (the paper's, exactly).")]
-    = "default",
+    method: MethodOpt = "default",
     pipeline: PipelineOpt = None,
     report: Annotated[bool, typer.Option(help="Write the PNG figures and the HTML report.")] = True,
     mcap: Annotated[bool, typer.Option(help="Write the annotated MCAP copy of the log.")] = True,
@@ -122,7 +122,7 @@ def batch(
     out: Annotated[Path, typer.Option("--out", "-o", help="Folder for the results; each log's outputs go below it "
                                       "in the log's own folder structure.")] = Path("dpfdi-out"),
     vessel: VesselOpt = None,
-    method: Annotated[str, typer.Option(help="default or paper.")] = "default",
+    method: MethodOpt = "default",
     pipeline: PipelineOpt = None,
     report: Annotated[bool, typer.Option(help="Write each log's PNG figures and HTML report.")] = True,
     mcap: Annotated[bool, typer.Option(help="Write each log's annotated MCAP copy.")] = False,

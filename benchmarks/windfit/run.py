@@ -32,9 +32,9 @@ from dpfdi_batch.windfit import WindFitConfig
 from ..fdi.matrix import matrix
 from ..fdi.run import ROOT, case_log
 
-_FIT = replace(DEFAULT, untrusted_fit="use")  # the model takes the fit, flagged or not (the default's choice too)
+_FIT = replace(DEFAULT, untrusted_fit="use")  # the model takes the fit, flagged or not: the fit is what is measured
 VARIANTS = {
-    "fit with bias force (default)": replace(_FIT, name="fit with bias"),
+    "fit with bias force (the default's fit)": replace(_FIT, name="fit with bias"),
     "fit without bias (paper's assumption)": replace(_FIT, name="fit without bias", wind=WindFitConfig(bias=False)),
     "fit with bias, 60 s averaging": replace(_FIT, name="fit with bias, 60 s",
                                              wind=WindFitConfig(bias=True, average_s=60.0)),
