@@ -48,6 +48,6 @@ DEFAULT = replace(
     PAPER, name="default", step_s=30.0, residual="bow_metres", threshold="envelope", init="smoothed", bias=True,
     end_after_clean_windows=3, isolation="posterior", wind=WindFitConfig(bias=True), bias_memory_s=300.0,
     envelope_margin=1.75, cusum_reference=0.7, cusum_limit=0.3, min_explained=0.5,
-    later_failures=True, untrusted_fit="prior",
+    later_failures=True,
 )
 METHODS: dict[str, MethodConfig] = {"paper": PAPER, "default": DEFAULT}

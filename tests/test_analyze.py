@@ -11,15 +11,17 @@ from typer.testing import CliRunner
 
 from dpfdi_batch.analysis import analyze_voyage
 from dpfdi_batch.cli import app
+from dpfdi_batch.evaluation import MATCH_WINDOW_S
 from dpfdi_batch.methods import METHODS
+from dpfdi_batch.resources import scenario_path
 from dpfdi_batch.runner import analyze_file, load_voyage
+from dpfdi_batch.simulator import load_scenario
 from dpfdi_batch.simulator.samples import SAMPLES
-from dpfdi_batch.windcoef import Blendermann
 
 from .conftest import SHARED, sample_path, scenario_truth
 
 runner = CliRunner()
-DETECTION_DELAY_MAX_S = 240.0
+DETECTION_DELAY_MAX_S = MATCH_WINDOW_S  # the benchmark's detection window
 
 
 @cache
@@ -69,7 +71,8 @@ def test_paper_method_runs_and_keeps_to_its_equations(outdir, vessel):
 
 def test_bow1_detected_with_paper_isolation_after_the_onset(vessel):
     voyage, _ = load_voyage(sample_path("bow1_total"))
-    analysis = analyze_voyage(voyage, METHODS["paper"], wind_curve=Blendermann())
+    truth = load_scenario(scenario_path("bow1_total"))[0].wind_curve(vessel.frontal_area_m2, vessel.lateral_area_m2)
+    analysis = analyze_voyage(voyage, METHODS["paper"], wind_curve=truth)  # the paper's model with the true curves
     after = [e for e in analysis.episodes if e.detected_at_s >= 1500.0]
     assert after and after[0].detected_at_s < 1500.0 + 240.0
     assert after[0].group == "bow"  # the paper isolates the pair

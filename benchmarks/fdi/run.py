@@ -48,11 +48,10 @@ ABLATION = {
     "paper, true wind curves": replace(METHODS["paper"], wind_model="true", name="paper, true wind curves"),
     "default, no second-failure search": replace(METHODS["default"], later_failures=False,
                                                  name="default, no second-failure search"),
-    "default, Blendermann-form fit used": replace(METHODS["default"], name="default, Blendermann-form fit used",
-                                                  untrusted_fit="use",
-                                                  wind=replace(METHODS["default"].wind, form="blendermann")),
-    "default, untrusted fit used": replace(METHODS["default"], untrusted_fit="use",
-                                           name="default, untrusted fit used"),
+    "default, Blendermann-form fit": replace(METHODS["default"], name="default, Blendermann-form fit",
+                                             wind=replace(METHODS["default"].wind, form="blendermann")),
+    "default, prior when the fit is untrusted": replace(METHODS["default"], untrusted_fit="prior",
+                                                        name="default, prior when the fit is untrusted"),
 }
 
 
