@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import tomllib
 from pathlib import Path
 
@@ -14,7 +15,8 @@ from dpfdi_batch.vessel import load_vessel
 
 ROOT = Path(__file__).resolve().parent.parent
 SAMPLE_DIR = ROOT / "sample_logs"
-SHARED = ROOT.parent / "shared"
+# the team's shared folder (contract, checker): beside the clone, or wherever DPFDI_SHARED points
+SHARED = Path(os.environ.get("DPFDI_SHARED", ROOT.parent / "shared"))
 
 
 @pytest.fixture(scope="session")

@@ -83,9 +83,10 @@ def test_summary_meets_the_contract(stem, tmp_path):
     result = runner.invoke(app, ["analyze", str(sample_path(stem)), "--out", str(tmp_path)])
     assert result.exit_code == (0 if stem == "fault_free" else 1), result.output
     path = tmp_path / f"{stem}.summary.json"
-    check = subprocess.run([sys.executable, str(SHARED / "tools" / "check_summary.py"), str(path)],
-                           capture_output=True, text=True)
-    assert check.returncode == 0, check.stdout
+    checker = SHARED / "tools" / "check_summary.py"
+    assert checker.is_file(), f"the contract checker {checker} is missing: clone beside shared/ or set DPFDI_SHARED"
+    check = subprocess.run([sys.executable, str(checker), str(path)], capture_output=True, text=True)
+    assert check.returncode == 0, check.stdout + check.stderr
     doc = json.loads(path.read_text())
     assert doc["input"] == f"{stem}.mcap" and doc["vessel"] == "OSV-83" and doc["status"] == "ok"
     assert "no thruster failure" in result.output if stem == "fault_free" else "2 episode(s)" in result.output
