@@ -39,6 +39,8 @@ SWEEP = {
        for m in (1.5, 1.75, 2.0, 2.5)},
     **{f"default bias memory={m:g} s": replace(METHODS["default"], bias_memory_s=m,
                                                name=f"default bias memory={m:g} s") for m in (150.0, 600.0)},
+    **{f"default min explained={e:g}": replace(METHODS["default"], min_explained=e,
+                                               name=f"default min explained={e:g}") for e in (0.6, 0.7)},
 }
 
 
