@@ -175,11 +175,18 @@ def analyze_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind_p
             isolations[span] = _isolation(span, verdicts, model, drive, config, voyage, S, step, misfit0)
         return isolations[span]
 
-    def explained(span: EpisodeSpan, verdicts: WindowVerdicts) -> bool:
-        return isolate(span, verdicts).explained >= config.min_explained
+    def persistent(span: EpisodeSpan, verdicts: WindowVerdicts) -> bool:
+        """An alarm from accumulated evidence alone (no window over the limit) that is over within
+        `config.cusum_min_duration_s` is a passing disturbance, not a failure."""
+        if span.end_sample is None or np.any(verdicts.ratio_max[span.first: span.last + 1] > 1.0):
+            return True
+        return (span.end_sample - span.detected_sample) * dt >= config.cusum_min_duration_s
+
+    def confirmed(span: EpisodeSpan, verdicts: WindowVerdicts) -> bool:
+        return persistent(span, verdicts) and isolate(span, verdicts).explained >= config.min_explained
 
     v, spans = detect_episodes(residual_fn, starts, threshold, step, S, rule, bias_excluding if config.bias else None,
-                               explained if config.min_explained > 0 else None)
+                               confirmed if config.min_explained > 0 or config.cusum_min_duration_s > 0 else None)
     found = [(span, isolate(span, v)) for span in spans]
     if config.isolation == "posterior" and config.later_failures:
         for span, iso in list(found):

@@ -34,6 +34,7 @@ class MethodConfig:
     model_error: float = 0.15  # posterior isolation: relative model error on a failure's signature
     decide_probability: float = 0.6  # name a thruster only when its probability reaches this
     min_explained: float = 0.0  # reject an alarm unless the best failure mode removes this share of the misfit
+    cusum_min_duration_s: float = 0.0  # reject an alarm raised by CUSUM alone that is over sooner than this
     later_failures: bool = False  # look for a second failure while an episode lasts (posterior isolation only)
     calibration_s: float = 1200.0  # leading fault-free span: wind fit, then thresholds
     fit_fraction: float = 0.6  # share of the calibration span used to fit; the rest validates

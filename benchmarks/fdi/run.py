@@ -41,6 +41,8 @@ SWEEP = {
                                                name=f"default bias memory={m:g} s") for m in (150.0, 600.0)},
     **{f"default min explained={e:g}": replace(METHODS["default"], min_explained=e,
                                                name=f"default min explained={e:g}") for e in (0.6, 0.7)},
+    **{f"default cusum alarms last {d:g} s": replace(METHODS["default"], cusum_min_duration_s=d,
+                                                     name=f"default cusum alarms last {d:g} s") for d in (60.0, 120.0)},
 }
 
 
