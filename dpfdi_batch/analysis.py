@@ -27,10 +27,9 @@ from .ingest.voyage import Voyage
 from .isolation import Isolation, paper_isolation, posterior_isolation
 from .methods import MethodConfig
 from .model import Model, wrap
-from .residual import RESIDUALS
 from .windcoef import NoWind
 from .windfit import WindFit, WindPrior, fit_wind
-from .windows import Drive, gather, predict, valid_starts
+from .windows import Drive, mode_residuals, predict, valid_starts
 
 CALIBRATION_ENVELOPE_STEP_S = 5.0
 
@@ -251,10 +250,8 @@ def _later_failures(span: EpisodeSpan, iso: Isolation, v: WindowVerdicts, model,
     levels = np.unique(np.concatenate([[base[best]], np.asarray(config.effectiveness_grid)]))
     bases = np.tile(base, (len(levels), 1))
     bases[:, best] = levels
-    pred = predict(model, drive, v.starts[idx], S, bases, bias)
-    meas = gather(drive.meas, v.starts[idx], S)
-    r_all = np.stack([RESIDUALS[config.residual](pred[:, m], meas, voyage.vessel.length_pp_m)
-                      for m in range(len(levels))], axis=1)  # (B, levels, S)
+    r_all = mode_residuals(model, drive, v.starts[idx], S, bases, bias, config.residual,
+                           voyage.vessel.length_pp_m)[1]  # (B, levels, S)
     m_best = int(np.argmin(np.mean(r_all**2, axis=(0, 2))))
     base[best] = levels[m_best]
     r = r_all[:, m_best]

@@ -8,9 +8,8 @@ import numpy as np
 
 from .methods import MethodConfig
 from .model import Model, relative_wind, wind_load, wrap
-from .residual import RESIDUALS
 from .signals import smooth
-from .windows import Drive, gather, predict
+from .windows import Drive, mode_residuals
 
 SMOOTH_STATE_S = 10.0
 
@@ -99,8 +98,7 @@ def window_residuals(model: Model, drive: Drive, starts: np.ndarray, length: int
                      length_m: float, bias: np.ndarray | None) -> np.ndarray:
     """Healthy-model residual r (B, S) of every window."""
     n_thr = drive.thrust.shape[1]
-    pred = predict(model, drive, starts, length, np.ones((1, n_thr)), bias)[:, 0]
-    return RESIDUALS[config.residual](pred, gather(drive.meas, starts, length), length_m)
+    return mode_residuals(model, drive, starts, length, np.ones((1, n_thr)), bias, config.residual, length_m)[1][:, 0]
 
 
 def calibrate(r_cal: np.ndarray, config: MethodConfig) -> Threshold:

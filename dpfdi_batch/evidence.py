@@ -8,8 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .analysis import Analysis
-from .residual import RESIDUALS
-from .windows import gather, predict
+from .windows import mode_residuals
 
 
 @dataclass(frozen=True)
@@ -31,10 +30,10 @@ def evidence(analysis: Analysis) -> Evidence:
     starts = v.starts[idx]
     n = analysis.voyage.frame.height
     n_thr = analysis.drive.thrust.shape[1]
-    pred = predict(analysis.model, analysis.drive, starts, S, np.ones((1, n_thr)), v.bias[idx] if
-                   analysis.method.bias else None)[:, 0]
-    r = RESIDUALS[analysis.method.residual](pred, gather(analysis.drive.meas, starts, S),
-                                            analysis.voyage.vessel.length_pp_m)
+    pred, r = mode_residuals(analysis.model, analysis.drive, starts, S, np.ones((1, n_thr)),
+                             v.bias[idx] if analysis.method.bias else None, analysis.method.residual,
+                             analysis.voyage.vessel.length_pp_m)
+    pred, r = pred[:, 0], r[:, 0]
     out_r, out_l = np.full(n, np.nan), np.full(n, np.nan)
     out_p, out_w = np.full((n, 3), np.nan), np.full(n, np.nan)
     pos = starts[:, None] + np.arange(S - 1)

@@ -17,8 +17,7 @@ import numpy as np
 
 from .methods import MethodConfig
 from .model import Model
-from .residual import RESIDUALS
-from .windows import Drive, gather, predict
+from .windows import Drive, mode_residuals
 
 
 @dataclass(frozen=True)
@@ -44,10 +43,7 @@ def paper_isolation(model: Model, drive: Drive, t_d: int, horizon: int, config: 
     """Paper eq. 8-9 from sample t_d over `horizon` samples."""
     n_thr = drive.thrust.shape[1]
     modes = np.vstack([np.ones((1, n_thr)), 1.0 - np.eye(n_thr)])
-    starts = np.array([t_d])
-    pred = predict(model, drive, starts, horizon, modes)[0]  # (M, S, 3)
-    meas = gather(drive.meas, starts, horizon)[0]
-    r = RESIDUALS[config.residual](pred, meas[None], length_m)  # (M, S)
+    r = mode_residuals(model, drive, np.array([t_d]), horizon, modes, None, config.residual, length_m)[1][0]  # (M, S)
     s = r[1:].mean(axis=1)
     P = 1.0 - s / s.sum()
     return Isolation(P / max(n_thr - 1, 1), s, np.full(n_thr, np.nan), float(r[0].mean()), r[1:],
@@ -67,9 +63,7 @@ def posterior_isolation(model: Model, drive: Drive, starts: np.ndarray, length: 
     modes = np.tile(base, (1 + n_thr * E, 1))
     for i in range(n_thr):
         modes[1 + i * E: 1 + (i + 1) * E, i] = base[i] * grid
-    pred = predict(model, drive, starts, length, modes, bias)  # (B, M, S, 3)
-    meas = gather(drive.meas, starts, length)[:, None]
-    r = RESIDUALS[config.residual](pred, meas, length_m)  # (B, M, S)
+    r = mode_residuals(model, drive, starts, length, modes, bias, config.residual, length_m)[1]  # (B, M, S)
     J = (r**2).mean(axis=2)  # (B, M) misfit per window
     per_thr = J[:, 1:].reshape(len(starts), n_thr, E).sum(axis=0)  # (N, E)
     best = per_thr.argmin(axis=1)

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .model import Model, simulate
+from .residual import RESIDUALS
 
 MAX_BATCH_ELEMENTS = 4_000_000  # trajectories x steps integrated at once; bounds memory
 
@@ -61,3 +62,11 @@ def predict(model: Model, drive: Drive, starts: np.ndarray, length: int, effecti
                         model)
         out[lo: lo + b] = traj[..., :3].reshape(b, M, S, 3)
     return out
+
+
+def mode_residuals(model: Model, drive: Drive, starts: np.ndarray, length: int, effectiveness: np.ndarray,
+                   bias: np.ndarray | None, residual: str, length_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """Predicted poses (B, M, S, 3) of every window under every failure mode, and their residual (B, M, S)
+    against the measured pose (`residual` names one of residual.RESIDUALS)."""
+    pred = predict(model, drive, starts, length, effectiveness, bias)
+    return pred, RESIDUALS[residual](pred, gather(drive.meas, starts, length)[:, None], length_m)
