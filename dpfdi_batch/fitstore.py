@@ -19,6 +19,7 @@ from .windfit import CoveredCurve, WindFit, WindFitConfig, WindPrior
 
 FORMAT = "dpfdi.windfit/1"
 SUFFIX = ".windfit.json"
+STORE_PRIOR = "last good fit of this vessel"  # how a prior taken from the store begins its source text
 
 
 @dataclass(frozen=True)
@@ -34,7 +35,7 @@ class SavedFit:
 
     def as_prior(self) -> WindPrior:
         when = datetime.fromtimestamp(self.log_start_ns / 1e9, UTC).strftime("%Y-%m-%d %H:%M UTC")
-        return WindPrior(self.curve, f"last good fit of this vessel: {self.input} (voyage of {when}), {self.path}")
+        return WindPrior(self.curve, f"{STORE_PRIOR}: {self.input} (voyage of {when}), {self.path}")
 
 
 def is_good(fit: WindFit, validation, config: WindFitConfig) -> tuple[bool, str]:
@@ -122,6 +123,16 @@ def store_path(store: Path, vessel: str, log_start_ns: int, stem: str) -> Path:
 def save_fit(path: Path, doc: dict) -> Path:
     write_bytes_atomic(path, (json.dumps(doc, indent=2) + "\n").encode())
     return path
+
+
+def save_voyage_fit(doc: dict, stem: str, out_dir: Path | None, store: Path | None) -> tuple[Path | None, Path | None]:
+    """Write a voyage's fit document as `<stem>.windfit.json` into `out_dir` (if given) and, when it is good,
+    into the store (if given); returns the two paths written, None where nothing was."""
+    beside = save_fit(Path(out_dir) / f"{stem}{SUFFIX}", doc) if out_dir is not None else None
+    stored = None
+    if store is not None and doc["good"]:
+        stored = save_fit(store_path(store, doc["vessel"], doc["log_start_ns"], stem), doc)
+    return beside, stored
 
 
 def last_good_fit(store: Path, vessel: str, log_start_ns: int, input_name: str) -> tuple[SavedFit | None, list[str]]:

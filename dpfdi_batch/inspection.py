@@ -9,7 +9,7 @@ import numpy as np
 
 from .analysis import analyze_voyage
 from .errors import DpfdiError
-from .fitstore import SUFFIX, fit_document, save_fit, store_path
+from .fitstore import fit_document, save_voyage_fit
 from .ingest import build_voyage, detect_pipeline, load_pipeline
 from .ingest.resample import invalid_spans
 from .logio.reader import read_log
@@ -80,9 +80,9 @@ def wind_fit_report(log: Path, vessel_path: Path | None, pipeline: str | None, s
     lines.append("flags: " + ("; ".join(fit.flags_) if fit.flags_ else "none: the fit can be trusted"))
     doc = fit_document(fit, val, analysis.method.wind, vessel.name, Path(log).name, voyage.start_ns)
     lines.append(f"reusable as a later voyage's prior: {'yes' if doc['good'] else 'no'} ({doc['good_reason']})")
-    if out is not None:
-        lines.append(f"saved {save_fit(Path(out) / f'{Path(log).stem}{SUFFIX}', doc)}")
-    if store is not None and doc["good"]:
-        where = save_fit(store_path(store, vessel.name, voyage.start_ns, Path(log).stem), doc)
-        lines.append(f"added to the wind store: {where}")
+    beside, stored = save_voyage_fit(doc, Path(log).stem, out, store)
+    if beside is not None:
+        lines.append(f"saved {beside}")
+    if stored is not None:
+        lines.append(f"added to the wind store: {stored}")
     return "\n".join(lines)

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from .analysis import Analysis, analyze_voyage
 from .errors import DpfdiError, LogReadError, VesselFileError
-from .fitstore import SUFFIX, fit_document, last_good_fit, save_fit, store_path
+from .fitstore import fit_document, last_good_fit, save_voyage_fit
 from .ingest import Voyage, build_voyage, load_pipeline
 from .logio.reader import RawLog, read_log
 from .logio.writer import write_bytes_atomic
@@ -69,14 +69,12 @@ def _wind_prior(voyage: Voyage, config, log: Path, wind_store: Path | None) -> t
 
 def _save_fit(analysis: Analysis, log: Path, out_dir: Path, wind_store: Path | None) -> tuple[list[str], dict]:
     """Write `<stem>.windfit.json` beside the summary and, when the fit is good, into the store."""
-    cfg = analysis.method.wind
     voyage = analysis.voyage
-    doc = fit_document(analysis.fit, analysis.validation, cfg, voyage.vessel.name, log.name, voyage.start_ns)
-    save_fit(out_dir / f"{log.stem}{SUFFIX}", doc)
-    stored = None
-    if wind_store is not None and doc["good"]:
-        stored = str(save_fit(store_path(wind_store, voyage.vessel.name, voyage.start_ns, log.stem), doc))
-    return [f"{log.stem}{SUFFIX}"], {"good": doc["good"], "good_reason": doc["good_reason"], "stored_as": stored}
+    doc = fit_document(analysis.fit, analysis.validation, analysis.method.wind, voyage.vessel.name, log.name,
+                       voyage.start_ns)
+    beside, stored = save_voyage_fit(doc, log.stem, out_dir, wind_store)
+    return [beside.name], {"good": doc["good"], "good_reason": doc["good_reason"],
+                           "stored_as": None if stored is None else str(stored)}
 
 
 def analyze_file(log: Path, out_dir: Path = DEFAULT_OUT, vessel_path: Path | None = None, method: str = "default",

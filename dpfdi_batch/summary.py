@@ -8,6 +8,7 @@ import numpy as np
 
 from . import __version__
 from .analysis import Analysis
+from .fitstore import STORE_PRIOR
 
 FORMAT = "dpfdi.summary/1"
 
@@ -107,7 +108,7 @@ def verdict_text(doc: dict) -> str:
             parts.append(f"{who} from {e['detected_at_s']:.1f} s {end} (p = {p:.2f}{eff})")
         text = head + f"{len(eps)} episode(s): " + "; ".join(parts) + "."
     prior = doc.get("wind_fit", {}).get("prior", "")
-    if prior.startswith("last good fit"):
+    if prior.startswith(STORE_PRIOR):
         text += f" Wind curves start from the {prior.rsplit(',', 1)[0]}."
     if doc["status"] == "degraded":
         text += f" Input degraded: {len(doc['warnings'])} warning(s), see the summary."

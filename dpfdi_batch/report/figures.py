@@ -12,6 +12,7 @@ import numpy as np
 
 from ..analysis import Analysis
 from ..evidence import Evidence
+from ..windfit import BLENDERMANN_PRIOR
 
 GROUP_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink",
                  "tab:gray", "tab:olive", "tab:cyan")
@@ -114,7 +115,7 @@ def wind_fit_figure(analysis: Analysis, true_curve=None) -> bytes:
     w = fit.curve_.weight(g)
     fit_used = analysis.model.wind_curve is fit.curve_
     used = analysis.model.wind_curve(g)
-    prior_label = "prior: " + ("Blendermann OSV row" if fit.prior_source_.startswith("Blendermann")
+    prior_label = "prior: " + ("Blendermann OSV row" if fit.prior_source_ == BLENDERMANN_PRIOR
                                else "vessel's last good fit")
     fig, axes = plt.subplots(1, 3, figsize=(12, 3.4), sharex=True)
     lo, hi = fit.gamma_range_deg_
