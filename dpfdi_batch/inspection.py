@@ -16,6 +16,7 @@ from .logio.reader import read_log
 from .methods import DEFAULT
 from .runner import resolve_vessel
 from .windcoef import Blendermann
+from .windfit import WIND_FORMS
 
 
 def describe(log: Path, vessel_path: Path | None, pipeline: str | None) -> str:
@@ -50,8 +51,8 @@ def describe(log: Path, vessel_path: Path | None, pipeline: str | None) -> str:
 
 def wind_fit_report(log: Path, vessel_path: Path | None, pipeline: str | None, span_s: float,
                     out: Path | None, store: Path | None = None, form: str = "fourier") -> str:
-    if form not in ("fourier", "blendermann"):
-        raise DpfdiError(f"unknown wind curve form {form!r}: fourier or blendermann")
+    if form not in WIND_FORMS:
+        raise DpfdiError(f"unknown wind curve form {form!r}: one of {', '.join(WIND_FORMS)}")
     raw = read_log(log)
     vessel, source = resolve_vessel(raw, vessel_path)
     voyage = build_voyage(raw, vessel, load_pipeline(pipeline) if pipeline else None)

@@ -25,7 +25,7 @@ class WindFitConfig:
     """Settings of the fit; angles in rad, times in s."""
 
     order: int = 5
-    form: str = "fourier"  # fourier (linear, local) | blendermann (the parametric form, nonlinear, 5 parameters)
+    form: str = "fourier"  # one of WIND_FORMS: fourier (linear, local) | blendermann (parametric, 5 parameters)
     prior_std: float = 0.15
     bias: bool = True
     bias_segment_s: float = 3600.0
@@ -40,6 +40,7 @@ class WindFitConfig:
 
 
 BLENDERMANN_PRIOR = "Blendermann offshore supply vessel (table row)"
+WIND_FORMS = ("fourier", "blendermann")
 
 
 @dataclass(frozen=True)
@@ -163,6 +164,12 @@ def _averaged_rows(per_dof: list[np.ndarray], offset: np.ndarray, tau_w: np.ndar
     return np.concatenate(rows), np.concatenate(ys), np.concatenate(dofs)
 
 
+def _dof_sigma(x: np.ndarray, dof: np.ndarray, centred: bool = False) -> np.ndarray:
+    """Noise scale of each DOF's rows (standard deviation, or RMS about zero), never below 1 N."""
+    return np.array([(np.std(x[dof == j]) if centred else np.sqrt(np.mean(x[dof == j] ** 2))) + 1.0
+                     for j in range(3)])
+
+
 def _ridge(X, y, dof, mean0, prior_var, sigma):
     """Weighted least squares with a Gaussian prior; returns the estimate, its information matrix and residuals."""
     w = 1.0 / sigma[dof] ** 2
@@ -194,7 +201,7 @@ def fit_wind(vessel: Vessel, t: np.ndarray, eta: np.ndarray, nu: np.ndarray, thr
     prior = WindPrior(prior_curve(vessel, config.order), BLENDERMANN_PRIOR) if prior is None else prior
     prior_source, prior = prior.source, prior.curve
     bias_var = np.tile(np.asarray(config.bias_prior_std_n) ** 2, n_seg)
-    if config.form not in ("fourier", "blendermann"):
+    if config.form not in WIND_FORMS:
         raise ValueError(f"unknown wind curve form {config.form!r}")
     if config.form == "blendermann":
         fitted, cov, res, dof, sigma, bias = _fit_blendermann(vessel, q, gamma_ok, use, tau_w, seg, n_seg, n_avg,
@@ -235,12 +242,12 @@ def _fit_fourier(q, gamma, use, tau_w, seg, n_seg, n_avg, keep, prior, bias_var,
         FourierWind.project(prior, config.order).theta
     mean0 = np.concatenate([np.asarray(prior_theta), np.zeros(3 * n_seg)])
     prior_var = np.concatenate([np.full(k, config.prior_std**2), bias_var])
-    sigma = np.array([np.std(y[dof == j]) + 1.0 for j in range(3)])
+    sigma = _dof_sigma(y, dof, centred=True)
     for _ in range(2):  # estimate the noise level of each DOF, then refit with it
         theta, A, res = _ridge(X, y, dof, mean0, prior_var, sigma)
-        sigma = np.array([np.sqrt(np.mean(res[dof == j] ** 2)) + 1.0 for j in range(3)])
+        sigma = _dof_sigma(res, dof)
     fitted = FourierWind(config.order, tuple(float(v) for v in theta[:k]))
-    return fitted, np.linalg.inv(A), res, dof, sigma, theta[k:].reshape(-1, 3) if n_seg else np.zeros((0, 3))
+    return fitted, np.linalg.inv(A), res, dof, sigma, theta[k:].reshape(-1, 3)
 
 
 def _fit_blendermann(vessel, q, gamma, use, tau_w, seg, n_seg, n_avg, keep, bias_var, config: WindFitConfig):
@@ -259,22 +266,20 @@ def _fit_blendermann(vessel, q, gamma, use, tau_w, seg, n_seg, n_avg, keep, bias
         offset = np.where(use[:, None], q * C, 0.0) - np.stack([per_dof[j] @ p for j in range(3)], axis=1)
         X, y, dof = _averaged_rows(per_dof, offset, tau_w, seg, n_seg, n_avg, keep)
         if sigma is None:
-            sigma = np.array([np.std(y[dof == j]) + 1.0 for j in range(3)])
+            sigma = _dof_sigma(y, dof, centred=True)
         theta, A, res = _ridge(X, y, dof, mean0, prior_var, sigma)
-        sigma = np.array([np.sqrt(np.mean(res[dof == j] ** 2)) + 1.0 for j in range(3)])
+        sigma = _dof_sigma(res, dof)
         step = np.clip(theta[:5], lo, hi) - p
         p = p + step
         if np.max(np.abs(step)) < 1e-4:
             break
     cov_p = np.linalg.inv(A)
-    # Fourier projection: theta = P vec(C(grid)), so cov(theta) = D cov(p) D' with D = P dC/dp on the grid
+    # The Fourier projection is linear, so cov(theta) = D cov(p) D' with D the projection of dC/dp
     order, k = config.order, FourierWind.n_params(config.order)
-    g = np.linspace(-np.pi, np.pi, 721)
-    Jg = _blendermann_jacobian(vessel, p, g)  # (721, 3, 5)
-    P = [np.linalg.pinv(b) for b in fourier_basis(g, order)]
-    D = np.concatenate([P[j] @ Jg[:, j, :] for j in range(3)])  # (k, 5)
+    D = np.column_stack([FourierWind.project(lambda g, i=i: _blendermann_jacobian(vessel, p, g)[..., i], order).theta
+                         for i in range(len(p))])  # (k, 5)
     T = np.zeros((k + 3 * n_seg, 5 + 3 * n_seg))
     T[:k, :5] = D
     T[k:, 5:] = np.eye(3 * n_seg)
     fitted = FourierWind.project(_blendermann(vessel, p), order)
-    return fitted, T @ cov_p @ T.T, res, dof, sigma, theta[5:].reshape(-1, 3) if n_seg else np.zeros((0, 3))
+    return fitted, T @ cov_p @ T.T, res, dof, sigma, theta[5:].reshape(-1, 3)
