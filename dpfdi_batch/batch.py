@@ -79,15 +79,17 @@ def run_job(job: BatchJob, out: Path) -> BatchItem:
     from .runner import analyze_file
 
     t0 = time.perf_counter()
+
+    def failed(message: str) -> BatchItem:
+        return BatchItem(str(job.log), "error", None, None, None, None, [], [], message, time.perf_counter() - t0)
+
     try:
         res = analyze_file(job.log, job.out_dir, job.vessel, job.method, job.pipeline, job.report, job.annotated,
                            job.command, job.wind_store)
     except DpfdiError as err:
-        return BatchItem(str(job.log), "error", None, None, None, None, [], [], str(err), time.perf_counter() - t0)
+        return failed(str(err))
     except Exception as err:  # a bug must not stop the other logs; it is reported like bad input
-        return BatchItem(str(job.log), "error", None, None, None, None, [], [],
-                         f"{job.log}: internal error ({type(err).__name__}: {err}); please report it",
-                         time.perf_counter() - t0)
+        return failed(f"{job.log}: internal error ({type(err).__name__}: {err}); please report it")
     s = res.summary
     report = job.out_dir / f"{job.log.stem}.report.html"
     return BatchItem(str(job.log), s["status"], _relative(res.summary_path, out),

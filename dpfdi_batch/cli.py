@@ -63,6 +63,14 @@ def make_samples(
     typer.echo(f"wrote {len(SAMPLES)} logs to {out_dir}")
 
 
+def _command_line() -> str:
+    """The command as typed, for the report's record of how the run was made."""
+    import shlex
+    import sys
+
+    return shlex.join(["dpfdi-batch", *sys.argv[1:]])
+
+
 def _run(label: str, fn):
     """Call the library; its errors become one line and exit code 2, never a traceback."""
     try:
@@ -79,6 +87,11 @@ VesselOpt = Annotated[Path | None, typer.Option("--vessel", help="Vessel TOML fi
 PipelineOpt = Annotated[str | None, typer.Option("--pipeline", help="Pipeline TOML mapping the log's topics, or "
                         "osc / vessel. Default: recognised from the topics.")]
 MethodOpt = Annotated[str, typer.Option(help="default (this project's method) or paper (the paper's, exactly).")]
+ReportOpt = Annotated[bool, typer.Option(help="Write the PNG figures and the HTML report (of each log).")]
+McapOpt = Annotated[bool, typer.Option(help="Write the annotated MCAP copy (of each log).")]
+WindStoreOpt = Annotated[Path | None, typer.Option("--wind-store", help="Folder of saved wind fits, one subfolder "
+                         "per vessel: the vessel's last good fit there is the prior of a voyage's fit, and the "
+                         "voyage's fit is added if good. For nightly runs.")]
 
 
 @app.command()
@@ -88,11 +101,9 @@ def analyze(
     out: Annotated[Path, typer.Option("--out", "-o", help="Folder for the summary and reports.")] = Path("dpfdi-out"),
     method: MethodOpt = "default",
     pipeline: PipelineOpt = None,
-    report: Annotated[bool, typer.Option(help="Write the PNG figures and the HTML report.")] = True,
-    mcap: Annotated[bool, typer.Option(help="Write the annotated MCAP copy of the log.")] = True,
-    wind_store: Annotated[Path | None, typer.Option("--wind-store", help="Folder of saved wind fits, one "
-                          "subfolder per vessel: the vessel's last good fit there is the prior of this voyage's "
-                          "fit, and this voyage's fit is added if good. For nightly runs.")] = None,
+    report: ReportOpt = True,
+    mcap: McapOpt = True,
+    wind_store: WindStoreOpt = None,
 ) -> None:
     """Detect and isolate thruster failures in one log.
 
@@ -102,13 +113,10 @@ def analyze(
 
     Exit status: 0 no failure found, 1 failure found, 2 bad input or usage.
     """
-    import shlex
-    import sys
-
     from .runner import analyze_file
     from .summary import verdict_text
 
-    command = shlex.join(["dpfdi-batch", *sys.argv[1:]])
+    command = _command_line()
     result = _run(str(log), lambda: analyze_file(log, out, vessel, method, pipeline, report, mcap, command,
                                                                    wind_store))
     typer.echo(verdict_text(result.summary))
@@ -124,27 +132,24 @@ def batch(
     vessel: VesselOpt = None,
     method: MethodOpt = "default",
     pipeline: PipelineOpt = None,
-    report: Annotated[bool, typer.Option(help="Write each log's PNG figures and HTML report.")] = True,
-    mcap: Annotated[bool, typer.Option(help="Write each log's annotated MCAP copy.")] = False,
-    wind_store: Annotated[Path | None, typer.Option("--wind-store", help="Store of wind fits shared by the batch "
-                          "(see analyze). With --jobs 1 the logs are analysed in name order, so each voyage can "
-                          "start from the fits of the ones before it.")] = None,
+    report: ReportOpt = True,
+    mcap: McapOpt = False,
+    wind_store: WindStoreOpt = None,
     jobs: Annotated[int, typer.Option(help="Logs analysed in parallel (processes).", min=1)] = 1,
 ) -> None:
     """Analyse many logs, a nightly run over a fleet's logs: one bad log never stops the others.
 
     Writes each log's outputs as `analyze` does, then OUT/batch.json and OUT/batch.html, an index of every log
-    with its status, episodes and warnings or error, linking to each report.
+    with its status, episodes and warnings or error, linking to each report. With --jobs 1 the logs are
+    analysed in name order, so with --wind-store each voyage can start from the fits of the ones before it.
 
     Exit status: 1 a failure found in some log, else 2 some log could not be analysed, else 0.
     """
-    import shlex
-    import sys
     import time
 
     from .batch import exit_status, find_logs, plan, run_batch, write_index
 
-    command = shlex.join(["dpfdi-batch", *sys.argv[1:]])
+    command = _command_line()
     started = time.strftime("%Y-%m-%d %H:%M:%S %Z")
     logs = find_logs(inputs)
     missing = [p for p in logs if not p.exists()]

@@ -77,6 +77,13 @@ def _save_fit(analysis: Analysis, log: Path, out_dir: Path, wind_store: Path | N
                            "stored_as": None if stored is None else str(stored)}
 
 
+def _degrade(summary: dict, warnings: list[str]) -> None:
+    """Add warnings found after the analysis (wind store, annotated copy) to the summary, marking it degraded."""
+    if warnings:
+        summary["warnings"] = summary["warnings"] + warnings
+        summary["status"] = "degraded"
+
+
 def analyze_file(log: Path, out_dir: Path = DEFAULT_OUT, vessel_path: Path | None = None, method: str = "default",
                  pipeline: Path | str | None = None, report: bool = True, annotated: bool = True,
                  command: str = "", wind_store: Path | None = None) -> RunResult:
@@ -93,9 +100,7 @@ def analyze_file(log: Path, out_dir: Path = DEFAULT_OUT, vessel_path: Path | Non
     stem = log.stem
     outputs: list[str] = []
     extra_warnings: list[str] = []
-    if store_warnings:
-        summary["warnings"] = summary["warnings"] + store_warnings
-        summary["status"] = "degraded"
+    _degrade(summary, store_warnings)
     if analysis.fit is not None:
         written, saved = _save_fit(analysis, log, out_dir, wind_store)
         outputs += written
@@ -135,9 +140,7 @@ def analyze_file(log: Path, out_dir: Path = DEFAULT_OUT, vessel_path: Path | Non
                 outputs.append(f"{stem}.annotated.mcap")
             except LogReadError as err:
                 extra_warnings.append(f"annotated MCAP not written: {err}")
-    if extra_warnings:
-        summary["warnings"] = summary["warnings"] + extra_warnings
-        summary["status"] = "degraded"
+    _degrade(summary, extra_warnings)
     summary["outputs"] = outputs
     path = out_dir / f"{stem}.summary.json"
     write_bytes_atomic(path, (json.dumps(summary, indent=2) + "\n").encode())

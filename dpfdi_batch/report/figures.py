@@ -34,6 +34,11 @@ def _png(fig) -> bytes:
     return buf.getvalue()
 
 
+def _group_colours(groups) -> dict[str, str]:
+    """One colour per thruster group, in the vessel file's order."""
+    return {g: GROUP_COLOURS[i % len(GROUP_COLOURS)] for i, g in enumerate(dict.fromkeys(groups))}
+
+
 def _shade_episodes(ax, analysis: Analysis, end_s: float) -> None:
     for k, e in enumerate(analysis.episodes):
         ax.axvspan(e.detected_at_s, e.ended_at_s if e.ended_at_s is not None else end_s, color="tab:red",
@@ -64,7 +69,7 @@ def mode_residual_figure(analysis: Analysis, k: int) -> bytes:
     e = analysis.episodes[k]
     iso = e.isolation
     names, groups = analysis.voyage.vessel.names, analysis.voyage.vessel.groups
-    colour = {g: GROUP_COLOURS[i % len(GROUP_COLOURS)] for i, g in enumerate(dict.fromkeys(groups))}
+    colour = _group_colours(groups)
     fig, ax = plt.subplots(figsize=(8, 3.8))
     styles = ["-", "--", "-.", ":"]
     seen: dict[str, int] = {}
@@ -87,7 +92,7 @@ def probability_figure(analysis: Analysis) -> bytes:
     """Isolation probabilities per episode, thrusters coloured by group (Fig. 7 and 9)."""
     plt = _plt()
     names, groups = analysis.voyage.vessel.names, analysis.voyage.vessel.groups
-    colour = {g: GROUP_COLOURS[i % len(GROUP_COLOURS)] for i, g in enumerate(dict.fromkeys(groups))}
+    colour = _group_colours(groups)
     n = max(1, len(analysis.episodes))
     fig, axes = plt.subplots(1, n, figsize=(min(4.5 * n, 14), 3.6), squeeze=False)
     for k, e in enumerate(analysis.episodes):
