@@ -167,11 +167,12 @@ def analyze_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind_p
         return bias_for(st, usable)
 
     rule = AlarmRule(config.cusum_reference, config.cusum_limit, config.end_after_clean_windows)
+    run = _Run(voyage, config, model, drive, S, step, misfit0)
     isolations: dict[EpisodeSpan, Isolation] = {}
 
     def isolate(span: EpisodeSpan, verdicts: WindowVerdicts) -> Isolation:
         if span not in isolations:
-            isolations[span] = _isolation(span, verdicts, model, drive, config, voyage, S, step, misfit0)
+            isolations[span] = _isolation(span, verdicts, run)
         return isolations[span]
 
     def persistent(span: EpisodeSpan, verdicts: WindowVerdicts) -> bool:
@@ -189,23 +190,36 @@ def analyze_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind_p
     found = [(span, isolate(span, v)) for span in spans]
     if config.isolation == "posterior" and config.later_failures:
         for span, iso in list(found):
-            found += _later_failures(span, iso, v, model, drive, config, voyage, threshold, rule, S, step, misfit0,
-                                     bias_with_failure)
+            found += _later_failures(span, iso, v, run, threshold, rule, bias_with_failure)
     found.sort(key=lambda si: si[0].detected_sample)
     episodes = tuple(_episode(span, iso, config, voyage) for span, iso in found)
     return Analysis(voyage, config, fit, validation, threshold, v, S, step, episodes,
                     float(t[cal_end - 1]), voyage.warnings, model, drive, curve_source)
 
 
-def _isolation(span: EpisodeSpan, v: WindowVerdicts, model, drive, config: MethodConfig, voyage: Voyage, S: int,
-               step: int, misfit0: float) -> Isolation:
+@dataclass(frozen=True)
+class _Run:
+    """What every isolation step of one analysis shares: the voyage, the method, the model and its inputs, the
+    window length and spacing (samples) and the fault-free misfit per window."""
+
+    voyage: Voyage
+    config: MethodConfig
+    model: Model
+    drive: Drive
+    S: int
+    step: int
+    misfit0: float
+
+
+def _isolation(span: EpisodeSpan, v: WindowVerdicts, run: _Run) -> Isolation:
     """Isolation of one episode: the paper's from t_d, or the posterior over the episode's windows."""
-    L = voyage.vessel.length_pp_m
+    voyage, config = run.voyage, run.config
     if config.isolation == "paper":
         horizon = int(round(config.isolation_horizon_s / voyage.dt)) + 1
         horizon = min(horizon, voyage.frame.height - span.detected_sample)
-        return paper_isolation(model, drive, span.detected_sample, max(horizon, 2), config, L)
-    return _posterior(v, span.first, span.last + 1, model, drive, config, voyage, S, step, misfit0)
+        return paper_isolation(run.model, run.drive, span.detected_sample, max(horizon, 2), config,
+                               voyage.vessel.length_pp_m)
+    return _posterior(v, span.first, span.last + 1, run)
 
 
 def _windows_per_length(S: int, step: int) -> int:
@@ -213,32 +227,32 @@ def _windows_per_length(S: int, step: int) -> int:
     return max(1, int(round((S - 1) / step)))
 
 
-def _posterior(v: WindowVerdicts, lo: int, hi: int, model, drive, config: MethodConfig, voyage: Voyage, S: int,
-               step: int, misfit0: float, base: np.ndarray | None = None, bias: np.ndarray | None = None
-               ) -> Isolation:
+def _posterior(v: WindowVerdicts, lo: int, hi: int, run: _Run, base: np.ndarray | None = None,
+               bias: np.ndarray | None = None) -> Isolation:
     """Posterior isolation over non-overlapping windows among v's windows lo..hi-1, at most
     `config.isolation_windows` of them; `bias` (3,) replaces the windows' own bias."""
-    idx = np.arange(lo, hi, _windows_per_length(S, step))[: config.isolation_windows]
+    config = run.config
+    idx = np.arange(lo, hi, _windows_per_length(run.S, run.step))[: config.isolation_windows]
     if config.bias:
         bias = v.bias[idx] if bias is None else np.broadcast_to(bias, (len(idx), 3))
     else:
         bias = None
-    return posterior_isolation(model, drive, v.starts[idx], S, config, voyage.vessel.length_pp_m, bias, misfit0,
-                               base)
+    return posterior_isolation(run.model, run.drive, v.starts[idx], run.S, config, run.voyage.vessel.length_pp_m,
+                               bias, run.misfit0, base)
 
 
-def _later_failures(span: EpisodeSpan, iso: Isolation, v: WindowVerdicts, model, drive, config: MethodConfig,
-                    voyage: Voyage, threshold: Threshold, rule: AlarmRule, S: int, step: int, misfit0: float,
-                    bias_with_failure, depth: int = 2) -> list[tuple[EpisodeSpan, Isolation]]:
+def _later_failures(span: EpisodeSpan, iso: Isolation, v: WindowVerdicts, run: _Run, threshold: Threshold,
+                    rule: AlarmRule, bias_with_failure, depth: int = 2) -> list[tuple[EpisodeSpan, Isolation]]:
     """A second failure while an episode lasts: the later windows of the episode are judged with the isolated
     failure in the model; where that model stops explaining them, a new episode starts and is isolated with
     the first failure as its baseline."""
     if depth == 0:
         return []
+    voyage, config, S = run.voyage, run.config, run.S
     best = int(np.argmax(iso.probabilities))
     base = np.ones(len(voyage.vessel.names)) if iso.base is None else iso.base.copy()
     base[best] = iso.effectiveness[best]  # already a fraction of the command, earlier failures included
-    first = span.first + _windows_per_length(S, step) * config.isolation_windows  # after the fitted windows
+    first = span.first + _windows_per_length(S, run.step) * config.isolation_windows  # after the fitted windows
     end = len(v.starts) if span.end_sample is None else int(np.searchsorted(v.starts, span.end_sample))
     if first >= end:
         return []
@@ -250,7 +264,7 @@ def _later_failures(span: EpisodeSpan, iso: Isolation, v: WindowVerdicts, model,
     levels = np.unique(np.concatenate([[base[best]], np.asarray(config.effectiveness_grid)]))
     bases = np.tile(base, (len(levels), 1))
     bases[:, best] = levels
-    r_all = mode_residuals(model, drive, v.starts[idx], S, bases, bias, config.residual,
+    r_all = mode_residuals(run.model, run.drive, v.starts[idx], S, bases, bias, config.residual,
                            voyage.vessel.length_pp_m)[1]  # (B, levels, S)
     m_best = int(np.argmin(np.mean(r_all**2, axis=(0, 2))))
     base[best] = levels[m_best]
@@ -264,7 +278,7 @@ def _later_failures(span: EpisodeSpan, iso: Isolation, v: WindowVerdicts, model,
     detected = int(v.starts[k] + (int(over.argmax()) if onset[1] else S - 1))
     new_span = EpisodeSpan(k, span.last if span.last >= k else end - 1, detected, span.end_sample)
     frozen = None if bias is None else bias[onset[0]]  # learnt up to the new onset, with the first failure
-    new_iso = _posterior(v, k, end, model, drive, config, voyage, S, step, misfit0, base, frozen)
+    new_iso = _posterior(v, k, end, run, base, frozen)
     if new_iso.explained < config.min_explained:
         return []
     groups = voyage.vessel.groups
@@ -272,8 +286,8 @@ def _later_failures(span: EpisodeSpan, iso: Isolation, v: WindowVerdicts, model,
     undecided = iso.probabilities[best] < config.decide_probability
     if again == best or (undecided and groups[again] == groups[best]):
         return []  # the first failure, not a new one: its thruster could not be told from its partner
-    return [(new_span, new_iso), *_later_failures(new_span, new_iso, v, model, drive, config, voyage, threshold,
-                                                  rule, S, step, misfit0, bias_with_failure, depth - 1)]
+    return [(new_span, new_iso), *_later_failures(new_span, new_iso, v, run, threshold, rule, bias_with_failure,
+                                                  depth - 1)]
 
 
 def _episode(span: EpisodeSpan, iso: Isolation, config: MethodConfig, voyage: Voyage) -> Episode:
