@@ -11,6 +11,7 @@ from typer.testing import CliRunner
 
 from dpfdi_batch.analysis import analyze_voyage
 from dpfdi_batch.cli import app
+from dpfdi_batch.contract import summary_problems
 from dpfdi_batch.evaluation import MATCH_WINDOW_S
 from dpfdi_batch.methods import METHODS
 from dpfdi_batch.resources import scenario_path
@@ -83,11 +84,12 @@ def test_summary_meets_the_contract(stem, tmp_path):
     result = runner.invoke(app, ["analyze", str(sample_path(stem)), "--out", str(tmp_path)])
     assert result.exit_code == (0 if stem == "fault_free" else 1), result.output
     path = tmp_path / f"{stem}.summary.json"
-    checker = SHARED / "tools" / "check_summary.py"
-    assert checker.is_file(), f"the contract checker {checker} is missing: clone beside shared/ or set DPFDI_SHARED"
-    check = subprocess.run([sys.executable, str(checker), str(path)], capture_output=True, text=True)
-    assert check.returncode == 0, check.stdout + check.stderr
     doc = json.loads(path.read_text())
+    assert summary_problems(doc) == []
+    checker = SHARED / "tools" / "check_summary.py"
+    if checker.is_file():  # the team's own checker, beside the clone: a second, independent reading
+        check = subprocess.run([sys.executable, str(checker), str(path)], capture_output=True, text=True)
+        assert check.returncode == 0, check.stdout + check.stderr
     assert doc["input"] == f"{stem}.mcap" and doc["vessel"] == "OSV-83" and doc["status"] == "ok"
     assert "no thruster failure" in result.output if stem == "fault_free" else "2 episode(s)" in result.output
     assert not list(tmp_path.glob("*.part"))

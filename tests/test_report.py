@@ -2,6 +2,7 @@
 figures and the self-contained HTML report (escaped, rendered in headless Chromium)."""
 
 import json
+import os
 import shutil
 import subprocess
 
@@ -130,16 +131,19 @@ def test_text_from_the_log_is_escaped(tmp_path):
 def _chromium():
     for name in ("chromium", "chromium-browser", "google-chrome"):
         if shutil.which(name):
-            return shutil.which(name)
+            return shutil.which(name), ""
     script = ROOT / "tests" / "browser" / "install_chromium.sh"
-    subprocess.run(["bash", str(script)], capture_output=True)
-    return shutil.which("chromium")
+    done = subprocess.run(["bash", str(script)], capture_output=True, text=True)
+    return shutil.which("chromium"), (done.stdout + done.stderr).strip()[-400:]
 
 
 def test_report_renders_in_headless_chromium(two, tmp_path):
-    browser = _chromium()
+    browser, why = _chromium()
     if browser is None:
-        pytest.skip("Chromium could not be installed here (tests/browser/install_chromium.sh failed)")
+        message = f"Chromium could not be installed here (tests/browser/install_chromium.sh said: {why!r})"
+        if os.environ.get("DPFDI_REQUIRE_BROWSER"):  # CI sets it: there a missing browser fails the run
+            pytest.fail(message)
+        pytest.skip(message)
     out, _summary = two
     page = (out / "bow_two_episodes.report.html").resolve()
     flags = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
