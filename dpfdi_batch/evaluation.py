@@ -12,16 +12,38 @@ from dataclasses import dataclass, field
 import numpy as np
 
 MATCH_WINDOW_S = 300.0  # a detection up to this long after the onset counts for that failure
+CONFIDENT = 0.8  # a wrong thruster stated with at least this probability is a confident error
+HEALTH_MIN_LOAD = 0.15  # thruster health is scored where the thruster carried at least this share of its rating
 DP_WARNING_M, DP_WARNING_DEG = 3.0, 3.0
 
 
 @dataclass(frozen=True)
 class TrueFailure:
+    """A simulated failure; `effectiveness` is of the command (the failure times the thruster's true thrust
+    factor). `load` is the failed thruster's mean |command| over the 60 s after onset as a share of its rating,
+    `lost_force_n` that command times the share lost, `lost_share` the same as a share of all thrust in use."""
+
     thruster: str
     group: str
     onset_s: float
     end_s: float | None
     effectiveness: float
+    load: float | None = None
+    lost_force_n: float | None = None
+    lost_share: float | None = None
+    from_start: bool = False  # the log begins with it: no onset to detect, only health to estimate
+
+
+def fault_free_seconds(failures: Sequence[TrueFailure], duration_s: float, after_end_s: float = 60.0) -> float:
+    """Time of a log outside every failure (onset to end plus `after_end_s`): where any alarm is a false one."""
+    if duration_s <= 0:
+        return 0.0
+    t = np.linspace(0.0, duration_s, int(duration_s) + 1)
+    busy = np.zeros(len(t), dtype=bool)
+    for f in failures:
+        end = np.inf if f.end_s is None else f.end_s + after_end_s
+        busy |= (t >= f.onset_s) & (t <= end)
+    return float(duration_s * (1.0 - busy.mean()))
 
 
 @dataclass(frozen=True)
@@ -37,6 +59,9 @@ class CaseResult:
     false_alarms: int
     excursion_s: tuple[float | None, ...] = ()  # per failure: first 3 m / 3 deg excursion after onset
     repeats: int = 0  # episodes that reported a failure already matched, while it lasted
+    fault_free_hours: float | None = None  # time outside every failure; None: the whole log if it has none
+    error: str | None = None  # the analysis failed: counted as such, never as "no episodes"
+    health: dict | None = None  # per thruster: {"estimate", "stderr", "truth", "load"} where both are known
 
 
 def match(episodes: Sequence[dict], failures: Sequence[TrueFailure]) -> tuple[list[dict | None], int, int]:
@@ -81,14 +106,26 @@ class Metrics:
     thruster_named: int = 0
     eff_errors: list[float] = field(default_factory=list)
     calibration: list[tuple[float, bool]] = field(default_factory=list)
+    within_group: list[tuple[float, bool]] = field(default_factory=list)
+    across_groups: list[tuple[float, bool]] = field(default_factory=list)
     confusion: dict[tuple[str, str], int] = field(default_factory=dict)
+    errors: int = 0
+    confident_wrong: int = 0
+    health_errors: list[float] = field(default_factory=list)
 
     def add(self, r: CaseResult) -> None:
-        if not r.failures:
-            self.fault_free_hours += r.hours
-            self.fault_free_alarms += r.false_alarms
+        if r.error is not None:
+            self.errors += 1
+        ff = r.fault_free_hours if r.fault_free_hours is not None else (0.0 if r.failures else r.hours)
+        self.fault_free_hours += ff
+        self.fault_free_alarms += r.false_alarms
         self.repeats += r.repeats
+        for h in (r.health or {}).values():
+            if h.get("estimate") is not None and h.get("load") is not None and h["load"] >= HEALTH_MIN_LOAD:
+                self.health_errors.append(abs(h["estimate"] - h["truth"]))
         for k, (f, e) in enumerate(zip(r.failures, r.matched, strict=True)):
+            if f.from_start:
+                continue
             self.n_failures += 1
             if e is None:
                 self.confusion[(f.thruster, "missed")] = self.confusion.get((f.thruster, "missed"), 0) + 1
@@ -104,11 +141,23 @@ class Metrics:
             if e["thruster"] is not None:
                 self.thruster_named += 1
                 self.thruster_right += e["thruster"] == f.thruster
+            probs = e["probabilities"]
+            best = max(probs, key=probs.get) if probs else None
+            if best is not None and best != f.thruster and probs[best] >= CONFIDENT:
+                self.confident_wrong += 1
             self.group_right += e["group"] == f.group
             if e.get("effectiveness") is not None:
                 self.eff_errors.append(abs(e["effectiveness"] - f.effectiveness))
-            for name, p in e["probabilities"].items():
+            for name, p in probs.items():
                 self.calibration.append((float(p), name == f.thruster))
+            groups = e.get("groups") or {}
+            if groups:
+                members = [n for n, g in groups.items() if g == f.group]
+                p_group = sum(probs[n] for n in members)
+                if len(members) > 1 and p_group > 0:
+                    self.within_group += [(probs[n] / p_group, n == f.thruster) for n in members]
+                for g in dict.fromkeys(groups.values()):
+                    self.across_groups.append((sum(probs[n] for n, gg in groups.items() if gg == g), g == f.group))
 
     def row(self) -> dict:
         d = np.asarray(self.delays)
@@ -128,6 +177,11 @@ class Metrics:
             "group_accuracy": self.group_right / self.detected if self.detected else None,
             "effectiveness_mae": float(np.mean(self.eff_errors)) if self.eff_errors else None,
             "brier": brier(self.calibration),
+            "wrong_at_p08": self.confident_wrong,
+            "health_mae": float(np.mean(self.health_errors)) if self.health_errors else None,
+            "health_within_0.1": float(np.mean(np.asarray(self.health_errors) <= 0.1)) if self.health_errors
+            else None,
+            "errors": self.errors,
         }
 
 

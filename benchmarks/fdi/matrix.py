@@ -8,6 +8,8 @@ from __future__ import annotations
 import itertools
 from dataclasses import dataclass
 
+import numpy as np
+
 FAILURE_DURATION_S = 2700.0
 ONSET_S = 1500.0
 SEVERITIES = {"total": 0.0, "loss50": 0.5, "loss30": 0.7}  # effectiveness left
@@ -97,6 +99,81 @@ def sequential_cases(pairs, winds, seas, seeds):
     return out
 
 
+ANYWHERE_DURATION_S = 3600.0
+ONSET_EARLIEST_S, ONSET_LATEST_BEFORE_END_S = 120.0, 300.0
+MISMATCH_RANGE = (0.03, 0.10)  # the simulated hull's M, D, areas and thrusts are off the vessel file by this much
+
+
+def truth_mismatch(rng: np.random.Generator, n_thrusters: int) -> dict:
+    """The `[truth]` section: M, D, wind areas and each thruster's delivered thrust off the vessel file by a
+    seeded 3 to 10 % (either sign), and a DP controller whose wind feed-forward uses the table row, not the truth."""
+    def factor(size=None):
+        return 1.0 + rng.choice([-1.0, 1.0], size) * rng.uniform(*MISMATCH_RANGE, size)
+
+    return {"mass_factor": round(float(factor()), 4), "damping_factor": round(float(factor()), 4),
+            "wind_area_factor": round(float(factor()), 4),
+            "thrust_factors": [round(float(f), 4) for f in factor(n_thrusters)], "feedforward": "table"}
+
+
+def anywhere_cases(thrusters, seeds, winds, seas, severities, vessel="osv83", duration=ANYWHERE_DURATION_S):
+    """Failures with onsets drawn uniformly over the log (120 s after its start to 300 s before its end), one in
+    three recovering after 300 to 900 s, on a hull and controller that do not match the vessel file."""
+    out = []
+    for th, sev, wind, sea, seed in itertools.product(thrusters, severities, winds, seas, seeds):
+        name = f"{vessel}-any-{th}-{sev}-w{wind:g}-{sea}-s{seed}"
+        rng = np.random.default_rng(20_000 + seed * 7919 + hash_small(name))
+        onset = round(float(rng.uniform(ONSET_EARLIEST_S, duration - ONSET_LATEST_BEFORE_END_S)), 1)
+        fail = {"thruster": th, "onset_s": onset, "effectiveness": SEVERITIES[sev]}
+        if rng.uniform() < 1 / 3:
+            fail["end_s"] = round(min(duration - 120.0, onset + float(rng.uniform(300.0, 900.0))), 1)
+        direction = float(rng.choice(DIRECTIONS)) if not th.startswith("main") else float(rng.uniform(10.0, 40.0))
+        doc = _doc(name, int(rng.integers(1, 2**31)), duration, wind, direction, sea, vessel, [fail])
+        doc["truth"] = truth_mismatch(rng, len(PSV if vessel == "psv5" else OSV))
+        out.append(Case(name, vessel, doc, {"thruster": th, "severity": sev, "wind": wind, "sea": sea,
+                                            "vessel": vessel, "kind": "anywhere"}))
+    return out
+
+
+def predegraded_cases(thrusters, seeds, wind=12.0, sea="current", effectiveness=0.5, duration=ANYWHERE_DURATION_S):
+    """Logs that begin with a thruster already delivering only part of its command."""
+    out = []
+    for th, seed in itertools.product(thrusters, seeds):
+        name = f"osv83-predegraded-{th}-w{wind:g}-{sea}-s{seed}"
+        rng = np.random.default_rng(30_000 + seed * 7919 + hash_small(name))
+        direction = float(rng.choice(DIRECTIONS)) if not th.startswith("main") else float(rng.uniform(10.0, 40.0))
+        doc = _doc(name, int(rng.integers(1, 2**31)), duration, wind, direction, sea, "osv83",
+                   [{"thruster": th, "onset_s": 0.0, "effectiveness": effectiveness}])
+        doc["truth"] = truth_mismatch(rng, len(OSV))
+        out.append(Case(name, "osv83", doc, {"thruster": th, "severity": f"from start {effectiveness:g}",
+                                             "wind": wind, "sea": sea, "vessel": "osv83", "kind": "predegraded"}))
+    return out
+
+
+def mismatched_fault_free(hours, seeds, conditions, vessel="osv83"):
+    """Fault-free logs on a mismatched hull and controller; `conditions` are (wind m/s, sea) pairs."""
+    out = []
+    for (wind, sea), seed in itertools.product(conditions, seeds):
+        name = f"{vessel}-any-faultfree-w{wind:g}-{sea}-s{seed}"
+        rng = np.random.default_rng(40_000 + seed * 104729 + hash_small(name))
+        doc = _doc(name, int(rng.integers(1, 2**31)), hours * 3600.0, wind, float(rng.choice(DIRECTIONS)), sea,
+                   vessel)
+        doc["truth"] = truth_mismatch(rng, len(PSV if vessel == "psv5" else OSV))
+        out.append(Case(name, vessel, doc, {"wind": wind, "sea": sea, "vessel": vessel, "kind": "fault_free"}))
+    return out
+
+
+TUNING_SEEDS, REPORTING_SEEDS = (1, 2), (3, 4)
+ALL_WEATHER = ((10.0, "calm"), (15.0, "calm"), (10.0, "current"), (15.0, "current"))
+
+
+def anywhere(seeds, fault_free_hours: float) -> list[Case]:
+    """The matrix of issue 11: onsets anywhere, logs degraded from the start, mismatched hulls, fault-free days."""
+    return (anywhere_cases(OSV, seeds, (10.0, 15.0), tuple(SEAS), tuple(SEVERITIES))
+            + anywhere_cases(PSV, seeds, (12.0,), tuple(SEAS), ("total", "loss50"), vessel="psv5")
+            + predegraded_cases(("bow1", "stern2", "main_port"), seeds)
+            + mismatched_fault_free(fault_free_hours, seeds[:1], ALL_WEATHER))
+
+
 def hash_small(text: str) -> int:
     """A stable small integer from a name (Python's hash() is salted per process)."""
     return sum((i + 1) * ord(c) for i, c in enumerate(text)) % 100_000
@@ -124,4 +201,11 @@ def matrix(subset: str) -> list[Case]:
         return failure_cases(OSV, (3,)) + fault_free_cases(4.0, (2,))
     if subset == "long":  # whole days without a failure: false alarms over a nightly log's length
         return fault_free_cases(24.0, (3,), winds=(15.0,), seas=("calm", "current"))
-    raise ValueError(f"unknown subset {subset!r}: ci, full, holdout or long")
+    if subset == "tune":  # onsets anywhere, on the seeds parameters may be chosen on
+        return anywhere(TUNING_SEEDS, 6.0)
+    if subset == "report":  # the same on seeds no parameter was chosen on, with 48 h of fault-free logs
+        return anywhere(REPORTING_SEEDS, 12.0)
+    raise ValueError(f"unknown subset {subset!r}: {', '.join(SUBSETS)}")
+
+
+SUBSETS = ("ci", "full", "holdout", "long", "tune", "report")

@@ -23,14 +23,22 @@ import numpy as np
 
 from dpfdi_batch.analysis import analyze_voyage
 from dpfdi_batch.errors import DpfdiError
-from dpfdi_batch.evaluation import CaseResult, Metrics, TrueFailure, first_excursion, match, reliability
+from dpfdi_batch.evaluation import (
+    CaseResult,
+    Metrics,
+    TrueFailure,
+    fault_free_seconds,
+    first_excursion,
+    match,
+    reliability,
+)
 from dpfdi_batch.ingest import build_voyage
 from dpfdi_batch.logio import read_log
 from dpfdi_batch.methods import METHODS
 from dpfdi_batch.simulator import parse_scenario, resolve_vessel, write_simulated_log
 from dpfdi_batch.summary import build_summary
 
-from .matrix import Case, matrix
+from .matrix import SUBSETS, Case, matrix
 
 ROOT = Path(__file__).resolve().parents[2]
 SWEEP = {
@@ -89,6 +97,53 @@ def case_log(case: Case, data_dir: Path) -> Path:
     return path
 
 
+LOAD_BINS = (0.05, 0.15, 0.30)  # share of the failed thruster's rating it was commanded
+LOST_FORCE_BINS_KN = (10.0, 30.0, 100.0)
+
+
+def _bin(x: float | None, edges, unit: str) -> str:
+    if x is None:
+        return "-"
+    lo = max([e for e in edges if e <= x], default=None)
+    hi = min([e for e in edges if e > x], default=None)
+    if lo is None:
+        return f"< {hi:g}{unit}"
+    return f">= {lo:g}{unit}" if hi is None else f"{lo:g}-{hi:g}{unit}"
+
+
+def true_failures(case: Case, vessel, sc, voyage) -> tuple[TrueFailure, ...]:
+    """The case's failures with what they took away: load and lost force over the 60 s after onset, measured on
+    the commands in the log; effectiveness of the command, the thruster's true thrust factor included."""
+    groups = dict(zip(vessel.names, vessel.groups, strict=True))
+    factor = sc.thrust_factor_array(len(vessel.names))
+    thrust, t = np.abs(voyage.thrust), voyage.t_s
+    out = []
+    for f in case.doc["failures"]:
+        j = vessel.names.index(f["thruster"])
+        after = (t >= f["onset_s"]) & (t < f["onset_s"] + 60.0)
+        cmd = float(np.nanmean(thrust[after, j])) if after.any() else None
+        used = float(np.nanmean(thrust[after].sum(axis=1))) if after.any() else None
+        eff = f.get("effectiveness", 0.0) * factor[j]
+        lost = None if cmd is None else cmd * max(0.0, 1.0 - eff)
+        out.append(TrueFailure(f["thruster"], groups[f["thruster"]], f["onset_s"], f.get("end_s"), eff,
+                               None if cmd is None else cmd / vessel.max_thrust_n[j], lost,
+                               None if lost is None or not used else lost / used, f["onset_s"] <= 0.0))
+    return tuple(out)
+
+
+def health_truth(summary: dict, vessel, sc, failures) -> dict | None:
+    """Estimated thruster health against the truth, where the truth holds over the whole log: logs without a
+    failure and logs that begin with one that never ends."""
+    est = summary.get("thruster_health")
+    if not est or any(not (f.from_start and f.end_s is None) for f in failures):
+        return None
+    truth = sc.thrust_factor_array(len(vessel.names)).copy()
+    for f in failures:
+        truth[vessel.names.index(f.thruster)] = f.effectiveness
+    return {n: {"estimate": est[n]["effectiveness"], "stderr": est[n].get("stderr"), "truth": float(truth[j]),
+                "load": est[n].get("load")} for j, n in enumerate(vessel.names) if n in est}
+
+
 def run_case(case: Case, data_dir: Path, methods: dict) -> list[dict]:
     path = case_log(case, data_dir)
     vessel, _ = resolve_vessel(case.vessel)
@@ -96,33 +151,49 @@ def run_case(case: Case, data_dir: Path, methods: dict) -> list[dict]:
     raw = read_log(path)
     voyage = build_voyage(raw, vessel)
     groups = dict(zip(vessel.names, vessel.groups, strict=True))
-    failures = tuple(TrueFailure(f["thruster"], groups[f["thruster"]], f["onset_s"], f.get("end_s"),
-                                 f.get("effectiveness", 0.0)) for f in case.doc["failures"])
+    failures = true_failures(case, vessel, sc, voyage)
+    condition = dict(case.condition)
+    if failures and not failures[0].from_start:
+        condition["load"] = _bin(failures[0].load, LOAD_BINS, "")
+        condition["lost force"] = _bin(None if failures[0].lost_force_n is None else failures[0].lost_force_n / 1e3,
+                                       LOST_FORCE_BINS_KN, " kN")
     setpoint = _setpoint_on_grid(raw, voyage)
     exc = tuple(first_excursion(voyage.t_s, voyage.eta, setpoint, f.onset_s) for f in failures)
     hours = voyage.duration_s / 3600.0
+    ff_hours = fault_free_seconds(failures, voyage.duration_s) / 3600.0
     out = []
     truth_curve = sc.wind_curve(vessel.frontal_area_m2, vessel.lateral_area_m2)
     for name, cfg in methods.items():
+        error, health = None, None
         try:
             curve = truth_curve if cfg.wind_model == "true" else None
-            episodes = build_summary(analyze_voyage(voyage, cfg, curve), path.name, "benchmark")["episodes"]
+            summary = build_summary(analyze_voyage(voyage, cfg, curve), path.name, "benchmark")
+            episodes = [{**e, "groups": groups} for e in summary["episodes"]]
+            health = health_truth(summary, vessel, sc, failures)
         except DpfdiError as err:
             print(f"{case.name} {name}: {err}", file=sys.stderr)
-            episodes = []
+            episodes, error = [], str(err)
         matched, false, repeats = match(episodes, failures)
-        out.append(asdict(CaseResult(case.name, name, case.condition, hours, failures, tuple(matched), false, exc,
-                                     repeats)))
+        out.append(asdict(CaseResult(case.name, name, condition, hours, failures, tuple(matched), false, exc,
+                                     repeats, ff_hours, error, health)))
     matched, false, repeats = match(excursion_episodes(voyage.t_s, voyage.eta, setpoint), failures)
-    out.append(asdict(CaseResult(case.name, "dp warning 3 m/3 deg", case.condition, hours, failures,
-                                 tuple(matched), false, exc, repeats)))
+    out.append(asdict(CaseResult(case.name, "dp warning 3 m/3 deg", condition, hours, failures,
+                                 tuple(matched), false, exc, repeats, ff_hours)))
     return out
 
 
 def _result(d: dict) -> CaseResult:
     return CaseResult(d["case"], d["method"], d["condition"], d["hours"],
                       tuple(TrueFailure(**f) for f in d["failures"]), tuple(d["matched"]), d["false_alarms"],
-                      tuple(d["excursion_s"]), d["repeats"])
+                      tuple(d["excursion_s"]), d["repeats"], d.get("fault_free_hours"), d.get("error"),
+                      d.get("health"))
+
+
+def replace_failures(r: CaseResult, keep: list[int]) -> CaseResult:
+    """The case with only the failures `keep` (and no fault-free time or false alarms): for per-failure tables."""
+    return replace(r, failures=tuple(r.failures[i] for i in keep), matched=tuple(r.matched[i] for i in keep),
+                   excursion_s=tuple(r.excursion_s[i] for i in keep if i < len(r.excursion_s)), false_alarms=0,
+                   repeats=0, fault_free_hours=0.0, health=None, error=None)
 
 
 def aggregate(results: list[dict]) -> dict:
@@ -137,8 +208,25 @@ def aggregate(results: list[dict]) -> dict:
                 agg.add(r)
         tables["overall"].append(agg.row())
         tables["reliability"][m] = reliability(agg.calibration)
+        tables.setdefault("reliability_within_group", {})[m] = reliability(agg.within_group)
+        tables.setdefault("reliability_across_groups", {})[m] = reliability(agg.across_groups)
         tables["confusion"][m] = {f"{a} -> {b}": n for (a, b), n in sorted(agg.confusion.items())}
-    for key in ("severity", "wind", "sea", "vessel", "kind", "thruster"):
+    tables["targets"] = []
+    for m in methods:
+        for sev in ("total", "loss50", "loss30"):
+            agg = Metrics(m)
+            for r in rs:
+                if r.method == m and r.condition.get("severity") == sev:
+                    keep = [i for i, f in enumerate(r.failures) if f.load is not None and f.load >= 0.15]
+                    if keep:
+                        agg.add(replace_failures(r, keep))
+            if agg.n_failures:
+                row = agg.row()
+                tables["targets"].append({"method": m, "severity": sev, "failures": agg.n_failures,
+                                          **{k: row[k] for k in ("detection_rate", "delay_median_s", "delay_p95_s",
+                                                                 "group_accuracy", "named_right",
+                                                                 "effectiveness_mae")}})
+    for key in ("severity", "load", "lost force", "wind", "sea", "vessel", "kind", "thruster"):
         rows = []
         values = sorted({str(r.condition.get(key)) for r in rs if r.failures and key in r.condition})
         for val in values:
@@ -165,7 +253,7 @@ def markdown(tables: dict, subset: str, cases: int, seconds: float, command: str
     cols = ["method", "failures", "detection_rate", "false_alarms_per_hour", "fault_free_hours", "repeats_per_failure",
             "delay_median_s",
             "delay_p95_s", "before_dp_warning", "thruster_accuracy", "named_right", "group_accuracy",
-            "effectiveness_mae", "brier"]
+            "effectiveness_mae", "brier", "wrong_at_p08", "health_mae", "health_within_0.1", "errors"]
     lines = [f"# FDI benchmark, subset `{subset}`", "", f"Command: `{command}`  ",
              f"Date: {time.strftime('%Y-%m-%d')}; {cases} logs; {seconds:.0f} s on this machine.", "",
              "## Overall", "", "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
@@ -176,11 +264,20 @@ def markdown(tables: dict, subset: str, cases: int, seconds: float, command: str
         kc = [key, *cols]
         lines += ["", f"## By {key}", "", "| " + " | ".join(kc) + " |", "|" + "---|" * len(kc)]
         lines += ["| " + " | ".join(_fmt(r.get(c)) for c in kc) + " |" for r in rows]
-    lines += ["", "## Calibration of the stated probabilities (every thruster of every detected episode)", ""]
-    for m, rows in tables["reliability"].items():
-        if rows:
-            lines.append(f"- {m}: " + "; ".join(f"{r['bin']}: stated {r['stated']:.2f}, observed {r['observed']:.2f} "
-                                                 f"(n={r['n']})" for r in rows))
+    if tables.get("targets"):
+        tc = ["method", "severity", "failures", "detection_rate", "delay_median_s", "delay_p95_s", "group_accuracy",
+              "named_right", "effectiveness_mae"]
+        lines += ["", "## Failures of thrusters carrying 15 % of their rating or more", "",
+                  "| " + " | ".join(tc) + " |", "|" + "---|" * len(tc)]
+        lines += ["| " + " | ".join(_fmt(r.get(c)) for c in tc) + " |" for r in tables["targets"]]
+    for key, title in (("reliability", "every thruster of every detected episode"),
+                       ("reliability_within_group", "within the true group: p_i / p_group of its members"),
+                       ("reliability_across_groups", "each group's probability")):
+        lines += ["", f"## Calibration of the stated probabilities ({title})", ""]
+        for m, rows in tables.get(key, {}).items():
+            if rows:
+                lines.append(f"- {m}: " + "; ".join(f"{r['bin']}: stated {r['stated']:.2f}, observed "
+                                                     f"{r['observed']:.2f} (n={r['n']})" for r in rows))
     lines += ["", "## What each failure was reported as", ""]
     for m, conf in tables["confusion"].items():
         if conf:
@@ -190,7 +287,7 @@ def markdown(tables: dict, subset: str, cases: int, seconds: float, command: str
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--subset", default="ci", choices=["ci", "full", "holdout", "long"])
+    ap.add_argument("--subset", default="ci", choices=SUBSETS)
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--data", type=Path, default=ROOT / "benchmarks" / "data" / "fdi")
     ap.add_argument("--results", type=Path, default=ROOT / "benchmarks" / "results")
@@ -200,8 +297,10 @@ def main(argv=None) -> int:
                     help="also run without a wind model and with the simulator's true wind curves")
     ap.add_argument("--only", nargs="+", metavar="METHOD",
                     help="run just these methods (names as in the tables, from any of the sets above)")
+    ap.add_argument("--every", type=int, default=1, metavar="K",
+                    help="only every K-th case of the subset (quick looks while tuning; reports use all)")
     args = ap.parse_args(argv)
-    cases = matrix(args.subset)
+    cases = matrix(args.subset)[:: args.every]
     methods = dict(METHODS) | (SWEEP if args.sweep else {}) | (ABLATION if args.ablation else {})
     if args.only:
         known = dict(METHODS) | SWEEP | ABLATION
@@ -222,10 +321,12 @@ def main(argv=None) -> int:
     seconds = time.time() - t0
     tables = aggregate(results)
     args.results.mkdir(parents=True, exist_ok=True)
-    tag = args.subset + ("-sweep" if args.sweep else "") + ("-ablation" if args.ablation else "") + (
-        "-only" if args.only else "")
+    tag = (args.subset + (f"-every{args.every}" if args.every > 1 else "") + ("-sweep" if args.sweep else "")
+           + ("-ablation" if args.ablation else "") + ("-only" if args.only else ""))
     (args.results / f"fdi-{tag}.json").write_text(json.dumps({"tables": tables, "cases": results}, indent=1))
-    command = (f"python -m benchmarks.fdi.run --subset {args.subset}" + (" --sweep" if args.sweep else "")
+    command = (f"python -m benchmarks.fdi.run --subset {args.subset}"
+               + (f" --every {args.every}" if args.every > 1 else "")
+               + (" --sweep" if args.sweep else "")
                + (" --ablation" if args.ablation else "")
                + (" --only " + " ".join(f"'{m}'" for m in args.only) if args.only else ""))
     args.report.mkdir(parents=True, exist_ok=True)

@@ -31,7 +31,7 @@ class SimResult:
     nu: np.ndarray  # (n, 3) u, v, r
     command_n: np.ndarray  # (n, N) commanded thrust
     delivered_n: np.ndarray  # (n, N) thrust actually delivered
-    effectiveness: np.ndarray  # (n, N) in [0, 1]
+    effectiveness: np.ndarray  # (n, N) delivered per newton commanded: the failure times the thrust factor
     wind_speed: np.ndarray  # (n,) true wind speed, m/s
     wind_from: np.ndarray  # (n,) direction the wind comes from, rad
     setpoint: np.ndarray  # (n, 3)
@@ -82,18 +82,23 @@ def simulate_run(scenario: Scenario, vessel: Vessel, curve: Blendermann | None =
     vc_n, vc_e = scenario.current_speed_mps * np.cos(cur_to), scenario.current_speed_mps * np.sin(cur_to)
     eff = effectiveness_history(scenario, vessel, t)
     sp = setpoint_history(scenario, t)
+    # The controller is designed from the vessel file; the hull it drives is the scenario's truth.
     gains = pole_placement(vessel)
     A = allocation_matrix(vessel)
     T = vessel.T
     umax = vessel.max_thrust_n
-    Minv = np.linalg.inv(vessel.M)
-    D = vessel.D
-    Dq = np.diag(np.diag(vessel.D))  # quadratic damping, N/(m/s)^2: equal to linear at 1 m/s
-    ws_scale = vessel.wind_scale
-    # Wind feed-forward from the measured wind at the setpoint heading, vessel at rest.
+    thrust_factor = scenario.thrust_factor_array(len(umax))
+    Minv = np.linalg.inv(vessel.M * scenario.mass_factor)
+    D = vessel.D * scenario.damping_factor
+    Dq = np.diag(np.diag(D))  # quadratic damping, N/(m/s)^2: equal to linear at 1 m/s
+    ws_scale = vessel.wind_scale * scenario.wind_area_factor
+    # Wind feed-forward from the measured wind at the setpoint heading, vessel at rest, with the controller's
+    # own idea of the wind load: the vessel file's areas and either the true curves or the table row.
+    ff_curve = curve if scenario.feedforward == "truth" else Blendermann(
+        frontal_area_m2=vessel.frontal_area_m2, lateral_area_m2=vessel.lateral_area_m2)
     c_sp, s_sp = np.cos(sp[:, 2]), np.sin(sp[:, 2])
     g_ff = -np.arctan2(-(-s_sp * wind_n + c_sp * wind_e), -(c_sp * wind_n + s_sp * wind_e))
-    tau_ff = -(ws[:, None] ** 2) * ws_scale * curve(g_ff)
+    tau_ff = -(ws[:, None] ** 2) * vessel.wind_scale * ff_curve(g_ff)
 
     eta = np.zeros((n, 3))
     nu = np.zeros((n, 3))
@@ -117,7 +122,7 @@ def simulate_run(scenario: Scenario, vessel: Vessel, curve: Blendermann | None =
         u = np.clip(A @ tau_c, -umax, umax)
         cmd[k] = u
         f = f + np.clip((u - f) * lag, -rate, rate)
-        delivered[k] = d_k = eff[k] * f
+        delivered[k] = d_k = eff[k] * thrust_factor * f
         # relative wind and true load from the tabulated curve
         urw = v[0] - (c * wind_n[k] + s * wind_e[k])
         vrw = v[1] - (-s * wind_n[k] + c * wind_e[k])
@@ -128,5 +133,5 @@ def simulate_run(scenario: Scenario, vessel: Vessel, curve: Blendermann | None =
         v = v + dt * (Minv @ force)
         x = x + dt * np.array([c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]])
         x[2] = wrap(x[2])
-    return SimResult(t=t, eta=eta, nu=nu, command_n=cmd, delivered_n=delivered, effectiveness=eff,
+    return SimResult(t=t, eta=eta, nu=nu, command_n=cmd, delivered_n=delivered, effectiveness=eff * thrust_factor,
                      wind_speed=ws, wind_from=wf, setpoint=sp)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from ..errors import PipelineFileError
 from ..tomlfile import read_toml
 from ..windcoef import Blendermann
@@ -52,6 +54,15 @@ class Scenario:
     wind_cdl_af_stern: float = 0.80
     wind_delta: float = 0.55
     wind_sl_over_loa: float = 0.05
+    # the real vessel against its vessel file: the simulated hull's M, D and wind areas are the file's times these
+    # factors, thruster i delivers thrust_factors[i] of what it is commanded when healthy (empty: all 1), and the
+    # DP controller's wind feed-forward uses `feedforward` curves: the vessel's "truth", or the "table" row (the
+    # Blendermann offshore-supply row the controller's designer would have had)
+    mass_factor: float = 1.0
+    damping_factor: float = 1.0
+    wind_area_factor: float = 1.0
+    thrust_factors: tuple[float, ...] = ()
+    feedforward: str = "truth"
     current_speed_mps: float = 0.0
     current_to_deg: float = 0.0
     drift_force_std_n: tuple[float, float, float] = (4.0e3, 8.0e3, 1.5e5)
@@ -85,6 +96,15 @@ class Scenario:
         return Blendermann(self.wind_cdt, self.wind_cdl_af_bow, self.wind_cdl_af_stern, self.wind_delta,
                            self.wind_sl_over_loa, frontal_area_m2, lateral_area_m2)
 
+    def thrust_factor_array(self, n_thrusters: int) -> np.ndarray:
+        """(N,) thrust a healthy thruster delivers per newton commanded."""
+        if not self.thrust_factors:
+            return np.ones(n_thrusters)
+        if len(self.thrust_factors) != n_thrusters:
+            raise ValueError(f"scenario {self.name}: truth.thrust_factors has {len(self.thrust_factors)} values, "
+                             f"the vessel {n_thrusters} thrusters")
+        return np.asarray(self.thrust_factors, dtype=float)
+
 
 _SECTIONS = {
     "scenario": {"name": "name", "duration_s": "duration_s", "seed": "seed", "vessel": "vessel", "dt_s": "dt_s",
@@ -94,6 +114,9 @@ _SECTIONS = {
              "wander_time_constant_s": "wind_wander_time_constant_s"},
     "wind_coefficients": {"cdt": "wind_cdt", "cdl_af_bow": "wind_cdl_af_bow", "cdl_af_stern": "wind_cdl_af_stern",
                           "delta": "wind_delta", "sl_over_loa": "wind_sl_over_loa"},
+    "truth": {"mass_factor": "mass_factor", "damping_factor": "damping_factor",
+              "wind_area_factor": "wind_area_factor", "thrust_factors": "thrust_factors",
+              "feedforward": "feedforward"},
     "current": {"speed_mps": "current_speed_mps", "to_deg": "current_to_deg"},
     "waves": {"drift_force_std_n": "drift_force_std_n", "drift_time_constant_s": "drift_time_constant_s",
               "amplitude_m": "wave_amplitude_m", "period_s": "wave_period_s",
@@ -109,6 +132,7 @@ _SECTIONS = {
                 "origin_lat_deg": "origin_lat_deg", "origin_lon_deg": "origin_lon_deg"},
 }
 _REQUIRED = ("name", "duration_s", "seed")
+FEEDFORWARD = ("truth", "table")
 
 
 def _check_type(name: str, key: str, value, default):
@@ -116,9 +140,9 @@ def _check_type(name: str, key: str, value, default):
         ok = isinstance(value, bool)
     elif isinstance(default, (int, float)) and not isinstance(default, bool):
         ok = isinstance(value, (int, float)) and not isinstance(value, bool)
-    elif isinstance(default, tuple):
-        ok = isinstance(value, list) and len(value) == len(default) and all(
-            isinstance(v, (int, float)) for v in value)
+    elif isinstance(default, tuple):  # an empty default takes a list of any length
+        ok = isinstance(value, list) and (not default or len(value) == len(default)) and all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
     else:
         ok = isinstance(value, str)
     if not ok:
@@ -146,6 +170,11 @@ def parse_scenario(doc: dict, name: str, **overrides) -> Scenario:
             raise PipelineFileError(f"{name}: missing key scenario.{key}")
     if kw["duration_s"] <= 0:
         raise PipelineFileError(f"{name}: scenario.duration_s must be positive")
+    if kw.get("feedforward", "truth") not in FEEDFORWARD:
+        raise PipelineFileError(f"{name}: truth.feedforward must be one of {list(FEEDFORWARD)}")
+    for key in ("mass_factor", "damping_factor", "wind_area_factor"):
+        if not 0.5 <= kw.get(key, 1.0) <= 2.0:
+            raise PipelineFileError(f"{name}: truth.{key} must be in [0.5, 2]")
     failures = []
     for i, f in enumerate(doc.get("failures", [])):
         try:
