@@ -25,13 +25,18 @@ from .detection import (
 from .errors import AnalysisError
 from .ingest.voyage import Voyage
 from .isolation import Isolation, paper_isolation, posterior_isolation
-from .methods import MethodConfig
+from .methods import MethodConfig, check_config
 from .model import Model, wrap
 from .windcoef import NoWind
 from .windfit import WindFit, WindPrior, fit_wind
 from .windows import Drive, mode_residuals, predict, valid_starts
 
 CALIBRATION_ENVELOPE_STEP_S = 5.0
+WHOLE_LOG_ENVELOPE_STEP_S = 10.0  # a whole log has more windows than a leading span: a coarser grid does
+TRIM_ITERATIONS = 8
+MIN_CALIBRATION_WINDOWS = 30
+MIN_USABLE_SHARE = 0.3  # a whole-log calibration needs this share of the log usable (outside earlier episodes)
+CONTAMINATED_SHARE = 0.05  # more calibration windows than this over the threshold: say the calibration was spoilt
 
 
 @dataclass(frozen=True)
@@ -65,6 +70,8 @@ class Episode:
     effectiveness: float | None
     isolation: Isolation
     span: EpisodeSpan
+    onset_s: float | None = None  # the failure's estimated start, and the interval it lies in
+    onset_interval_s: tuple[float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -83,6 +90,7 @@ class Analysis:
     model: Model
     drive: Drive
     wind_curve_source: str = ""
+    calibration: Calibration | None = None
 
 
 def _validate(model, drive, valid, lo, hi, S, bias_fn) -> Validation | None:
@@ -98,19 +106,45 @@ def _validate(model, drive, valid, lo, hi, S, bias_fn) -> Validation | None:
                       float(np.sqrt(np.mean(hdg**2))), float(hdg.max()), starts, traj)
 
 
-def analyze_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind_prior: WindPrior | None = None
-                   ) -> Analysis:
-    """Run the configured method on a voyage. `wind_curve` overrides the fit (ablations: true curves);
-    `wind_prior` replaces the fit's Blendermann prior (the vessel's last good fit)."""
+@dataclass(frozen=True)
+class Calibration:
+    """What detection needs from the fault-free part of a voyage: the wind fit and its validation, the model and its
+    inputs, the equation error the bias learns from, the threshold and the fault-free misfit per window."""
+
+    fit: WindFit | None
+    curve_source: str
+    model: Model
+    drive: Drive
+    err: np.ndarray | None  # (n, 3) body force the healthy model cannot explain; None without a bias
+    validation: Validation | None
+    threshold: Threshold
+    misfit0: float
+    end_s: float  # the calibration span ends here (the whole log: its last sample)
+    windows: int  # windows the threshold was set on
+    trimmed: int  # windows left out of it because they exceeded it (a failure inside the span)
+    excluded_s: float  # time left out of the wind fit and threshold: earlier passes' episodes
+
+
+def calibrate_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind_prior: WindPrior | None = None,
+                     excluded: np.ndarray | None = None) -> Calibration:
+    """Wind fit, validation and threshold. `leading` (paper): on the first `calibration_s`, taken as fault-free.
+    `whole`: on the whole log less `excluded` (samples of episodes an earlier pass found), the threshold the
+    fixed point of the envelope over the windows that do not exceed it, so a failure anywhere cannot set it."""
     vessel, dt = voyage.vessel, voyage.dt
     n = voyage.frame.height
     S = int(round(config.window_s / dt)) + 1
-    step = max(1, int(round(config.step_s / dt)))
-    cal_end = min(n, int(round(config.calibration_s / dt)))
+    excluded = np.zeros(n, dtype=bool) if excluded is None else excluded
+    whole = config.calibration == "whole"
+    cal_end = n if whole else min(n, int(round(config.calibration_s / dt)))
     fit_end = int(round(cal_end * config.fit_fraction))
     valid = voyage.valid
+    usable = valid & ~excluded
     t, eta, nu, thrust, wind = voyage.t_s, voyage.eta, voyage.nu, voyage.thrust, voyage.wind_ne
-    if n < cal_end + 2 * S or valid[:cal_end].mean() < 0.5:
+    if whole and (n < 3 * S or valid.mean() < MIN_USABLE_SHARE):
+        raise AnalysisError(f"{voyage.path}: needs at least {3 * config.window_s:.0f} s of log, at least "
+                            f"{MIN_USABLE_SHARE:.0%} of it usable; the log has {voyage.duration_s:.0f} s "
+                            f"({valid.mean():.0%} usable)")
+    if not whole and (n < cal_end + 2 * S or valid[:cal_end].mean() < 0.5):
         raise AnalysisError(f"{voyage.path}: needs a calibration span of {config.calibration_s:.0f} s that is "
                             f"mostly usable plus at least two windows of {config.window_s:.0f} s after it; the log "
                             f"has {voyage.duration_s:.0f} s ({valid[:cal_end].mean():.0%} of the span usable)")
@@ -119,7 +153,7 @@ def analyze_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind_p
     if wind_curve is None and config.wind_model == "fitted":
         sl = slice(0, fit_end)
         fit = fit_wind(vessel, t[sl], eta[sl], nu[sl], np.nan_to_num(thrust[sl]), np.nan_to_num(wind[sl]),
-                       valid[sl], config.wind, wind_prior)
+                       usable[sl], config.wind, wind_prior)
         wind_curve, curve_source = fit.curve_, "the voyage's fit (its prior outside the covered angles)"
         if fit.flags_ and config.untrusted_fit == "prior":
             wind_curve = fit.curve_.prior
@@ -134,6 +168,78 @@ def analyze_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind_p
     memory = int(round(config.bias_memory_s / dt))
     err = equation_error(model, drive) if config.bias else None
 
+    def bias_for(starts):
+        return trailing_bias(err, usable, starts, memory) if config.bias else None
+
+    validation = _validate(model, drive, usable, fit_end, cal_end, S, bias_for)
+    if config.threshold == "mu_k_sigma":
+        cal_step = S - 1
+    else:
+        cal_step = max(1, int(round((WHOLE_LOG_ENVELOPE_STEP_S if whole else CALIBRATION_ENVELOPE_STEP_S) / dt)))
+    # Calibration windows see the bias as operation does: learnt from the past only, never from themselves.
+    cal_lo = min(memory, max(0, cal_end - 2 * S)) if config.bias and not whole else 0
+    cal_starts = valid_starts(usable, S, cal_step, cal_lo, cal_end - S + 1)
+    if len(cal_starts) < 3:
+        raise AnalysisError(f"{voyage.path}: too few usable windows in the calibration span to set a threshold")
+    r_cal = window_residuals(model, drive, cal_starts, S, config, L, bias_for(cal_starts))
+    keep = np.ones(len(r_cal), dtype=bool)
+    threshold = calibrate(r_cal, config)
+    if whole:
+        for _ in range(TRIM_ITERATIONS):  # the envelope of the windows that stay under it
+            below = threshold.ratio(r_cal).max(axis=1) <= 1.0
+            if np.array_equal(below, keep) or below.sum() < MIN_CALIBRATION_WINDOWS:
+                break
+            keep = below
+            threshold = calibrate(r_cal[keep], config)
+    misfit0 = float(np.mean((r_cal[keep] ** 2).mean(axis=1)))
+    return Calibration(fit, curve_source, model, drive, err, validation, threshold, misfit0, float(t[cal_end - 1]),
+                       int(keep.sum()), int((~keep).sum()), float(excluded.sum() * dt))
+
+
+def episode_mask(n: int, spans, starts: np.ndarray) -> np.ndarray:
+    """Samples from the start of each episode's first window to its end (the log's end while it lasts)."""
+    out = np.zeros(n, dtype=bool)
+    for sp in spans:
+        out[int(starts[sp.first]): n if sp.end_sample is None else sp.end_sample] = True
+    return out
+
+
+def analyze_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind_prior: WindPrior | None = None
+                   ) -> Analysis:
+    """Run the configured method on a voyage. `wind_curve` overrides the fit (ablations: true curves);
+    `wind_prior` replaces the fit's Blendermann prior (the vessel's last good fit). With a whole-log calibration,
+    each pass after the first calibrates again without the episodes the pass before found."""
+    check_config(config)
+    n = voyage.frame.height
+    cal = calibrate_voyage(voyage, config, wind_curve, wind_prior)
+    v, found, S, step = _detect(voyage, config, cal)
+    passes = config.calibration_passes if config.calibration == "whole" else 1
+    for _ in range(passes - 1):
+        excluded = episode_mask(n, [sp for sp, _ in found], v.starts)
+        if not excluded.any() or (voyage.valid & ~excluded).mean() < MIN_USABLE_SHARE:
+            break  # nothing to leave out, or too little left to calibrate on: the first pass stands
+        cal = calibrate_voyage(voyage, config, wind_curve, wind_prior, excluded)
+        v, found, S, step = _detect(voyage, config, cal)
+    warnings = list(voyage.warnings)
+    if cal.trimmed > CONTAMINATED_SHARE * (cal.windows + cal.trimmed):
+        warnings.append(f"calibration looked contaminated: {cal.trimmed} of {cal.windows + cal.trimmed} calibration "
+                        "windows exceeded the threshold set on the others and were left out of it")
+    episodes = tuple(_episode(span, iso, config, voyage, v.starts) for span, iso in found)
+    return Analysis(voyage, config, cal.fit, cal.validation, cal.threshold, v, S, step, episodes, cal.end_s,
+                    tuple(warnings), cal.model, cal.drive, cal.curve_source, cal)
+
+
+def _detect(voyage: Voyage, config: MethodConfig, cal: Calibration):
+    """Detection and isolation on a calibration: the window verdicts, the episodes with their isolation, the window
+    length and spacing in samples."""
+    dt, n = voyage.dt, voyage.frame.height
+    S = int(round(config.window_s / dt)) + 1
+    step = max(1, int(round(config.step_s / dt)))
+    valid = voyage.valid
+    model, drive, err, threshold = cal.model, cal.drive, cal.err, cal.threshold
+    L = voyage.vessel.length_pp_m
+    memory = int(round(config.bias_memory_s / dt))
+
     def bias_for(starts, usable=valid):
         return trailing_bias(err, usable, starts, memory) if config.bias else None
 
@@ -143,17 +249,6 @@ def analyze_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind_p
             return None
         missing = ((1.0 - effectiveness)[None, :] * drive.thrust) @ drive.T.T
         return trailing_bias(err + missing, valid, starts, memory)
-
-    validation = _validate(model, drive, valid, fit_end, cal_end, S, bias_for)
-    cal_step = S - 1 if config.threshold == "mu_k_sigma" else max(1, int(round(CALIBRATION_ENVELOPE_STEP_S / dt)))
-    # Calibration windows see the bias as operation does: learnt from the past only, never from themselves.
-    cal_lo = min(memory, max(0, cal_end - 2 * S)) if config.bias else 0
-    cal_starts = valid_starts(valid, S, cal_step, cal_lo, cal_end - S + 1)
-    if len(cal_starts) < 3:
-        raise AnalysisError(f"{voyage.path}: too few usable windows in the calibration span to set a threshold")
-    r_cal = window_residuals(model, drive, cal_starts, S, config, L, bias_for(cal_starts))
-    threshold = calibrate(r_cal, config)
-    misfit0 = float(np.mean((r_cal**2).mean(axis=1)))
 
     starts = valid_starts(valid, S, step)
     if not len(starts):
@@ -167,7 +262,7 @@ def analyze_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind_p
         return bias_for(st, usable)
 
     rule = AlarmRule(config.cusum_reference, config.cusum_limit, config.end_after_clean_windows)
-    run = _Run(voyage, config, model, drive, S, step, misfit0)
+    run = _Run(voyage, config, model, drive, S, step, cal.misfit0)
     isolations: dict[EpisodeSpan, Isolation] = {}
 
     def isolate(span: EpisodeSpan, verdicts: WindowVerdicts) -> Isolation:
@@ -185,16 +280,35 @@ def analyze_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind_p
     def confirmed(span: EpisodeSpan, verdicts: WindowVerdicts) -> bool:
         return persistent(span, verdicts) and isolate(span, verdicts).explained >= config.min_explained
 
+    def lasting(span: EpisodeSpan, verdicts: WindowVerdicts) -> int | None:
+        """First window after the episode's end from which `end_after` windows in a row fit the healthy model as
+        well as the isolated failure (misfit ratio at least `back_ratio`); None while the failure fits better."""
+        iso = isolate(span, verdicts)
+        k = int(np.argmax(iso.probabilities))
+        base = np.ones(len(voyage.vessel.names)) if iso.base is None else iso.base.copy()
+        failed = base.copy()
+        failed[k] = iso.effectiveness[k] if np.isfinite(iso.effectiveness[k]) else 0.0
+        later = np.arange(span.last + 1, len(verdicts.starts))
+        if not len(later):
+            return None
+        b = None if not config.bias else np.broadcast_to(verdicts.bias[span.first], (len(later), 3))
+        r = mode_residuals(model, drive, verdicts.starts[later], S, np.vstack([base, failed]), b, config.residual,
+                           L)[1]
+        J = (r**2).mean(axis=2)  # (B, 2) healthy, failed
+        back = J[:, 1] >= config.back_ratio * J[:, 0]
+        run = np.convolve(back.astype(int), np.ones(rule.end_after, dtype=int), "valid") == rule.end_after
+        hit = np.flatnonzero(run)
+        return int(later[hit[0]]) if len(hit) else None
+
     v, spans = detect_episodes(residual_fn, starts, threshold, step, S, rule, bias_excluding if config.bias else None,
-                               confirmed if config.min_explained > 0 or config.cusum_min_duration_s > 0 else None)
+                               confirmed if config.min_explained > 0 or config.cusum_min_duration_s > 0 else None,
+                               lasting if config.back_ratio > 0 else None)
     found = [(span, isolate(span, v)) for span in spans]
     if config.isolation == "posterior" and config.later_failures:
         for span, iso in list(found):
             found += _later_failures(span, iso, v, run, threshold, rule, bias_with_failure)
     found.sort(key=lambda si: si[0].detected_sample)
-    episodes = tuple(_episode(span, iso, config, voyage) for span, iso in found)
-    return Analysis(voyage, config, fit, validation, threshold, v, S, step, episodes,
-                    float(t[cal_end - 1]), voyage.warnings, model, drive, curve_source)
+    return v, found, S, step
 
 
 @dataclass(frozen=True)
@@ -290,7 +404,8 @@ def _later_failures(span: EpisodeSpan, iso: Isolation, v: WindowVerdicts, run: _
                                                   depth - 1)]
 
 
-def _episode(span: EpisodeSpan, iso: Isolation, config: MethodConfig, voyage: Voyage) -> Episode:
+def _episode(span: EpisodeSpan, iso: Isolation, config: MethodConfig, voyage: Voyage,
+             verdicts_starts: np.ndarray) -> Episode:
     vessel = voyage.vessel
     names, groups = vessel.names, vessel.groups
     p = iso.probabilities
@@ -300,7 +415,14 @@ def _episode(span: EpisodeSpan, iso: Isolation, config: MethodConfig, voyage: Vo
     decided = config.isolation == "paper" or p[best] >= config.decide_probability
     eff = float(iso.effectiveness[best]) if np.isfinite(iso.effectiveness[best]) else None
     t = voyage.t_s
+    onset = interval = None
+    if span.rise is not None:
+        starts = verdicts_starts
+        onset = float(min(t[starts[span.rise]], t[span.detected_sample]))
+        interval = (float(min(t[starts[span.earliest]], onset)), float(t[span.detected_sample]))
     return Episode(
+        onset_s=onset,
+        onset_interval_s=interval,
         detected_at_s=float(t[span.detected_sample]),
         ended_at_s=None if span.end_sample is None else float(t[span.end_sample]),
         thruster=names[best] if decided else None,

@@ -52,6 +52,8 @@ class EpisodeSpan:
     last: int
     detected_sample: int
     end_sample: int | None
+    rise: int | None = None  # first window of the run above the reference that ends in the alarm
+    earliest: int | None = None  # window whose start bounds the onset from below (a window length before `rise`)
 
 
 def make_drive(t, eta, nu, thrust, wind_ne, T, dt, init: str) -> Drive:
@@ -108,7 +110,10 @@ def calibrate(r_cal: np.ndarray, config: MethodConfig) -> Threshold:
     if config.threshold == "mu_k_sigma":
         delta = mu + config.k * sigma
         return Threshold(mu, sigma, config.k, delta, np.full(S, delta))
-    q = np.quantile(r_cal, config.envelope_quantile, axis=0)
+    if config.envelope_median_ratio > 0:  # robust to failure windows among them: a multiple of the median
+        q = config.envelope_median_ratio * np.median(r_cal, axis=0)
+    else:
+        q = np.quantile(r_cal, config.envelope_quantile, axis=0)
     limit = config.envelope_margin * np.maximum.accumulate(q) + config.envelope_floor_m
     delta = float(limit[-1])
     return Threshold(mu, sigma, (delta - mu) / sigma if sigma > 0 else 0.0, delta, limit)
@@ -164,7 +169,8 @@ def first_alarm(ratio: np.ndarray, rule: AlarmRule) -> tuple[int, bool] | None:
 
 
 def detect_episodes(residual_fn, starts: np.ndarray, threshold: Threshold, step: int, length: int,
-                    rule: AlarmRule, bias_fn=None, confirm=None) -> tuple[WindowVerdicts, list[EpisodeSpan]]:
+                    rule: AlarmRule, bias_fn=None, confirm=None, lasting=None
+                    ) -> tuple[WindowVerdicts, list[EpisodeSpan]]:
     """Windows judged in order, one episode at a time: the bias (if any) learns only from samples outside
     episodes and is frozen at its value when an episode starts; the episode ends when `rule.end_after`
     windows in a row fit the healthy model again. Vectorised over windows; the loop is over episodes.
@@ -172,7 +178,9 @@ def detect_episodes(residual_fn, starts: np.ndarray, threshold: Threshold, step:
     `residual_fn(starts, bias)` returns residuals (B, S); `bias_fn(starts, excluded)` returns (B, 3) biases
     learnt outside the excluded sample mask, or is None for a method without bias. `confirm(span, verdicts)`,
     if given, may reject a candidate (for example one that no thruster failure explains); the scan then goes on
-    after the candidate's windows as if it had not been raised.
+    from the window after the candidate's first as if it had not been raised. `lasting(span, verdicts)`, if given,
+    returns the index of the window from which the failure is no longer evident (None: it lasts to the end), so that
+    an episode whose motion has settled does not end while its thruster is still down.
     """
     B = len(starts)
     n_samples = int(starts[-1]) + length + 1 if B else 0
@@ -188,11 +196,26 @@ def detect_episodes(residual_fn, starts: np.ndarray, threshold: Threshold, step:
         if onset is None:
             break
         a = pos + onset[0]
-        # the time the evidence was in: the first exceedance, or the end of the window that tipped the sum
-        detected = int(starts[a] + first[a]) if onset[1] else int(starts[a] + length - 1)
+        # The rise: the windows before the alarm already above the reference. The failure acted in the first of
+        # them, and began no earlier than a window length before it; the bias is frozen at its value there, so
+        # the part of the failure it learnt while the evidence gathered does not hide the failure afterwards.
+        quiet = np.flatnonzero(ratio[pos:a] <= rule.reference)
+        rise = pos + int(quiet[-1]) + 1 if len(quiet) else pos
+        earliest = int(np.searchsorted(starts, starts[rise] - (length - 1), side="left"))
+        earliest = max(pos, min(earliest, rise))
+        # The time the evidence was in: the first exceedance, or, for accumulated evidence, when the last of the
+        # windows that added to it had reached its peak (a window's peak ratio is known from that sample on).
+        if onset[1]:
+            # a later window of those overlapping this one may cross sooner (it starts nearer the failure)
+            near = np.arange(a, int(np.searchsorted(starts, starts[a] + length - 1, side="right")))
+            crossed = near[first[near] >= 0]
+            detected = int(np.min(starts[crossed] + first[crossed]))
+        else:
+            peaks = np.argmax(threshold.ratio(r[earliest: a + 1]), axis=1)
+            detected = int(np.max(starts[earliest: a + 1] + peaks))
         before = (ratio[a:].copy(), first[a:].copy(), r[a:].copy(), bias[a:].copy()) if confirm else None
         if bias_fn:
-            frozen = np.broadcast_to(bias[a], (B - a, 3)).copy()
+            frozen = np.broadcast_to(bias[earliest], (B - a, 3)).copy()
             va = verdicts(residual_fn(starts[a:], frozen), threshold, starts[a:], frozen)
             ratio[a:], first[a:], r[a:], bias[a:] = va.ratio_max, va.first_exceed, va.residual, frozen
         busy = ratio[a:] > rule.reference
@@ -204,11 +227,19 @@ def detect_episodes(residual_fn, starts: np.ndarray, threshold: Threshold, step:
         end_sample = None
         if e is not None:
             end_sample = max(int(starts[e]), detected)
-        span = EpisodeSpan(a, last, detected, end_sample)
+        span = EpisodeSpan(a, last, detected, end_sample, rise, earliest)
         if confirm is not None and not confirm(span, WindowVerdicts(starts, r, ratio, first, bias)):
             ratio[a:], first[a:], r[a:], bias[a:] = before
-            pos = last + 1
+            pos = a + 1  # fresh evidence from the next window: a failure may begin inside a rejected disturbance
             continue
+        if e is not None and lasting is not None:
+            # the motion may settle while the thruster is still down (the DP controller has made up for it): the
+            # episode lasts until the healthy model explains the windows as well as the isolated failure does
+            back = lasting(span, WindowVerdicts(starts, r, ratio, first, bias))
+            e = None if back is None else max(e, back)
+            last = last if e is None else max(last, e - 1)
+            end_sample = None if e is None else max(int(starts[e]), detected)
+            span = EpisodeSpan(a, last if e is not None else max(last, B - 1), detected, end_sample, rise, earliest)
         spans.append(span)
         if e is None:
             break

@@ -112,6 +112,8 @@ class Metrics:
     errors: int = 0
     confident_wrong: int = 0
     health_errors: list[float] = field(default_factory=list)
+    onset_errors: list[float] = field(default_factory=list)
+    onset_inside: list[bool] = field(default_factory=list)
 
     def add(self, r: CaseResult) -> None:
         if r.error is not None:
@@ -148,6 +150,10 @@ class Metrics:
             self.group_right += e["group"] == f.group
             if e.get("effectiveness") is not None:
                 self.eff_errors.append(abs(e["effectiveness"] - f.effectiveness))
+            if e.get("onset_s") is not None:
+                lo, hi = e["onset_interval_s"]
+                self.onset_errors.append(abs(e["onset_s"] - f.onset_s))
+                self.onset_inside.append(lo <= f.onset_s <= hi)
             for name, p in probs.items():
                 self.calibration.append((float(p), name == f.thruster))
             groups = e.get("groups") or {}
@@ -178,9 +184,8 @@ class Metrics:
             "effectiveness_mae": float(np.mean(self.eff_errors)) if self.eff_errors else None,
             "brier": brier(self.calibration),
             "wrong_at_p08": self.confident_wrong,
-            "health_mae": float(np.mean(self.health_errors)) if self.health_errors else None,
-            "health_within_0.1": float(np.mean(np.asarray(self.health_errors) <= 0.1)) if self.health_errors
-            else None,
+            "onset_error_median_s": float(np.median(self.onset_errors)) if self.onset_errors else None,
+            "onset_in_interval": float(np.mean(self.onset_inside)) if self.onset_inside else None,
             "errors": self.errors,
         }
 

@@ -56,7 +56,8 @@ def wind_fit_report(log: Path, vessel_path: Path | None, pipeline: str | None, s
     raw = read_log(log)
     vessel, source = resolve_vessel(raw, vessel_path)
     voyage = build_voyage(raw, vessel, load_pipeline(pipeline) if pipeline else None)
-    analysis = analyze_voyage(voyage, replace(DEFAULT, calibration_s=span_s, wind=replace(DEFAULT.wind, form=form)))
+    config = replace(DEFAULT, calibration="leading", calibration_s=span_s, wind=replace(DEFAULT.wind, form=form))
+    analysis = analyze_voyage(voyage, config)
     fit, val = analysis.fit, analysis.validation
     g = np.deg2rad(np.linspace(fit.gamma_range_deg_[0], fit.gamma_range_deg_[1], 5))
     c, sd = fit.curve_(g), fit.coefficient_std(g)

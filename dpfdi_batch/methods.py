@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 
-from .windfit import WindFitConfig
+from .residual import RESIDUALS
+from .windfit import WIND_FORMS, WindFitConfig
 
 
 @dataclass(frozen=True)
@@ -18,12 +19,16 @@ class MethodConfig:
     threshold: str = "mu_k_sigma"  # mu_k_sigma (paper eq. 7) | envelope
     k: float = 1.0  # paper eq. 7
     envelope_quantile: float = 0.99  # envelope: quantile of the calibration residual at each time into a window
+    envelope_median_ratio: float = 0.0  # > 0: that quantile taken as this multiple of the median instead (robust to
+    # failure windows among the calibration windows; 2.5 is the 99 % to median ratio measured on fault-free logs)
     envelope_margin: float = 1.5  # envelope: multiple of that quantile that raises an alarm
     envelope_floor_m: float = 0.5
     init: str = "measured"  # measured (paper: r(t0) = 0) | smoothed (Savitzky-Golay state, as a DP observer)
     bias: bool = False  # estimate a slowly varying body-frame force (current, wave drift) from past windows
     bias_memory_s: float = 900.0
     end_after_clean_windows: int = 1  # an episode ends after this many windows the healthy model explains
+    back_ratio: float = 0.0  # > 0: ...and the isolated failure explains no better (its misfit at least this share
+    # of the healthy model's): the evidence says the thruster is back
     cusum_reference: float = 1.0  # windows above this fraction of the limit add evidence (1.0: paper, none)
     cusum_limit: float = 0.0  # evidence that raises an alarm, in units of the limit
     isolation: str = "paper"  # paper (total-loss modes from t_d, eq. 8-9) | posterior (partial-loss grid)
@@ -36,6 +41,9 @@ class MethodConfig:
     min_explained: float = 0.0  # reject an alarm unless the best failure mode removes this share of the misfit
     cusum_min_duration_s: float = 0.0  # reject an alarm raised by CUSUM alone that is over sooner than this
     later_failures: bool = False  # look for a second failure while an episode lasts (posterior isolation only)
+    calibration: str = "leading"  # leading (the first calibration_s taken as fault-free) | whole (the whole log,
+    # robust to failures inside it: the envelope of the windows under it, then again without the episodes found)
+    calibration_passes: int = 2  # whole: calibrate, detect, calibrate without the episodes, detect again
     calibration_s: float = 1200.0  # leading fault-free span: wind fit, then thresholds
     fit_fraction: float = 0.6  # share of the calibration span used to fit; the rest validates
     untrusted_fit: str = "use"  # use | prior: what the model takes when the wind fit is flagged (too short a span,
@@ -46,9 +54,34 @@ class MethodConfig:
 
 PAPER = MethodConfig(name="paper")
 DEFAULT = replace(
-    PAPER, name="default", step_s=30.0, residual="bow_metres", threshold="envelope", init="smoothed", bias=True,
-    end_after_clean_windows=3, isolation="posterior", wind=WindFitConfig(bias=True), bias_memory_s=300.0,
+    PAPER, name="default", window_s=60.0, step_s=10.0, calibration="whole", envelope_median_ratio=2.5,
+    residual="bow_metres", threshold="envelope", init="smoothed", bias=True,
+    isolation="posterior", wind=WindFitConfig(bias=True), bias_memory_s=300.0,
     envelope_margin=1.75, cusum_reference=0.7, cusum_limit=0.3, min_explained=0.5,
-    later_failures=True,
+    later_failures=True, end_after_clean_windows=9, back_ratio=0.8,
 )
 METHODS: dict[str, MethodConfig] = {"paper": PAPER, "default": DEFAULT}
+
+CHOICES = {
+    "residual": tuple(RESIDUALS), "threshold": ("mu_k_sigma", "envelope"), "init": ("measured", "smoothed"),
+    "isolation": ("paper", "posterior"), "untrusted_fit": ("use", "prior"), "wind_model": ("fitted", "none", "true"),
+    "calibration": ("leading", "whole"),
+}
+
+
+def check_config(config: MethodConfig) -> None:
+    """Reject a choice no branch knows (a misspelt threshold or isolation name) instead of taking another branch."""
+    for name, known in CHOICES.items():
+        if getattr(config, name) not in known:
+            raise ValueError(f"method {config.name!r}: {name} = {getattr(config, name)!r} is not one of {list(known)}")
+    if config.wind.form not in WIND_FORMS:
+        raise ValueError(f"method {config.name!r}: wind.form = {config.wind.form!r} is not one of {list(WIND_FORMS)}")
+
+
+def method_from_parameters(params: dict) -> MethodConfig:
+    """The method a summary's `parameters` record (every field, as written by the summary), checked."""
+    fields = {k: tuple(v) if isinstance(v, list) else v for k, v in params.items() if k != "wind"}
+    wind = {k: tuple(v) if isinstance(v, list) else v for k, v in params.get("wind", {}).items()}
+    config = MethodConfig(**fields, wind=WindFitConfig(**wind))
+    check_config(config)
+    return config

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import asdict
 
 import numpy as np
 
@@ -39,6 +40,8 @@ def build_summary(analysis: Analysis, input_name: str, vessel_source: str) -> di
             "group": e.group,
             "probabilities": {k: _num(v) for k, v in e.probabilities.items()},
             "effectiveness": _num(e.effectiveness, 3),
+            **({} if e.onset_s is None else {"onset_s": _num(e.onset_s, 3),
+                                             "onset_interval_s": [_num(x, 3) for x in e.onset_interval_s]}),
             "group_probability": _num(e.group_probability),
             "score": {k: _num(v) for k, v in zip(voyage.vessel.names, e.isolation.score, strict=True)},
             "healthy_score": _num(e.isolation.healthy_score),
@@ -55,12 +58,7 @@ def build_summary(analysis: Analysis, input_name: str, vessel_source: str) -> di
         "threshold": {"k": _num(th.k), "mu": _num(th.mu), "sigma": _num(th.sigma), "delta": _num(th.delta)},
         "episodes": episodes,
         "method": analysis.method.name,
-        "parameters": {
-            "window_s": analysis.method.window_s, "step_s": analysis.method.step_s,
-            "residual": analysis.method.residual, "threshold": analysis.method.threshold,
-            "calibration_s": analysis.method.calibration_s, "bias": analysis.method.bias,
-            "isolation": analysis.method.isolation, "wind_model": analysis.method.wind_model,
-        },
+        "parameters": asdict(analysis.method),  # every field of the method: a run can be repeated from it
         "probabilities_kind": probabilities_kind(analysis),
         "tool_version": __version__,
         "vessel_source": vessel_source,

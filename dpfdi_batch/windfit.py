@@ -104,7 +104,9 @@ class WindFit:
         return np.stack(out, axis=-1)
 
 
-def _ar1_inflation(res: np.ndarray) -> float:
+def ar1_inflation(res: np.ndarray) -> float:
+    """Variance factor (1 + rho) / (1 - rho) of AR(1)-correlated residuals, so standard errors are not
+    overconfident."""
     if len(res) < 3 or not np.any(res):
         return 1.0
     rho = float(np.clip(np.corrcoef(res[:-1], res[1:])[0, 1], 0.0, 0.95))
@@ -211,7 +213,7 @@ def fit_wind(vessel: Vessel, t: np.ndarray, eta: np.ndarray, nu: np.ndarray, thr
                                                           bias_var, config)
     # The residuals are correlated (wave drift, gusts): inflate the covariance by the AR(1) variance factor
     # (1 + rho) / (1 - rho) of the most correlated DOF, so the standard errors are not overconfident.
-    cov = cov * max(_ar1_inflation(res[dof == j]) for j in range(3))
+    cov = cov * max(ar1_inflation(res[dof == j]) for j in range(3))
     ok = valid & np.isfinite(gamma)
     centre, half = covered_range(gamma[ok])
     curve = CoveredCurve(fitted, prior, centre, half, np.deg2rad(config.blend_deg))

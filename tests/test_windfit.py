@@ -35,7 +35,7 @@ def wandering(tmp_path_factory):
 
 @pytest.mark.parametrize("config", [PAPER, DEFAULT], ids=["no bias", "with bias"])
 def test_fitted_curves_recover_the_truth_over_the_covered_range(wandering, config):
-    analysis = analyze_voyage(wandering, replace(config, calibration_s=1500.0))
+    analysis = analyze_voyage(wandering, replace(config, calibration="leading", calibration_s=1500.0))  # that span
     fit = analysis.fit
     lo, hi = fit.gamma_range_deg_
     assert hi - lo > 25.0
@@ -70,7 +70,7 @@ def test_fourier_prior_represents_blendermann():
 
 def test_the_blendermann_form_recovers_all_three_curves(wandering):
     """Five shared parameters instead of sixteen free coefficients: with the bias force, C_X as well."""
-    cfg = replace(DEFAULT, calibration_s=1500.0, wind=replace(DEFAULT.wind, form="blendermann"))
+    cfg = replace(DEFAULT, calibration="leading", calibration_s=1500.0, wind=replace(DEFAULT.wind, form="blendermann"))
     fit = analyze_voyage(wandering, cfg).fit
     lo, hi = fit.gamma_range_deg_
     rms, rms_prior = rms_error(fit.curve_, lo, hi), rms_error(PRIOR_CURVE, lo, hi)

@@ -101,6 +101,7 @@ def sequential_cases(pairs, winds, seas, seeds):
 
 ANYWHERE_DURATION_S = 3600.0
 ONSET_EARLIEST_S, ONSET_LATEST_BEFORE_END_S = 120.0, 300.0
+WARMUP_S = 300.0
 MISMATCH_RANGE = (0.03, 0.10)  # the simulated hull's M, D, areas and thrusts are off the vessel file by this much
 
 
@@ -128,6 +129,7 @@ def anywhere_cases(thrusters, seeds, winds, seas, severities, vessel="osv83", du
             fail["end_s"] = round(min(duration - 120.0, onset + float(rng.uniform(300.0, 900.0))), 1)
         direction = float(rng.choice(DIRECTIONS)) if not th.startswith("main") else float(rng.uniform(10.0, 40.0))
         doc = _doc(name, int(rng.integers(1, 2**31)), duration, wind, direction, sea, vessel, [fail])
+        doc["scenario"]["warmup_s"] = WARMUP_S  # the log starts with DP settled, as a logger would
         doc["truth"] = truth_mismatch(rng, len(PSV if vessel == "psv5" else OSV))
         out.append(Case(name, vessel, doc, {"thruster": th, "severity": sev, "wind": wind, "sea": sea,
                                             "vessel": vessel, "kind": "anywhere"}))
@@ -143,6 +145,7 @@ def predegraded_cases(thrusters, seeds, wind=12.0, sea="current", effectiveness=
         direction = float(rng.choice(DIRECTIONS)) if not th.startswith("main") else float(rng.uniform(10.0, 40.0))
         doc = _doc(name, int(rng.integers(1, 2**31)), duration, wind, direction, sea, "osv83",
                    [{"thruster": th, "onset_s": 0.0, "effectiveness": effectiveness}])
+        doc["scenario"]["warmup_s"] = WARMUP_S  # the log starts with DP settled, as a logger would
         doc["truth"] = truth_mismatch(rng, len(OSV))
         out.append(Case(name, "osv83", doc, {"thruster": th, "severity": f"from start {effectiveness:g}",
                                              "wind": wind, "sea": sea, "vessel": "osv83", "kind": "predegraded"}))
@@ -157,6 +160,7 @@ def mismatched_fault_free(hours, seeds, conditions, vessel="osv83"):
         rng = np.random.default_rng(40_000 + seed * 104729 + hash_small(name))
         doc = _doc(name, int(rng.integers(1, 2**31)), hours * 3600.0, wind, float(rng.choice(DIRECTIONS)), sea,
                    vessel)
+        doc["scenario"]["warmup_s"] = WARMUP_S  # the log starts with DP settled, as a logger would
         doc["truth"] = truth_mismatch(rng, len(PSV if vessel == "psv5" else OSV))
         out.append(Case(name, vessel, doc, {"wind": wind, "sea": sea, "vessel": vessel, "kind": "fault_free"}))
     return out

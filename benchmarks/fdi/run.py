@@ -13,6 +13,7 @@ import argparse
 import hashlib
 import json
 import multiprocessing
+import re
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -44,7 +45,7 @@ ROOT = Path(__file__).resolve().parents[2]
 SWEEP = {
     **{f"paper k={k:g}": replace(METHODS["paper"], k=k, name=f"paper k={k:g}") for k in (1.0, 3.0, 10.0)},
     **{f"default margin={m:g}": replace(METHODS["default"], envelope_margin=m, name=f"default margin={m:g}")
-       for m in (1.5, 1.75, 2.0, 2.5)},
+       for m in (1.25, 1.5, 2.0, 2.5)},
     **{f"default bias memory={m:g} s": replace(METHODS["default"], bias_memory_s=m,
                                                name=f"default bias memory={m:g} s") for m in (150.0, 600.0)},
     **{f"default min explained={e:g}": replace(METHODS["default"], min_explained=e,
@@ -64,6 +65,36 @@ ABLATION = {
                                              wind=replace(METHODS["default"].wind, form="blendermann")),
     "default, prior when the fit is untrusted": replace(METHODS["default"], untrusted_fit="prior",
                                                         name="default, prior when the fit is untrusted"),
+}
+
+
+_D = replace(METHODS["default"], calibration="leading", envelope_median_ratio=0.0, window_s=120.0, step_s=30.0,
+             name="default until 2026-12-14")  # the default before issue 11: a leading 1200 s taken as fault-free
+# Options measured for issue 11 (no fault-free start assumed, faster detection), chosen on the `tune` seeds.
+CANDIDATES = {
+    "default until 2026-12-14": _D,
+    "whole-log calibration": replace(_D, calibration="whole", name="whole-log calibration"),
+    "whole, 10 s step": replace(_D, calibration="whole", step_s=10.0, name="whole, 10 s step"),
+    "whole, 60 s windows, 10 s step": replace(_D, calibration="whole", step_s=10.0, window_s=60.0,
+                                              name="whole, 60 s windows, 10 s step"),
+    "whole, 30 s windows, 10 s step": replace(_D, calibration="whole", step_s=10.0, window_s=30.0,
+                                              name="whole, 30 s windows, 10 s step"),
+    "whole robust": replace(_D, calibration="whole", envelope_median_ratio=2.5, name="whole robust"),
+    "whole robust, 60 s windows, 10 s step": replace(_D, calibration="whole", envelope_median_ratio=2.5, step_s=10.0,
+                                                     window_s=60.0, name="whole robust, 60 s windows, 10 s step"),
+    "whole robust, 30 s windows, 10 s step": replace(_D, calibration="whole", envelope_median_ratio=2.5, step_s=10.0,
+                                                     window_s=30.0, name="whole robust, 30 s windows, 10 s step"),
+    "whole robust, 120 s windows, 10 s step": replace(_D, calibration="whole", envelope_median_ratio=2.5,
+                                                      step_s=10.0, name="whole robust, 120 s windows, 10 s step"),
+    "whole robust, 120 s windows, 20 s step": replace(_D, calibration="whole", envelope_median_ratio=2.5,
+                                                      step_s=20.0, name="whole robust, 120 s windows, 20 s step"),
+    "whole robust, 90 s windows, 10 s step": replace(_D, calibration="whole", envelope_median_ratio=2.5,
+                                                     step_s=10.0, window_s=90.0,
+                                                     name="whole robust, 90 s windows, 10 s step"),
+    "leading, 30 s windows, 10 s step": replace(_D, step_s=10.0, window_s=30.0,
+                                                name="leading, 30 s windows, 10 s step"),
+    "leading, 60 s windows, 10 s step": replace(_D, step_s=10.0, window_s=60.0,
+                                                name="leading, 60 s windows, 10 s step"),
 }
 
 
@@ -253,7 +284,7 @@ def markdown(tables: dict, subset: str, cases: int, seconds: float, command: str
     cols = ["method", "failures", "detection_rate", "false_alarms_per_hour", "fault_free_hours", "repeats_per_failure",
             "delay_median_s",
             "delay_p95_s", "before_dp_warning", "thruster_accuracy", "named_right", "group_accuracy",
-            "effectiveness_mae", "brier", "wrong_at_p08", "health_mae", "health_within_0.1", "errors"]
+            "effectiveness_mae", "brier", "wrong_at_p08", "onset_error_median_s", "onset_in_interval", "errors"]
     lines = [f"# FDI benchmark, subset `{subset}`", "", f"Command: `{command}`  ",
              f"Date: {time.strftime('%Y-%m-%d')}; {cases} logs; {seconds:.0f} s on this machine.", "",
              "## Overall", "", "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
@@ -299,11 +330,12 @@ def main(argv=None) -> int:
                     help="run just these methods (names as in the tables, from any of the sets above)")
     ap.add_argument("--every", type=int, default=1, metavar="K",
                     help="only every K-th case of the subset (quick looks while tuning; reports use all)")
+    ap.add_argument("--grep", metavar="REGEX", help="only the cases whose name matches (quick looks while tuning)")
     args = ap.parse_args(argv)
-    cases = matrix(args.subset)[:: args.every]
+    cases = [c for c in matrix(args.subset) if args.grep is None or re.search(args.grep, c.name)][:: args.every]
     methods = dict(METHODS) | (SWEEP if args.sweep else {}) | (ABLATION if args.ablation else {})
     if args.only:
-        known = dict(METHODS) | SWEEP | ABLATION
+        known = dict(METHODS) | SWEEP | ABLATION | CANDIDATES
         unknown = [m for m in args.only if m not in known]
         if unknown:
             ap.error(f"unknown method(s) {unknown}; known: {sorted(known)}")
@@ -321,14 +353,18 @@ def main(argv=None) -> int:
     seconds = time.time() - t0
     tables = aggregate(results)
     args.results.mkdir(parents=True, exist_ok=True)
-    tag = (args.subset + (f"-every{args.every}" if args.every > 1 else "") + ("-sweep" if args.sweep else "")
+    tag = (args.subset + (f"-every{args.every}" if args.every > 1 else "") + ("-grep" if args.grep else "")
+           + ("-sweep" if args.sweep else "")
            + ("-ablation" if args.ablation else "") + ("-only" if args.only else ""))
-    (args.results / f"fdi-{tag}.json").write_text(json.dumps({"tables": tables, "cases": results}, indent=1))
     command = (f"python -m benchmarks.fdi.run --subset {args.subset}"
                + (f" --every {args.every}" if args.every > 1 else "")
+               + (f" --grep '{args.grep}'" if args.grep else "")
                + (" --sweep" if args.sweep else "")
                + (" --ablation" if args.ablation else "")
                + (" --only " + " ".join(f"'{m}'" for m in args.only) if args.only else ""))
+    meta = {"date": time.strftime("%Y-%m-%d"), "cases": len(cases), "seconds": round(seconds), "command": command}
+    (args.results / f"fdi-{tag}.json").write_text(json.dumps({"meta": meta, "tables": tables, "cases": results},
+                                                             indent=1))
     args.report.mkdir(parents=True, exist_ok=True)
     md = markdown(tables, args.subset, len(cases), seconds, command)
     (args.report / f"fdi-{tag}.md").write_text(md)

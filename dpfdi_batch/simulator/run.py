@@ -69,8 +69,12 @@ def simulate_run(scenario: Scenario, vessel: Vessel, curve: Blendermann | None =
     """Run the closed loop for the scenario's duration at its step dt_s."""
     rng = np.random.default_rng(scenario.seed)
     dt = scenario.dt_s
-    n = int(round(scenario.duration_s / dt)) + 1
-    t = np.arange(n) * dt
+    # A warm-up before t = 0 (discarded) lets the DP loop settle, as in a log that starts mid-operation; the
+    # failures and setpoints at t = 0 hold through it, so a thruster degraded from the start is so in it too.
+    warm = int(round(scenario.warmup_s / dt))
+    n = int(round(scenario.duration_s / dt)) + 1 + warm
+    t_all = (np.arange(n) - warm) * dt
+    t = np.maximum(t_all, 0.0)
     curve = curve or scenario.wind_curve(vessel.frontal_area_m2, vessel.lateral_area_m2)
     table, per_rad = _curve_table(curve)
     ws, wf = wind_series(rng, n, dt, scenario.wind_speed_mps, np.deg2rad(scenario.wind_from_deg),
@@ -133,5 +137,7 @@ def simulate_run(scenario: Scenario, vessel: Vessel, curve: Blendermann | None =
         v = v + dt * (Minv @ force)
         x = x + dt * np.array([c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]])
         x[2] = wrap(x[2])
-    return SimResult(t=t, eta=eta, nu=nu, command_n=cmd, delivered_n=delivered, effectiveness=eff * thrust_factor,
-                     wind_speed=ws, wind_from=wf, setpoint=sp)
+    keep = slice(warm, None)
+    return SimResult(t=t_all[keep], eta=eta[keep], nu=nu[keep], command_n=cmd[keep], delivered_n=delivered[keep],
+                     effectiveness=(eff * thrust_factor)[keep], wind_speed=ws[keep], wind_from=wf[keep],
+                     setpoint=sp[keep])

@@ -26,4 +26,10 @@ SAMPLES = (
     SampleLog("bow1_partial50", "bow1_partial50", "osc", "bow1 at 50 % from 1500 s"),
     SampleLog("vessel_style_main_port", "main_port_total", "vessel",
               "vessel-logger style; main_port dead from 1500 s"),
+    SampleLog("bow2_early", "bow2_early", "osc",
+              "bow2 dead from 400 s, inside the first 20 minutes; hull and controller off the vessel file"),
+    SampleLog("bow1_degraded_from_start", "bow1_degraded_from_start", "osc",
+              "bow1 at 50 % from the first sample; hull and controller off the vessel file"),
+    SampleLog("fault_free_wind_shift", "fault_free_wind_shift", "osc",
+              "no failure; strong gusts and a wind direction wandering by 35 deg; hull off the vessel file"),
 )

@@ -41,6 +41,7 @@ class Scenario:
     vessel: str = "osv83"
     dt_s: float = 0.2
     start_ns: int = 1_765_000_000_000_000_000
+    warmup_s: float = 0.0  # simulated before the log starts and discarded: DP already settled at the first sample
     wind_speed_mps: float = 10.0
     wind_from_deg: float = 40.0
     gust_intensity: float = 0.10
@@ -108,7 +109,8 @@ class Scenario:
 
 _SECTIONS = {
     "scenario": {"name": "name", "duration_s": "duration_s", "seed": "seed", "vessel": "vessel", "dt_s": "dt_s",
-                 "start_ns": "start_ns", "initial_psi_deg": "initial_psi_deg"},
+                 "start_ns": "start_ns", "initial_psi_deg": "initial_psi_deg",
+                 "warmup_s": "warmup_s"},
     "wind": {"speed_mps": "wind_speed_mps", "from_deg": "wind_from_deg", "gust_intensity": "gust_intensity",
              "gust_time_constant_s": "gust_time_constant_s", "wander_deg": "wind_wander_deg",
              "wander_time_constant_s": "wind_wander_time_constant_s"},
