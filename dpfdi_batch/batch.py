@@ -3,10 +3,10 @@ every result (JSON and a self-contained HTML page) written last."""
 
 from __future__ import annotations
 
-import html
 import json
 import multiprocessing
 import os
+import stat
 import time
 from collections.abc import Callable, Iterable
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -16,6 +16,7 @@ from pathlib import Path
 from . import __version__
 from .errors import DpfdiError
 from .logio.writer import write_bytes_atomic
+from .safetext import for_html
 
 INDEX_FORMAT = "dpfdi.batch/1"
 
@@ -51,16 +52,51 @@ class BatchItem:
     seconds: float
 
 
-def find_logs(inputs: Iterable[Path]) -> list[Path]:
+def _not_a_log(p: Path) -> str | None:
+    """Why `p` cannot be read as a log without blocking or failing (a FIFO would block an open), or None."""
+    try:
+        st = p.stat()  # follows symlinks: a broken or looping one raises
+    except OSError as err:
+        kind = "a broken or looping symlink" if p.is_symlink() else "missing"
+        return f"{kind} ({err.strerror or err})"
+    if stat.S_ISFIFO(st.st_mode):
+        return "a FIFO, not a file"
+    if stat.S_ISCHR(st.st_mode) or stat.S_ISBLK(st.st_mode):
+        return "a device, not a file"
+    if stat.S_ISSOCK(st.st_mode):
+        return "a socket, not a file"
+    if stat.S_ISDIR(st.st_mode):
+        return None
+    return None if stat.S_ISREG(st.st_mode) else "not a regular file"
+
+
+def find_logs(inputs: Iterable[Path]) -> tuple[list[Path], list[tuple[str, str]]]:
     """MCAP files named on the command line, and every *.mcap below the folders named (annotated copies that an
-    earlier run wrote are left out); sorted, each once."""
+    earlier run wrote are left out); sorted, each once. Also what was passed over and why: FIFOs, devices,
+    sockets, broken or looping symlinks and missing paths, each a warning rather than a stop."""
     found: set[Path] = set()
+    skipped: list[tuple[str, str]] = []
     for p in map(Path, inputs):
-        if p.is_dir():
-            found |= {q for q in p.rglob("*.mcap") if not q.name.endswith(".annotated.mcap")}
-        else:
+        why = _not_a_log(p)
+        if why is None and p.is_dir():
+            for q in p.rglob("*.mcap"):
+                if q.name.endswith(".annotated.mcap"):
+                    continue
+                why_q = _not_a_log(q)
+                if why_q is None and not q.is_dir():
+                    found.add(q)
+                elif why_q is not None:
+                    skipped.append((str(q), why_q))
+        elif why is None:
             found.add(p)
-    return sorted(found, key=lambda q: str(q))
+        else:
+            skipped.append((str(p), why))
+    return sorted(found, key=lambda q: str(q)), sorted(skipped)
+
+
+def error_item(log: str, message: str, seconds: float = 0.0) -> BatchItem:
+    """The index entry of a log that could not be analysed."""
+    return BatchItem(str(log), "error", None, None, None, None, [], [], message, seconds)
 
 
 def plan(logs: list[Path], out: Path, **common) -> list[BatchJob]:
@@ -81,7 +117,7 @@ def run_job(job: BatchJob, out: Path) -> BatchItem:
     t0 = time.perf_counter()
 
     def failed(message: str) -> BatchItem:
-        return BatchItem(str(job.log), "error", None, None, None, None, [], [], message, time.perf_counter() - t0)
+        return error_item(str(job.log), message, time.perf_counter() - t0)
 
     try:
         res = analyze_file(job.log, job.out_dir, job.vessel, job.method, job.pipeline, job.report, job.annotated,
@@ -112,7 +148,12 @@ def run_batch(jobs: list[BatchJob], out: Path, workers: int = 1,
         futures = {pool.submit(run_job, job, out): i for i, job in enumerate(jobs)}
         done: dict[int, BatchItem] = {}
         for fut in as_completed(futures):
-            done[futures[fut]] = fut.result()
+            try:
+                done[futures[fut]] = fut.result()
+            except Exception as err:  # a worker that died (killed, out of memory): that log's error, not the batch's
+                log = jobs[futures[fut]].log
+                done[futures[fut]] = error_item(str(log), f"{log}: the worker analysing it died "
+                                                          f"({type(err).__name__}: {err})")
             if progress:
                 progress(done[futures[fut]])
     return [done[i] for i in range(len(jobs))]
@@ -133,7 +174,7 @@ def _episode_text(e: dict) -> str:
 
 def index_html(items: list[BatchItem], command: str, started: str) -> str:
     """One self-contained page listing every log of the batch; everything read from a log is escaped."""
-    e = html.escape
+    e = for_html
     n_fail = sum(1 for it in items if it.episodes)
     n_err = sum(1 for it in items if it.status == "error")
     rows = []

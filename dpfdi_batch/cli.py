@@ -9,6 +9,7 @@ from typing import Annotated
 import typer
 
 from .errors import DpfdiError
+from .safetext import for_terminal
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="Find thruster failures in DP vessel logs (MCAP), name the thruster and show the evidence.")
@@ -17,7 +18,7 @@ EXIT_OK, EXIT_FAILURE_FOUND, EXIT_BAD_INPUT = 0, 1, 2
 
 
 def _fail(err: Exception) -> typer.Exit:
-    typer.secho(f"error: {err}", fg=typer.colors.RED, err=True)
+    typer.secho(f"error: {for_terminal(err)}", fg=typer.colors.RED, err=True)
     return typer.Exit(EXIT_BAD_INPUT)
 
 
@@ -119,8 +120,8 @@ def analyze(
     command = _command_line()
     result = _run(str(log), lambda: analyze_file(log, out, vessel, method, pipeline, report, mcap, command,
                                                                    wind_store))
-    typer.echo(verdict_text(result.summary))
-    typer.echo(f"summary: {result.summary_path}")
+    typer.echo(for_terminal(verdict_text(result.summary)))
+    typer.echo(for_terminal(f"summary: {result.summary_path}"))
     raise typer.Exit(EXIT_FAILURE_FOUND if result.summary["episodes"] else EXIT_OK)
 
 
@@ -147,24 +148,31 @@ def batch(
     """
     import time
 
-    from .batch import exit_status, find_logs, plan, run_batch, write_index
+    from .batch import error_item, exit_status, find_logs, plan, run_batch, write_index
+    from .runner import check_out_dir
 
     command = _command_line()
     started = time.strftime("%Y-%m-%d %H:%M:%S %Z")
-    logs = find_logs(inputs)
-    missing = [p for p in logs if not p.exists()]
-    if missing or not logs:
-        raise _fail(DpfdiError(f"no such log: {missing[0]}" if missing else "no *.mcap found in the inputs given"))
+    logs, skipped = find_logs(inputs)
+    if not logs and not skipped:
+        raise _fail(DpfdiError("no *.mcap found in the inputs given"))
+    try:
+        check_out_dir(out)
+    except DpfdiError as err:
+        raise _fail(err) from err
+    for path, why in skipped:
+        typer.secho(for_terminal(f"warning: {path}: skipped, {why}"), fg=typer.colors.YELLOW, err=True)
     todo = plan(logs, out, vessel=vessel, method=method, pipeline=pipeline, report=report, annotated=mcap,
                 wind_store=wind_store, command=command)
     with typer.progressbar(length=len(todo), label=f"analysing {len(todo)} logs") as bar:
         items = run_batch(todo, out, jobs, progress=lambda item: bar.update(1))
+    items += [error_item(path, f"{path}: skipped, {why}") for path, why in skipped]
     index, page = write_index(out, items, command, started)
     for it in items:
         found = f"{len(it.episodes)} episode(s)" if it.episodes else "no failure"
         warned = f", {len(it.warnings)} warning(s)" if it.warnings else ""
-        typer.echo(f"{it.status:>8}  " + (it.error if it.error else f"{it.log}: {found}{warned}"))
-    typer.echo(f"index: {page} and {index}")
+        typer.echo(for_terminal(f"{it.status:>8}  " + (it.error if it.error else f"{it.log}: {found}{warned}")))
+    typer.echo(for_terminal(f"index: {page} and {index}"))
     raise typer.Exit(exit_status(items))
 
 

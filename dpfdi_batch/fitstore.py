@@ -5,7 +5,6 @@ learnt from this vessel, not only the table row)."""
 from __future__ import annotations
 
 import json
-import re
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
@@ -14,6 +13,7 @@ import numpy as np
 
 from .errors import WindFitFileError
 from .logio.writer import write_bytes_atomic
+from .safetext import file_name
 from .windcoef import FourierWind, TabulatedWind
 from .windfit import CoveredCurve, WindFit, WindFitConfig, WindPrior
 
@@ -111,7 +111,7 @@ def load_fit(path: Path) -> SavedFit:
 
 
 def _slug(name: str) -> str:
-    return re.sub(r"[^A-Za-z0-9._-]+", "_", name).strip("_") or "vessel"
+    return file_name(name, "vessel")
 
 
 def store_path(store: Path, vessel: str, log_start_ns: int, stem: str) -> Path:

@@ -15,6 +15,7 @@ from .ingest.resample import invalid_spans
 from .logio.reader import read_log
 from .methods import DEFAULT
 from .runner import resolve_vessel
+from .safetext import for_terminal
 from .windcoef import Blendermann
 from .windfit import WIND_FORMS
 
@@ -46,7 +47,7 @@ def describe(log: Path, vessel_path: Path | None, pipeline: str | None) -> str:
             lines.append(f"  ... and {len(spans) - 10} more unusable spans")
     lines.append("warnings:" if warnings else "warnings: none")
     lines += [f"  - {w}" for w in warnings]
-    return "\n".join(lines)
+    return "\n".join(for_terminal(line) for line in lines)  # each line's log strings escaped, newlines among them
 
 
 def wind_fit_report(log: Path, vessel_path: Path | None, pipeline: str | None, span_s: float,
@@ -87,4 +88,4 @@ def wind_fit_report(log: Path, vessel_path: Path | None, pipeline: str | None, s
         lines.append(f"saved {beside}")
     if stored is not None:
         lines.append(f"added to the wind store: {stored}")
-    return "\n".join(lines)
+    return "\n".join(for_terminal(line) for line in lines)

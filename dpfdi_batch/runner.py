@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -21,6 +22,7 @@ from .windfit import WindPrior
 
 DEFAULT_OUT = Path("dpfdi-out")
 EMBEDDED_VESSEL = "vessel.toml"
+DEFAULT_VESSEL_SOURCE = "default paper vessel (OSV-83)"
 
 
 @dataclass(frozen=True)
@@ -40,7 +42,20 @@ def resolve_vessel(raw: RawLog, vessel_path: Path | None) -> tuple[Vessel, str]:
         except UnicodeDecodeError as err:
             raise VesselFileError(f"{raw.path}: attachment {EMBEDDED_VESSEL} is not UTF-8 text") from err
         return vessel_from_text(text, f"{raw.path}:{EMBEDDED_VESSEL}"), f"attachment {EMBEDDED_VESSEL} of the log"
-    return load_vessel(default_vessel_path()), "default paper vessel (OSV-83)"
+    return load_vessel(default_vessel_path()), DEFAULT_VESSEL_SOURCE
+
+
+def check_out_dir(out: Path) -> None:
+    """The output folder exists or can be made, is a folder, and takes a file: checked before any analysis."""
+    out = Path(out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        if not out.is_dir():
+            raise DpfdiError(f"{out}: --out is not a folder")
+        with tempfile.NamedTemporaryFile(dir=out, prefix=".dpfdi-probe-"):
+            pass
+    except OSError as err:
+        raise DpfdiError(f"{out}: cannot write outputs there ({err.strerror or err})") from err
 
 
 def load_voyage(log: Path, vessel_path: Path | None = None, pipeline: Path | str | None = None
@@ -93,6 +108,7 @@ def analyze_file(log: Path, out_dir: Path = DEFAULT_OUT, vessel_path: Path | Non
     if method not in METHODS:
         raise DpfdiError(f"unknown method {method!r}; choose one of {sorted(METHODS)}")
     log, out_dir = Path(log), Path(out_dir)
+    check_out_dir(out_dir)
     voyage, source = load_voyage(log, vessel_path, pipeline)
     prior, store_warnings = _wind_prior(voyage, METHODS[method], log, wind_store)
     analysis = analyze_voyage(voyage, METHODS[method], wind_prior=prior)
@@ -100,6 +116,9 @@ def analyze_file(log: Path, out_dir: Path = DEFAULT_OUT, vessel_path: Path | Non
     stem = log.stem
     outputs: list[str] = []
     extra_warnings: list[str] = []
+    if source == DEFAULT_VESSEL_SOURCE:
+        store_warnings = [*store_warnings, "no vessel file given (--vessel) and none attached to the log: the paper's "
+                          "OSV-83 was used, so thruster ratings, geometry and M, D may not be this vessel's"]
     _degrade(summary, store_warnings)
     if analysis.fit is not None:
         written, saved = _save_fit(analysis, log, out_dir, wind_store)

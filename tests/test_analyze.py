@@ -174,3 +174,28 @@ def test_a_second_failure_while_the_first_lasts_is_its_own_episode(tmp_path):
     assert episodes[0].ended_at_s is None and episodes[1].ended_at_s is None  # neither recovers
     assert episodes[1].effectiveness == pytest.approx(0.0, abs=0.3)
     assert episodes[1].isolation.base is not None  # isolated with the bow failure in the model
+
+
+def test_an_unusable_out_folder_is_refused_before_the_analysis(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    for out in (blocker, blocker / "below"):
+        result = runner.invoke(app, ["analyze", str(sample_path("fault_free")), "--out", str(out)])
+        assert result.exit_code == 2, result.output
+        assert "internal error" not in result.output and str(blocker) in result.output
+
+
+def test_without_a_vessel_file_the_summary_says_the_default_was_used(tmp_path):
+    from dpfdi_batch.logio.writer import McapContent, write_mcap
+    from dpfdi_batch.simulator import parse_scenario, resolve_vessel, simulate_run
+    from dpfdi_batch.simulator.sensors import osc_series
+
+    sc = parse_scenario({"scenario": {"name": "bare", "duration_s": 900.0, "seed": 5}}, "bare")
+    v, _ = resolve_vessel(sc.vessel)
+    log = tmp_path / "bare.mcap"
+    write_mcap(log, McapContent(series=osc_series(sc, v, simulate_run(sc, v))))  # no vessel.toml attached
+    result = runner.invoke(app, ["analyze", str(log), "--out", str(tmp_path), "--no-report", "--no-mcap"])
+    assert result.exit_code in (0, 1), result.output
+    doc = json.loads((tmp_path / "bare.summary.json").read_text())
+    assert doc["status"] == "degraded" and any("OSV-83 was used" in w for w in doc["warnings"])
+    assert "Input degraded" in result.output and summary_problems(doc) == []

@@ -1,6 +1,7 @@
 """The nightly batch: every log analysed on its own, bad ones reported without stopping the rest, one index."""
 
 import json
+import os
 import shutil
 
 from typer.testing import CliRunner
@@ -54,4 +55,23 @@ def test_exit_status_puts_a_found_failure_first():
 def test_find_logs_skips_annotated_copies(tmp_path):
     (tmp_path / "x.mcap").write_bytes(b"")
     (tmp_path / "x.annotated.mcap").write_bytes(b"")
-    assert find_logs([tmp_path]) == [tmp_path / "x.mcap"]
+    assert find_logs([tmp_path]) == ([tmp_path / "x.mcap"], [])
+
+
+def test_fifos_and_looping_links_are_passed_over_and_the_good_log_is_analysed(tmp_path):
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    shutil.copy(sample_path("fault_free"), logs / "good.mcap")
+    os.mkfifo(logs / "pipe.mcap")  # opening it would block for ever
+    (logs / "loop.mcap").symlink_to(logs / "loop.mcap")
+    (logs / "dangling.mcap").symlink_to(logs / "nowhere.mcap")
+    out = tmp_path / "out"
+    result = CliRunner().invoke(app, ["batch", str(logs), str(tmp_path / "missing.mcap"), "--out", str(out),
+                                      "--no-report"])
+    assert result.exit_code == 2, result.output  # no failure; some inputs could not be analysed
+    index = json.loads((out / "batch.json").read_text())
+    by_name = {it["log"].rsplit("/", 1)[-1]: it for it in index["items"]}
+    assert by_name["good.mcap"]["status"] == "ok"
+    assert "FIFO" in by_name["pipe.mcap"]["error"] and "symlink" in by_name["loop.mcap"]["error"]
+    assert "symlink" in by_name["dangling.mcap"]["error"] and by_name["missing.mcap"]["status"] == "error"
+    assert "warning:" in result.output and "pipe.mcap" in result.output

@@ -5,8 +5,9 @@ from __future__ import annotations
 
 import base64
 import datetime as dt
-import html
 import platform
+
+from ..safetext import for_html
 
 FIGURE_CAPTIONS = {
     "residual": "Healthy-model residual in consecutive windows against the threshold; episodes shaded.",
@@ -32,7 +33,7 @@ code{background:#f3f3f3;padding:0 .2em}
 
 
 def _e(x) -> str:
-    return html.escape(str(x), quote=True)
+    return for_html(x)
 
 
 def _utc(start_ns: int, t_s: float | None) -> str:
