@@ -1,0 +1,105 @@
+"""Write the benchmark tables of docs/BENCHMARKS.md and the README's headline figures from committed results.
+
+    python -m benchmarks.fdi.docs
+
+Reads benchmarks/results/fdi-report-only.json (the reporting seeds) and fdi-tune-only.json (the tuning seeds) and
+replaces what stands between the `<!-- fdi-anywhere:begin -->` and `<!-- fdi-anywhere:end -->` markers of
+docs/BENCHMARKS.md and between `<!-- fdi-headline:begin -->` and `<!-- fdi-headline:end -->` of README.md, so that
+every number there is backed by a file in the repository.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+from pathlib import Path
+
+from .run import ROOT, _fmt
+
+RESULTS = ROOT / "benchmarks" / "results"
+COLUMNS = ("method", "failures", "detection_rate", "false_alarms_per_hour", "fault_free_hours", "repeats_per_failure",
+           "delay_median_s", "delay_p95_s", "group_accuracy", "named_right", "wrong_at_p08", "effectiveness_mae",
+           "onset_error_median_s", "onset_in_interval", "errors")
+TARGET_COLUMNS = ("method", "severity", "failures", "detection_rate", "delay_median_s", "delay_p95_s",
+                  "group_accuracy", "named_right", "effectiveness_mae")
+
+
+def _table(rows: list[dict], cols) -> list[str]:
+    return ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols),
+            *["| " + " | ".join(_fmt(r.get(c)) for c in cols) + " |" for r in rows]]
+
+
+def _reliability(tables: dict, key: str) -> list[str]:
+    return [f"- {m}: " + "; ".join(f"{r['bin']}: stated {r['stated']:.2f}, observed {r['observed']:.2f} (n={r['n']})"
+                                   for r in rows) for m, rows in tables.get(key, {}).items() if rows]
+
+
+def section(report: dict, tune: dict | None) -> str:
+    t = report["tables"]
+    lines = ["### Onsets anywhere, on a hull that is not its vessel file (issue 11)", "",
+             f"From `benchmarks/results/fdi-report-only.json` ({report['meta']['date']}, "
+             f"{report['meta']['cases']} logs, `{report['meta']['command']}`), written by "
+             "`python -m benchmarks.fdi.docs`. Seeds 3 and 4: no parameter was chosen on them.", "",
+             "Thrusters carrying 15 % of their rating or more (mean |command| over the 60 s after onset):", "",
+             *_table(t["targets"], TARGET_COLUMNS), "", "All failures, false alarms over every fault-free hour "
+             "(before onsets, after recoveries and on the fault-free logs):", "",
+             *_table(t["overall"], COLUMNS), "",
+             "A method with many false alarms also \"detects\" failures it cannot see: at 5 false alarms an hour,"
+             " one falls inside the 300 s after a given onset a third of the time, which is most of the paper's"
+             " detections of thrusters at under 5 % load below."]
+    for key, title in (("load", "load of the failed thruster (share of its rating)"),
+                       ("lost force", "force lost (the failed thruster's command times its lost share)"),
+                       ("kind", "kind of log")):
+        rows = t["by_condition"].get(key, [])
+        if rows:
+            lines += ["", f"By {title}:", "", *_table(rows, (key, *COLUMNS[:8]))]
+    lines += ["", "Calibration of the stated probabilities, within the true group (p_i / p_group of its members):",
+              "", *_reliability(t, "reliability_within_group"), "", "and across groups (each group's probability):",
+              "", *_reliability(t, "reliability_across_groups")]
+    if tune is not None:
+        lines += ["", f"The same matrix on the tuning seeds 1 and 2 (`benchmarks/results/fdi-tune-only.json`, "
+                  f"{tune['meta']['date']}), where the window length, step and robust envelope were chosen:", "",
+                  *_table(tune["tables"]["targets"], TARGET_COLUMNS), "", *_table(tune["tables"]["overall"], COLUMNS)]
+    return "\n".join(lines)
+
+
+def headline(report: dict) -> str:
+    rows = {(r["method"], r["severity"]): r for r in report["tables"]["targets"]}
+    overall = {r["method"]: r for r in report["tables"]["overall"]}
+    out = [f"Measured on seeds no parameter was chosen on ({report['meta']['cases']} simulated logs, onsets anywhere, "
+           f"hull and controller off the vessel file; `docs/BENCHMARKS.md`, {report['meta']['date']}):", "",
+           "| method | total loss, load >= 15 %: detected | its median delay | 50 % loss, load >= 15 %: detected | "
+           "false alarms per fault-free hour | group right (all detections) |", "|---|---|---|---|---|---|"]
+    for m in overall:
+        tot, half = rows.get((m, "total"), {}), rows.get((m, "loss50"), {})
+        o = overall[m]
+        out.append(f"| {m} | {_fmt(tot.get('detection_rate'))} | {_fmt(tot.get('delay_median_s'))} s | "
+                   f"{_fmt(half.get('detection_rate'))} | {_fmt(o['false_alarms_per_hour'])} | "
+                   f"{_fmt(o['group_accuracy'])} |")
+    return "\n".join(out)
+
+
+def replace_block(path: Path, name: str, text: str) -> None:
+    doc = path.read_text()
+    begin, end = f"<!-- {name}:begin -->", f"<!-- {name}:end -->"
+    if begin not in doc:
+        raise SystemExit(f"{path}: no {begin} marker")
+    new = re.sub(re.escape(begin) + ".*?" + re.escape(end), lambda _: f"{begin}\n{text}\n{end}", doc, flags=re.S)
+    path.write_text(new)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--results", type=Path, default=RESULTS)
+    args = ap.parse_args(argv)
+    report = json.loads((args.results / "fdi-report-only.json").read_text())
+    tune_path = args.results / "fdi-tune-only.json"
+    tune = json.loads(tune_path.read_text()) if tune_path.exists() else None
+    replace_block(ROOT / "docs" / "BENCHMARKS.md", "fdi-anywhere", section(report, tune))
+    replace_block(ROOT / "README.md", "fdi-headline", headline(report))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
