@@ -88,6 +88,9 @@ class Voyage:
 
 
 def _topic(raw: RawLog, topic: str, fields: list[str], pipeline: Pipeline) -> TopicData:
+    if topic in raw.undecodable:
+        raise LogReadError(f"{raw.path}: topic {topic} (needed by pipeline {pipeline.name}) could not be decoded: "
+                           f"{raw.undecodable[topic]}")
     if topic not in raw.topics or raw.topics[topic].count == 0:
         have = ", ".join(sorted(raw.topics)) or "none"
         raise LogReadError(f"{raw.path}: missing topic {topic} (needed by pipeline {pipeline.name}); "
@@ -185,13 +188,17 @@ def build_voyage(raw: RawLog, vessel: Vessel, pipeline: Pipeline | None = None) 
     names = vessel.names
     if th.layout == "array":
         td = _topic(raw, th.topic, [th.field], pipeline)
+        if not isinstance(td.frame[th.field].dtype, pl.List):
+            raise LogReadError(f"{raw.path}: topic {th.topic} field {th.field!r} is {td.frame[th.field].dtype}, not "
+                               "an array of thrusts")
         lengths = td.frame[th.field].list.len()
         wrong = lengths.filter(lengths != len(names))
         if len(wrong):
             raise LogReadError(f"{raw.path}: topic {th.topic} has thrust arrays of length {wrong[0]}, but vessel "
                                f"{vessel.name} ({vessel.source}) has {len(names)} thrusters; wrong vessel file?")
         fields = [thrust_column(nm) for nm in names]
-        wide = td.frame.select([pl.col(th.field).list.get(i).cast(pl.Float64).alias(f)
+        # an entry that is not a number ("n/a", null) becomes null and is counted and dropped by clean()
+        wide = td.frame.select([pl.col(th.field).list.get(i).cast(pl.Float64, strict=False).alias(f)
                                 for i, f in enumerate(fields)])
         df, q = clean(th.topic, td.log_time_ns, wide, fields, gap_ns)
         qualities.append(q)
@@ -229,6 +236,11 @@ def build_voyage(raw: RawLog, vessel: Vessel, pipeline: Pipeline | None = None) 
     valid = np.logical_and.reduce(masks)
     for c_ in cols.values():
         valid &= np.isfinite(c_)
+    impossible, why = implausible(cols, vessel, valid)
+    if impossible.any():
+        valid &= ~impossible
+        warnings.append(f"{int(impossible.sum())} grid samples hold physically impossible values ({why}); marked "
+                        "unusable, never fed to the model")
     sm = pipeline.setpoint
     if sm is not None and sm.topic in raw.topics and raw.topics[sm.topic].count:
         df = cleaned(sm.topic, [sm.north, sm.east, sm.heading])
@@ -250,6 +262,43 @@ def build_voyage(raw: RawLog, vessel: Vessel, pipeline: Pipeline | None = None) 
                         f"{len(spans)} span(s); analysis skips them")
     return Voyage(raw.path, vessel, pipeline.name, start, pipeline.rate_hz, frame, tuple(warnings),
                   tuple(qualities), velocity_source)
+
+
+MAX_RADIUS_M = 100e3  # from the median position of the log: beyond any DP footprint, even with a transit in it
+MAX_SPEED_MPS = 20.0
+MAX_YAW_RATE_RADPS = 0.5
+MAX_THRUST_OF_RATING = 3.0
+MAX_WIND_MPS = 100.0
+
+
+def implausible(cols: dict[str, np.ndarray], vessel: Vessel, valid: np.ndarray) -> tuple[np.ndarray, str]:
+    """Samples no vessel can produce (a pose at 1e300 m, a thrust of ten ratings), and what they were."""
+    n = len(valid)
+    out, why = np.zeros(n, dtype=bool), []
+    with np.errstate(invalid="ignore", over="ignore"):
+        x, y = cols["x_m"], cols["y_m"]
+        ok = valid & np.isfinite(x) & np.isfinite(y)
+        if ok.any():
+            far = np.hypot(x - np.median(x[ok]), y - np.median(y[ok])) > MAX_RADIUS_M
+            if far.any():
+                out |= far
+                why.append(f"positions over {MAX_RADIUS_M / 1e3:.0f} km from the log's median position")
+        fast = (np.abs(cols["u_mps"]) > MAX_SPEED_MPS) | (np.abs(cols["v_mps"]) > MAX_SPEED_MPS)
+        fast |= np.abs(cols["r_radps"]) > MAX_YAW_RATE_RADPS
+        if fast.any():
+            out |= fast
+            why.append(f"speeds over {MAX_SPEED_MPS:g} m/s or yaw rates over {MAX_YAW_RATE_RADPS:g} rad/s")
+        strong = np.zeros(n, dtype=bool)
+        for thr in vessel.thrusters:
+            strong |= np.abs(cols[thrust_column(thr.name)]) > MAX_THRUST_OF_RATING * thr.max_thrust_n
+        if strong.any():
+            out |= strong
+            why.append(f"thrust over {MAX_THRUST_OF_RATING:g} times a thruster's rating")
+        gale = cols["wind_speed_mps"] > MAX_WIND_MPS
+        if gale.any():
+            out |= gale
+            why.append(f"wind over {MAX_WIND_MPS:g} m/s")
+    return out, "; ".join(why)
 
 
 def quality_warnings(qualities: list[SignalQuality]) -> list[str]:

@@ -37,6 +37,8 @@ def decode_json(payloads: Sequence[bytes], schema_name: str, schema_data: bytes)
                 obj = json.loads(p)
             except ValueError as err:
                 raise DecodeError(f"message {i} of the batch is not valid JSON ({err})") from err
+            except RecursionError as err:
+                raise DecodeError(f"message {i} of the batch is nested too deeply to decode") from err
             if not isinstance(obj, dict):
                 raise DecodeError(f"message {i} of the batch is not a JSON object")
             rows.append(obj)

@@ -58,6 +58,7 @@ class RawLog:
     warnings: tuple[str, ...] = ()
     complete: bool = True
     size_bytes: int = 0
+    undecodable: dict[str, str] = field(default_factory=dict)  # topics left out, and why
 
     @property
     def start_ns(self) -> int:
@@ -70,7 +71,16 @@ class RawLog:
         return max(ends) if ends else 0
 
 
+CHUNK_MAX_BYTES = 512 * 2**20  # no chunk decompresses to more than this, whatever it declares
+CHUNK_MAX_RATIO = 200  # nor to more than this many times its compressed size (JSON logs compress 5 to 30 times)
+
+
 def _decompress(chunk: Chunk) -> bytes:
+    """The chunk's records, bounded: a chunk that declares more than the limits is refused before it is inflated."""
+    limit = min(CHUNK_MAX_BYTES, max(16 * 2**20, CHUNK_MAX_RATIO * len(chunk.data)))
+    if chunk.compression and chunk.uncompressed_size > limit:
+        raise ValueError(f"chunk declares {chunk.uncompressed_size} bytes from {len(chunk.data)} compressed, beyond "
+                         f"the {limit}-byte limit (a decompression bomb?); not inflated")
     if chunk.compression == "":
         data = chunk.data
     elif chunk.compression == "zstd":
@@ -105,6 +115,7 @@ class _Collector:
     attachments: dict[str, bytes] = field(default_factory=dict)
     warnings: list[str] = field(default_factory=list)
     unknown_channel: int = 0
+    dropped: dict[str, str] = field(default_factory=dict)  # topic -> why it could not be decoded
 
     def channel(self, ch: Channel) -> None:
         self.channels[ch.id] = ch
@@ -117,7 +128,7 @@ class _Collector:
         if ch is None:
             self.unknown_channel += 1
             return False
-        return self.wanted is None or ch.topic in self.wanted
+        return (self.wanted is None or ch.topic in self.wanted) and ch.topic not in self.dropped
 
     def message(self, channel_id: int, log_time: int, data: bytes) -> None:
         self.times[channel_id].append(log_time)
@@ -134,14 +145,24 @@ class _Collector:
         schema = self.schemas.get(ch.schema_id)
         decoder = DECODERS.get(ch.message_encoding)
         if decoder is None:
-            raise LogReadError(f"{self.path}: topic {ch.topic} uses message encoding {ch.message_encoding!r}, "
-                               f"which has no decoder (known: {sorted(DECODERS)})")
+            self.undecodable(channel_id, f"message encoding {ch.message_encoding!r} has no decoder "
+                                         f"(known: {sorted(DECODERS)})")
+            return
         try:
             frame = decoder(buf, schema.name if schema else "", schema.data if schema else b"")
         except DecodeError as err:
-            raise LogReadError(f"{self.path}: topic {ch.topic}: {err}") from err
+            self.undecodable(channel_id, str(err))
+            return
         self.frames[channel_id].append(frame)
         self.pending[channel_id] = []
+
+    def undecodable(self, channel_id: int, why: str) -> None:
+        """A topic that cannot be decoded is left out with a warning; the analysis says so if it needs it."""
+        ch = self.channels[channel_id]
+        self.warnings.append(f"topic {ch.topic} could not be decoded and was left out: {why}")
+        self.dropped[ch.topic] = why
+        self.pending[channel_id], self.frames[channel_id] = [], []
+        self.times[channel_id] = array("q")
 
     def chunk_records(self, data: bytes) -> None:
         """Walk the records of one decompressed chunk."""
@@ -150,6 +171,8 @@ class _Collector:
         while off + 9 <= end:
             op, length = unpack_head(data, off)
             body = off + 9
+            if op == 0:
+                raise ValueError(f"zero-filled data at byte {off} of the chunk (no record has opcode 0)")
             if body + length > end:
                 raise ValueError("record runs past the end of its chunk")
             if op == OP_MESSAGE:
@@ -222,11 +245,19 @@ def read_log(path: Path | str, topics: Iterable[str] | None = None) -> RawLog:
                     stats = record
                 elif isinstance(record, Footer):
                     complete = True
+                    break  # what follows the footer (the closing magic) is not a record
         except LogReadError:
             raise
         except Exception as err:
             col.warnings.append(f"file ends early or is damaged at about byte {fh.tell()} of {size} "
                                 f"({type(err).__name__}: {err}); read what came before")
+        if complete:
+            after = size - fh.tell() - len(MAGIC)
+            if after > 0:
+                fh.seek(fh.tell() + len(MAGIC))
+                kind = "another MCAP recording" if fh.read(len(MAGIC)) == MAGIC else "data"
+                col.warnings.append(f"{after} bytes of {kind} after the end of the first recording (its footer) "
+                                    "were not read")
         if col.unknown_channel:
             col.warnings.append(f"{col.unknown_channel} messages on undeclared channels were ignored")
         result = {cid: _frames_to_topic(col, cid) for cid in col.channels
@@ -236,10 +267,11 @@ def read_log(path: Path | str, topics: Iterable[str] | None = None) -> RawLog:
     if stats is not None and not bad_chunks:
         for cid, n in stats.channel_message_counts.items():
             got = len(col.times.get(cid, ()))
-            if cid in result and got != n:
+            if cid in result and got != n and col.channels[cid].topic not in col.dropped:
                 col.warnings.append(f"topic {col.channels[cid].topic}: read {got} messages, summary says {n}")
     if not any(t.count for t in result.values()):
         detail = "; ".join(col.warnings) if col.warnings else "no messages"
         raise LogReadError(f"{path}: no readable messages ({detail})")
-    topics_out = {t.topic: t for t in result.values()}
-    return RawLog(path, topics_out, col.metadata, col.attachments, tuple(col.warnings), complete, size)
+    topics_out = {t.topic: t for t in result.values() if t.topic not in col.dropped}
+    return RawLog(path, topics_out, col.metadata, col.attachments, tuple(col.warnings), complete, size,
+                  dict(col.dropped))

@@ -1,0 +1,146 @@
+"""A seeded corpus of hostile logs: each a function that writes one file and says what a user should get.
+
+Built from one short simulated log (`base`), rewritten message by message with the mcap library (so every
+other record stays valid), or with raw bytes spliced in where the hostility is in the file's structure.
+"""
+
+from __future__ import annotations
+
+import json
+import struct
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import zstandard
+from mcap.data_stream import RecordBuilder
+from mcap.reader import make_reader
+from mcap.records import Chunk
+from mcap.writer import CompressionType, Writer
+
+SEED = 20261214
+
+
+@dataclass(frozen=True)
+class Hostile:
+    """One case: how to build it from the base log, the exit codes acceptable, and a phrase the output or the
+    summary's warnings must hold (what the user is told)."""
+
+    name: str
+    build: Callable[[Path, Path], None]
+    exit_codes: tuple[int, ...]
+    told: str
+
+
+def rewrite(base: Path, out: Path, payload: Callable[[str, int, bytes], bytes] | None = None,
+            extra: Callable[[Writer], None] | None = None) -> None:
+    """Copy `base` message by message, `payload(topic, index, data)` replacing each payload; `extra(writer)` may
+    add channels and messages; attachments and metadata are kept."""
+    with open(base, "rb") as fh:
+        reader = make_reader(fh)
+        summary = reader.get_summary()
+        with open(out, "wb") as oh:
+            w = Writer(oh, compression=CompressionType.ZSTD)
+            w.start()
+            schemas, channels, counts = {}, {}, {}
+            for sid, s in summary.schemas.items():
+                schemas[sid] = w.register_schema(s.name, s.encoding, s.data)
+            for cid, c in summary.channels.items():
+                channels[cid] = w.register_channel(c.topic, c.message_encoding, schemas[c.schema_id])
+            for _s, channel, m in reader.iter_messages(log_time_order=False):
+                i = counts.get(channel.topic, 0)
+                counts[channel.topic] = i + 1
+                data = payload(channel.topic, i, m.data) if payload else m.data
+                w.add_message(channels[channel.id], m.log_time, data, m.publish_time, m.sequence)
+            for a in reader.iter_attachments():
+                w.add_attachment(a.log_time, a.create_time, a.name, a.media_type, a.data)
+            for md in reader.iter_metadata():
+                w.add_metadata(md.name, md.metadata)
+            if extra:
+                extra(w)
+            w.finish()
+
+
+def _splice_after_header(base: Path, out: Path, record: bytes) -> None:
+    data = base.read_bytes()
+    (length,) = struct.unpack_from("<Q", data, 9)
+    at = 8 + 9 + length  # magic, then the header record
+    out.write_bytes(data[:at] + record + data[at:])
+
+
+def _chunk(compressed: bytes, declared: int, crc: int = 0) -> bytes:
+    b = RecordBuilder()
+    Chunk(compression="zstd", data=compressed, message_end_time=0, message_start_time=0, uncompressed_crc=crc,
+          uncompressed_size=declared).write(b)
+    return b.end()
+
+
+def bomb(base: Path, out: Path) -> None:
+    """A 1 MiB run of zeros compressed to a few hundred bytes, declared as 2 GiB."""
+    _splice_after_header(base, out, _chunk(zstandard.ZstdCompressor().compress(b"\0" * (1 << 20)), 2**31))
+
+
+def zero_chunk(base: Path, out: Path) -> None:
+    """An honest chunk (size and CRC right) whose 8 MiB are all zeros: no records, only a zero run."""
+    raw = b"\0" * (8 << 20)
+    import zlib
+
+    _splice_after_header(base, out, _chunk(zstandard.ZstdCompressor().compress(raw), len(raw), zlib.crc32(raw)))
+
+
+def concatenated(base: Path, out: Path) -> None:
+    out.write_bytes(base.read_bytes() * 2)
+
+
+def deep_json_unused(base: Path, out: Path) -> None:
+    def extra(w: Writer) -> None:
+        sid = w.register_schema("junk", "jsonschema", b"{}")
+        cid = w.register_channel("/junk", "json", sid)
+        for k in range(3):
+            w.add_message(cid, 1_765_000_000_000_000_000 + k, b"[" * 100_000 + b"]" * 100_000, 0)
+    rewrite(base, out, extra=extra)
+
+
+def deep_json_wind(base: Path, out: Path) -> None:
+    rewrite(base, out, lambda topic, i, d: b'{"speed": ' + b"[" * 100_000 + b"]" * 100_000 + b"}"
+            if topic == "/environment/wind" and i == 7 else d)
+
+
+def strings_in_thrust(base: Path, out: Path) -> None:
+    rng = np.random.default_rng(SEED)
+    bad = set(rng.choice(400, 12, replace=False).tolist())
+
+    def payload(topic: str, i: int, d: bytes) -> bytes:
+        if topic != "/thrusters/command" or i not in bad:
+            return d
+        doc = json.loads(d)
+        doc["thrust"][int(rng.integers(len(doc["thrust"])))] = "n/a"
+        return json.dumps(doc).encode()
+    rewrite(base, out, payload)
+
+
+def pose_1e300(base: Path, out: Path) -> None:
+    rewrite(base, out, lambda topic, i, d: b'{"x":1e300,"y":1e300,"psi":0.1}'
+            if topic == "/vessel/pose" and i in (3000, 3001, 3002) else d)
+
+
+def unknown_encoding_unused(base: Path, out: Path) -> None:
+    def extra(w: Writer) -> None:
+        sid = w.register_schema("blob", "", b"")
+        cid = w.register_channel("/camera/blob", "cbor", sid)
+        for k in range(5):
+            w.add_message(cid, 1_765_000_000_000_000_000 + k, b"\xa1\x61a\x01", 0)
+    rewrite(base, out, extra=extra)
+
+
+CORPUS = (
+    Hostile("bomb", bomb, (0, 1), "decompression bomb"),
+    Hostile("zero_chunk", zero_chunk, (0, 1), "zero-filled"),
+    Hostile("concatenated", concatenated, (0, 1), "another MCAP recording"),
+    Hostile("deep_json_unused", deep_json_unused, (0, 1), "/junk could not be decoded"),
+    Hostile("deep_json_wind", deep_json_wind, (2,), "nested too deeply"),
+    Hostile("strings_in_thrust", strings_in_thrust, (0, 1), "/thrusters/command"),
+    Hostile("pose_1e300", pose_1e300, (0, 1), "physically impossible"),
+    Hostile("unknown_encoding_unused", unknown_encoding_unused, (0, 1), "'cbor' has no decoder"),
+)
