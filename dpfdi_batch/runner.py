@@ -4,13 +4,15 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
+import shutil
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 from .analysis import Analysis, analyze_voyage
 from .errors import DpfdiError, LogReadError, VesselFileError
-from .fitstore import fit_document, last_good_fit, save_voyage_fit
+from .fitstore import fit_document, last_good_fit, save_fit, save_voyage_fit, store_path
 from .ingest import Voyage, build_voyage, load_pipeline
 from .logio.reader import RawLog, read_log
 from .logio.writer import write_bytes_atomic
@@ -82,16 +84,6 @@ def _wind_prior(voyage: Voyage, config, log: Path, wind_store: Path | None) -> t
     return (None if saved is None else saved.as_prior()), warnings
 
 
-def _save_fit(analysis: Analysis, log: Path, out_dir: Path, wind_store: Path | None) -> tuple[list[str], dict]:
-    """Write `<stem>.windfit.json` beside the summary and, when the fit is good, into the store."""
-    voyage = analysis.voyage
-    doc = fit_document(analysis.fit, analysis.validation, analysis.method.wind, voyage.vessel.name, log.name,
-                       voyage.start_ns)
-    beside, stored = save_voyage_fit(doc, log.stem, out_dir, wind_store)
-    return [beside.name], {"good": doc["good"], "good_reason": doc["good_reason"],
-                           "stored_as": None if stored is None else str(stored)}
-
-
 def _degrade(summary: dict, warnings: list[str]) -> None:
     """Add warnings found after the analysis (wind store, annotated copy) to the summary, marking it degraded."""
     if warnings:
@@ -115,52 +107,84 @@ def analyze_file(log: Path, out_dir: Path = DEFAULT_OUT, vessel_path: Path | Non
     summary = build_summary(analysis, log.name, source)
     stem = log.stem
     outputs: list[str] = []
-    extra_warnings: list[str] = []
     if source == DEFAULT_VESSEL_SOURCE:
         store_warnings = [*store_warnings, "no vessel file given (--vessel) and none attached to the log: the paper's "
                           "OSV-83 was used, so thruster ratings, geometry and M, D may not be this vessel's"]
     _degrade(summary, store_warnings)
-    if analysis.fit is not None:
-        written, saved = _save_fit(analysis, log, out_dir, wind_store)
-        outputs += written
-        summary["wind_fit"].update(saved)
-    if report or annotated:
-        from .evidence import evidence
-
-        ev = evidence(analysis)
-        sha = file_sha256(log)
+    # The outputs are a set: written into a staging folder beside their final place, then renamed into it with
+    # the summary last; on any error nothing of the set is left.
+    stage = Path(tempfile.mkdtemp(dir=out_dir, prefix=f".{stem}.staging-"))
+    try:
+        fit_doc, stored = None, None
+        if analysis.fit is not None:
+            voyage_ = analysis.voyage
+            fit_doc = fit_document(analysis.fit, analysis.validation, analysis.method.wind, voyage_.vessel.name,
+                                   log.name, voyage_.start_ns)
+            beside, _ = save_voyage_fit(fit_doc, stem, stage, None)
+            outputs.append(beside.name)
+            stored = store_path(wind_store, fit_doc["vessel"], fit_doc["log_start_ns"], stem) \
+                if wind_store is not None and fit_doc["good"] else None
+            summary["wind_fit"].update({"good": fit_doc["good"], "good_reason": fit_doc["good_reason"],
+                                        "stored_as": None if stored is None else str(stored)})
         html_text = ""
-        if report:
-            from .report.figures import all_figures
-            from .report.html import render
+        if report or annotated:
+            from .evidence import evidence
 
-            figures = all_figures(analysis, ev)
-            for key, png in figures.items():
-                write_bytes_atomic(out_dir / f"{stem}.{key}.png", png)
-                outputs.append(f"{stem}.{key}.png")
-            html_text = render(summary, verdict_text(summary), figures, command, sha)
-            write_bytes_atomic(out_dir / f"{stem}.report.html", html_text.encode())
-            outputs.append(f"{stem}.report.html")
-        if annotated:
-            from .report.annotated import write_annotated
+            ev = evidence(analysis)
+            sha = file_sha256(log)
+            figures = {}
+            if report:
+                from .report.figures import all_figures
 
-            meta = {"dpfdi.analysis": {
-                "method": analysis.method.name, "parameters": json.dumps(summary["parameters"]),
-                "threshold": json.dumps(summary["threshold"]), "tool_version": summary["tool_version"],
-                "input_sha256": sha, "command": command, "vessel_source": source}}
-            if "wind_fit" in summary:
-                meta["dpfdi.wind_fit"] = {"fit": json.dumps(summary["wind_fit"]),
-                                          "validation": json.dumps(summary.get("validation"))}
-            atts = {f"{stem}.summary.json": ("application/json", json.dumps(summary, indent=2).encode())}
-            if html_text:
-                atts[f"{stem}.report.html"] = ("text/html", html_text.encode())
-            try:
-                write_annotated(log, out_dir / f"{stem}.annotated.mcap", analysis, ev, meta, atts)
-                outputs.append(f"{stem}.annotated.mcap")
-            except LogReadError as err:
-                extra_warnings.append(f"annotated MCAP not written: {err}")
-    _degrade(summary, extra_warnings)
-    summary["outputs"] = outputs
-    path = out_dir / f"{stem}.summary.json"
-    write_bytes_atomic(path, (json.dumps(summary, indent=2) + "\n").encode())
+                figures = all_figures(analysis, ev)
+                for key, png in figures.items():
+                    write_bytes_atomic(stage / f"{stem}.{key}.png", png)
+                    outputs.append(f"{stem}.{key}.png")
+                outputs.append(f"{stem}.report.html")
+            summary["outputs"] = [*outputs, f"{stem}.annotated.mcap"] if annotated else list(outputs)
+            if report:
+                html_text = _write_report(stage, stem, summary, figures, command, sha)
+            if annotated:
+                from .report.annotated import write_annotated
+
+                meta = {"dpfdi.analysis": {
+                    "method": analysis.method.name, "parameters": json.dumps(summary["parameters"]),
+                    "threshold": json.dumps(summary["threshold"]), "tool_version": summary["tool_version"],
+                    "input_sha256": sha, "command": command, "vessel_source": source}}
+                if "wind_fit" in summary:
+                    meta["dpfdi.wind_fit"] = {"fit": json.dumps(summary["wind_fit"]),
+                                              "validation": json.dumps(summary.get("validation"))}
+                final = _summary_bytes(summary)  # the summary as it will stand beside the copy
+                atts = {f"{stem}.summary.json": ("application/json", final)}
+                if html_text:
+                    atts[f"{stem}.report.html"] = ("text/html", html_text.encode())
+                try:
+                    write_annotated(log, stage / f"{stem}.annotated.mcap", analysis, ev, meta, atts)
+                    outputs.append(f"{stem}.annotated.mcap")
+                except LogReadError as err:
+                    _degrade(summary, [f"annotated MCAP not written: {err}"])
+                    summary["outputs"] = list(outputs)
+                    if report:  # the report says what was written
+                        html_text = _write_report(stage, stem, summary, figures, command, sha)
+        summary["outputs"] = list(outputs)
+        if stored is not None:  # into the store only once the rest of the set is whole
+            save_fit(stored, fit_doc)
+        path = out_dir / f"{stem}.summary.json"
+        write_bytes_atomic(stage / path.name, _summary_bytes(summary))
+        for name in [*outputs, path.name]:  # the summary last: a reader that sees it sees the whole set
+            os.replace(stage / name, out_dir / name)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
     return RunResult(summary, path, analysis)
+
+
+def _summary_bytes(summary: dict) -> bytes:
+    return (json.dumps(summary, indent=2) + "\n").encode()
+
+
+def _write_report(stage: Path, stem: str, summary: dict, figures: dict, command: str, sha: str) -> str:
+    from .report.html import render
+
+    text = render(summary, verdict_text(summary), figures, command, sha)
+    write_bytes_atomic(stage / f"{stem}.report.html", text.encode())
+    return text

@@ -70,18 +70,41 @@ def test_truncated_anywhere_gives_a_clear_error_or_the_readable_prefix(small_log
 
 
 def test_flipped_bytes_in_a_chunk_skip_that_chunk_with_a_warning(small_log, tmp_path):
-    data = bytearray(small_log.read_bytes())
-    mid = len(data) // 3
-    data[mid: mid + 64] = bytes(64)
+    """A log of many chunks with one damaged in the middle: that chunk is skipped with a warning, and the chunks
+    before and after it are read whole."""
+    from mcap.reader import make_reader
+
+    many = tmp_path / "many.mcap"
+    with open(small_log, "rb") as fh, open(many, "wb") as oh:
+        reader = make_reader(fh)
+        summary = reader.get_summary()
+        w = Writer(oh, chunk_size=16 * 1024, compression=CompressionType.ZSTD)
+        w.start()
+        sids = {i: w.register_schema(x.name, x.encoding, x.data) for i, x in summary.schemas.items()}
+        cids = {i: w.register_channel(c.topic, c.message_encoding, sids[c.schema_id])
+                for i, c in summary.channels.items()}
+        for _s, ch, m in reader.iter_messages():
+            w.add_message(cids[ch.id], m.log_time, m.data, m.publish_time)
+        w.finish()
+    with open(many, "rb") as fh:
+        chunks = sorted(make_reader(fh).get_summary().chunk_indexes, key=lambda c: c.chunk_start_offset)
+    assert len(chunks) >= 5
+    victim = chunks[len(chunks) // 2]
+    data = bytearray(many.read_bytes())
+    at = victim.chunk_start_offset + victim.chunk_length - 200  # inside its compressed records
+    data[at: at + 64] = bytes(b ^ 0xFF for b in data[at: at + 64])
     p = tmp_path / "flipped.mcap"
     p.write_bytes(bytes(data))
-    try:
-        raw = read_log(p)
-    except LogReadError as err:
-        assert "flipped.mcap" in str(err)
-        return
-    assert any("damaged" in w for w in raw.warnings)
-    assert sum(t.count for t in raw.topics.values()) < sum(t.count for t in read_log(small_log).topics.values())
+    raw = read_log(p)
+    assert any("damaged chunk" in w for w in raw.warnings)
+    full = read_log(many)
+    for topic, td in full.topics.items():
+        got = raw.topics[topic].log_time_ns
+        before = td.log_time_ns[td.log_time_ns < victim.message_start_time]
+        after = td.log_time_ns[td.log_time_ns > victim.message_end_time]
+        assert np.isin(before, got).all() and np.isin(after, got).all(), topic  # its neighbours read whole
+        assert len(got) < len(td.log_time_ns) or not ((td.log_time_ns >= victim.message_start_time)
+                                                      & (td.log_time_ns <= victim.message_end_time)).any()
 
 
 def _write_raw(path, messages, schema="dpfdi.VesselPose", topic="/vessel/pose"):
@@ -99,5 +122,6 @@ def _write_raw(path, messages, schema="dpfdi.VesselPose", topic="/vessel/pose"):
 def test_invalid_json_names_the_topic(tmp_path):
     p = tmp_path / "badjson.mcap"
     _write_raw(p, [(1, b'{"x": 1, "y": 2, "psi": 0}'), (2, b'{"x": 1, "y": ')])
-    with pytest.raises(LogReadError, match=r"badjson\.mcap: topic /vessel/pose: message 1 .* not valid JSON"):
+    with pytest.raises(LogReadError, match=r"badjson\.mcap: no readable messages \(topic /vessel/pose could not be "
+                                           r"decoded and was left out: message 1 .* not valid JSON"):
         read_log(p)

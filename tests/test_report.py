@@ -56,6 +56,8 @@ def test_annotated_mcap_summary_metadata_and_attachments(two):
     assert meta["dpfdi.analysis"]["method"] == "default" and len(meta["dpfdi.analysis"]["input_sha256"]) == 64
     assert json.loads(meta["dpfdi.wind_fit"]["fit"])["order"] == 5
     assert json.loads(atts["bow_two_episodes.summary.json"].data)["episodes"] == summary["episodes"]
+    beside = (out / "bow_two_episodes.summary.json").read_bytes()
+    assert atts["bow_two_episodes.summary.json"].data == beside  # the embedded summary is the final one
     assert atts["bow_two_episodes.report.html"].data.startswith(b"<!DOCTYPE html>")
     assert "vessel.toml" in atts
 
@@ -159,3 +161,15 @@ def test_report_renders_in_headless_chromium(two, tmp_path):
 
     img = mpimg.imread(shot)
     assert img.shape[0] >= 2000 and img[..., :3].std() > 0.1  # a rendered page, not a blank one
+
+
+def test_an_error_while_writing_leaves_nothing_of_the_set(tmp_path, monkeypatch):
+    import dpfdi_batch.report.annotated as annotated
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("disk gone")
+
+    monkeypatch.setattr(annotated, "write_annotated", broken)
+    with pytest.raises(RuntimeError, match="disk gone"):
+        analyze_file(sample_path("bow1_total"), tmp_path, wind_store=tmp_path / "store")
+    assert list(tmp_path.iterdir()) == []  # no figure, report, wind fit, staging folder or store entry

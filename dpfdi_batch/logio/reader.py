@@ -252,9 +252,10 @@ def read_log(path: Path | str, topics: Iterable[str] | None = None) -> RawLog:
             col.warnings.append(f"file ends early or is damaged at about byte {fh.tell()} of {size} "
                                 f"({type(err).__name__}: {err}); read what came before")
         if complete:
-            after = size - fh.tell() - len(MAGIC)
-            if after > 0:
-                fh.seek(fh.tell() + len(MAGIC))
+            if fh.read(len(MAGIC)) != MAGIC:
+                col.warnings.append("the closing magic bytes after the footer are missing or damaged (file cut "
+                                    "short?); read what it holds")
+            elif (after := size - fh.tell()) > 0:
                 kind = "another MCAP recording" if fh.read(len(MAGIC)) == MAGIC else "data"
                 col.warnings.append(f"{after} bytes of {kind} after the end of the first recording (its footer) "
                                     "were not read")
