@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from .analysis import analyze_voyage
-from .errors import DpfdiError
+from .errors import DpfdiError, LogReadError
 from .fitstore import fit_document, save_voyage_fit
 from .ingest import build_voyage, detect_pipeline, load_pipeline
 from .ingest.resample import invalid_spans
@@ -35,8 +35,13 @@ def describe(log: Path, vessel_path: Path | None, pipeline: str | None) -> str:
         rate = (t.count - 1) / span if span > 0 else 0.0
         lines.append(f"  {t.topic:<34} {t.schema_name:<24} {t.count:>8} msgs {rate:7.2f} Hz")
     warnings = list(raw.warnings)
+    voyage = None
     if pipe is not None:
-        voyage = build_voyage(raw, vessel, pipe)
+        try:
+            voyage = build_voyage(raw, vessel, pipe)
+        except LogReadError as err:  # inspect describes the log even where the analysis could not use it
+            lines.append(f"cannot be analysed as it is: {err}")
+    if voyage is not None:
         warnings = list(voyage.warnings)
         spans = invalid_spans(voyage.t_s, voyage.valid)
         lines.append(f"grid: {voyage.rate_hz:g} Hz, {voyage.frame.height} samples, velocity {voyage.velocity_source}, "

@@ -107,6 +107,7 @@ def analyze_file(log: Path, out_dir: Path = DEFAULT_OUT, vessel_path: Path | Non
     summary = build_summary(analysis, log.name, source)
     stem = log.stem
     outputs: list[str] = []
+    store_warnings = [*voyage.vessel.warnings, *store_warnings]
     if source == DEFAULT_VESSEL_SOURCE:
         store_warnings = [*store_warnings, "no vessel file given (--vessel) and none attached to the log: the paper's "
                           "OSV-83 was used, so thruster ratings, geometry and M, D may not be this vessel's"]

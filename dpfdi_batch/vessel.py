@@ -49,6 +49,7 @@ class Vessel:
     lateral_area_m2: float
     thrusters: tuple[Thruster, ...]
     source: str = ""
+    warnings: tuple[str, ...] = ()  # what the file holds that this tool does not read (keys a later version adds)
 
     @property
     def T(self) -> np.ndarray:
@@ -109,6 +110,24 @@ def _matrix(table: dict, key: str, path: str) -> np.ndarray:
     return m
 
 
+VESSEL_KEYS = {
+    "vessel": {"name", "mass_kg", "length_pp_m", "length_overall_m", "beam_m", "draught_m"},
+    "model": {"M", "D"},
+    "wind": {"air_density_kg_m3", "frontal_area_m2", "lateral_area_m2"},
+    "thrusters": {"name", "kind", "x_m", "y_m", "angle_deg", "max_thrust_n", "group"},
+}
+
+
+def _unknown_keys(doc: dict, path: str) -> list[str]:
+    """One warning per key or table this tool does not read: a typo, or something a later contract adds."""
+    out = [f"{path}: unknown table [{k}] ignored" for k in sorted(set(doc) - set(VESSEL_KEYS))]
+    for section in ("vessel", "model", "wind"):
+        out += [f"{path}: unknown key {section}.{k} ignored" for k in sorted(set(doc[section]) - VESSEL_KEYS[section])]
+    for i, t in enumerate(doc["thrusters"]):
+        out += [f"{path}: unknown key thrusters[{i}].{k} ignored" for k in sorted(set(t) - VESSEL_KEYS["thrusters"])]
+    return out
+
+
 def parse_vessel(doc: dict, path: str) -> Vessel:
     """Validate a parsed vessel TOML document; `path` only names it in errors."""
     for section in ("vessel", "model", "wind"):
@@ -153,7 +172,8 @@ def parse_vessel(doc: dict, path: str) -> Vessel:
     names = [t.name for t in thrusters]
     if len(set(names)) != len(names):
         raise VesselFileError(f"{path}: thruster names must be unique, got {names}")
-    vessel = Vessel(name=name, **dims, M=M, D=D, **wind, thrusters=tuple(thrusters), source=path)
+    vessel = Vessel(name=name, **dims, M=M, D=D, **wind, thrusters=tuple(thrusters), source=path,
+                    warnings=tuple(_unknown_keys(doc, path)))
     if np.linalg.matrix_rank(vessel.T) < 3:
         raise VesselFileError(f"{path}: the thrusters cannot produce force in all of surge, sway and yaw")
     return vessel

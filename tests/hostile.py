@@ -134,6 +134,16 @@ def unknown_encoding_unused(base: Path, out: Path) -> None:
     rewrite(base, out, extra=extra)
 
 
+def far_future_times(base: Path, out: Path) -> None:
+    """A few messages whose log time is 2^64 - 1 among good ones."""
+    def extra(w: Writer) -> None:
+        sid = w.register_schema("dpfdi.VesselPose", "jsonschema", b"{}")
+        cid = w.register_channel("/vessel/pose", "json", sid)
+        for _ in range(3):
+            w.add_message(cid, 2**64 - 1, b'{"x":0,"y":0,"psi":0}', 0)
+    rewrite(base, out, extra=extra)
+
+
 CORPUS = (
     Hostile("bomb", bomb, (0, 1), "decompression bomb"),
     Hostile("zero_chunk", zero_chunk, (0, 1), "zero-filled"),
@@ -143,4 +153,5 @@ CORPUS = (
     Hostile("strings_in_thrust", strings_in_thrust, (0, 1), "/thrusters/command"),
     Hostile("pose_1e300", pose_1e300, (0, 1), "physically impossible"),
     Hostile("unknown_encoding_unused", unknown_encoding_unused, (0, 1), "'cbor' has no decoder"),
+    Hostile("far_future_times", far_future_times, (0, 1), "log time past 2^63"),
 )

@@ -20,7 +20,7 @@ from dpfdi_batch.runner import analyze_file, load_voyage
 from dpfdi_batch.simulator import load_scenario
 from dpfdi_batch.simulator.samples import SAMPLES
 
-from .conftest import SHARED, sample_path, scenario_truth
+from .conftest import ROOT, SHARED, sample_path, scenario_truth
 
 runner = CliRunner()
 DETECTION_DELAY_MAX_S = MATCH_WINDOW_S  # the benchmark's detection window
@@ -199,3 +199,11 @@ def test_without_a_vessel_file_the_summary_says_the_default_was_used(tmp_path):
     doc = json.loads((tmp_path / "bare.summary.json").read_text())
     assert doc["status"] == "degraded" and any("OSV-83 was used" in w for w in doc["warnings"])
     assert "Input degraded" in result.output and summary_problems(doc) == []
+
+
+def test_inspect_describes_a_log_its_vessel_file_does_not_fit():
+    result = runner.invoke(app, ["inspect", str(sample_path("fault_free")), "--vessel",
+                                 str(ROOT / "pipelines" / "vessels" / "psv5.toml")])
+    assert result.exit_code == 0, result.output
+    assert "/vessel/pose" in result.output and "cannot be analysed as it is" in result.output
+    assert "length 6" in result.output and "5 thrusters" in result.output

@@ -164,12 +164,14 @@ def test_every_pipeline_file_loads():
     ({"heading": {"topic": "/h", "field": "h", "unit": "grad"}}, "heading.unit must be one of"),
     ({"wind": {"topic": "/w"}}, "missing key wind.speed"),
     ({"extra": {}}, "unknown section [extra]"),
+    ({"thrust": {"index": "ThrusterNR"}}, "unknown key thrust.index"),
 ])
 def test_pipeline_errors_name_file_and_key(edit, words):
     import tomllib
 
     doc = tomllib.loads((data_dir("pipelines") / "osc.toml").read_text())
-    doc.update(edit)
+    for section, table in edit.items():
+        doc[section] = {**doc.get(section, {}), **table} if section == "thrust" else table
     with pytest.raises(PipelineFileError) as e:
         parse_pipeline(doc, "mine.toml")
     assert "mine.toml" in str(e.value) and words in str(e.value)

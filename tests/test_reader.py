@@ -125,3 +125,19 @@ def test_invalid_json_names_the_topic(tmp_path):
     with pytest.raises(LogReadError, match=r"badjson\.mcap: no readable messages \(topic /vessel/pose could not be "
                                            r"decoded and was left out: message 1 .* not valid JSON"):
         read_log(p)
+
+
+def test_a_channel_declared_again_as_another_topic_is_named():
+    from pathlib import Path
+
+    from mcap.records import Channel
+
+    from dpfdi_batch.logio.reader import _Collector
+
+    col = _Collector(Path("x.mcap"), None)
+    col.channel(Channel(id=1, topic="/vessel/velocity", message_encoding="json", schema_id=1, metadata={}))
+    col.channel(Channel(id=1, topic="/vessel/velocity", message_encoding="json", schema_id=1, metadata={}))
+    assert col.warnings == []  # the summary section repeats each declaration: no warning
+    col.channel(Channel(id=1, topic="/environment/wind", message_encoding="json", schema_id=2, metadata={}))
+    assert col.channels[1].topic == "/vessel/velocity"
+    assert "channel 1 is declared again as topic /environment/wind" in col.warnings[0]

@@ -45,6 +45,12 @@ def test_bad_vessel_files_name_file_and_key(edit, words):
     assert "five.toml" in str(e.value) and words in str(e.value)
 
 
+def test_unknown_keys_in_a_vessel_file_are_named_not_passed_silently():
+    v = vessel_from_text(FIVE.replace("x_m = 26.0", "x_m = 26.0\nx_pos = 26.0", 1) + "\n[hull]\nimo = 1\n", "five.toml")
+    assert any("thrusters[0].x_pos" in w for w in v.warnings) and any("[hull]" in w for w in v.warnings)
+    assert all("five.toml" in w for w in v.warnings)
+
+
 def test_thrusters_that_cannot_yaw_are_rejected():
     text = FIVE
     for x in ("26.0", "18.0", "-25.0"):

@@ -118,12 +118,29 @@ def _positive(doc: dict, key: str, name: str) -> float:
     return float(value)
 
 
+PIPELINE_KEYS = {
+    "pipeline": {"name", "description", "rate_hz", "max_gap_s"},
+    "position": {"topic", "frame", "north", "east", "latitude", "longitude"},
+    "heading": {"topic", "field", "unit"},
+    "velocity": {"topic", "u", "v", "r"},
+    "thrust": {"layout", "topic", "field", "unit"},
+    "wind": {"topic", "speed", "speed_unit", "angle", "angle_unit", "reference"},
+    "setpoint": {"topic", "north", "east", "heading", "unit"},
+}
+
+
 def parse_pipeline(doc: dict, name: str) -> Pipeline:
     """Validate a parsed pipeline document; errors name the file and key."""
     known = {"pipeline", "position", "heading", "velocity", "thrust", "wind", "setpoint"}
     for section in doc:
         if section not in known:
             raise PipelineFileError(f"{name}: unknown section [{section}] (known: {sorted(known)})")
+    for section, keys in PIPELINE_KEYS.items():
+        table = doc.get(section, {})
+        unknown = sorted(set(table) - keys) if isinstance(table, dict) else []
+        if unknown:
+            raise PipelineFileError(f"{name}: unknown key {section}.{unknown[0]} (known in [{section}]: "
+                                    f"{sorted(keys)})")
     pname = _str(doc, "pipeline", "name", name)
     frame = _str(doc, "position", "frame", name)
     keys = ("north", "east") if frame == "ned" else ("latitude", "longitude")

@@ -28,6 +28,7 @@ from .decoders import DECODERS, DecodeError
 MAGIC = b"\x89MCAP0\r\n"
 OP_SCHEMA, OP_CHANNEL, OP_MESSAGE = 0x03, 0x04, 0x05
 BATCH = 65536
+INT64_MAX = 2**63 - 1
 _HEAD = struct.Struct("<BQ")
 _MSG = struct.Struct("<HIQQ")
 
@@ -116,8 +117,15 @@ class _Collector:
     warnings: list[str] = field(default_factory=list)
     unknown_channel: int = 0
     dropped: dict[str, str] = field(default_factory=dict)  # topic -> why it could not be decoded
+    bad_time: int = 0
 
     def channel(self, ch: Channel) -> None:
+        old = self.channels.get(ch.id)
+        if old is not None:
+            if (old.topic, old.schema_id, old.message_encoding) != (ch.topic, ch.schema_id, ch.message_encoding):
+                self.warnings.append(f"channel {ch.id} is declared again as topic {ch.topic} (first {old.topic}); "
+                                     f"the first declaration is kept, so its messages may be mixed")
+            return
         self.channels[ch.id] = ch
         self.times.setdefault(ch.id, array("q"))
         self.pending.setdefault(ch.id, [])
@@ -131,6 +139,9 @@ class _Collector:
         return (self.wanted is None or ch.topic in self.wanted) and ch.topic not in self.dropped
 
     def message(self, channel_id: int, log_time: int, data: bytes) -> None:
+        if log_time > INT64_MAX:  # no clock reads 292 years past 1970: a corrupt time, not a message to keep
+            self.bad_time += 1
+            return
         self.times[channel_id].append(log_time)
         buf = self.pending[channel_id]
         buf.append(data)
@@ -235,8 +246,7 @@ def read_log(path: Path | str, topics: Iterable[str] | None = None) -> RawLog:
                 elif isinstance(record, Schema):
                     col.schemas.setdefault(record.id, record)
                 elif isinstance(record, Channel):
-                    if record.id not in col.channels:
-                        col.channel(record)
+                    col.channel(record)
                 elif isinstance(record, Metadata):
                     col.metadata[record.name] = dict(record.metadata)
                 elif isinstance(record, Attachment):
@@ -259,6 +269,8 @@ def read_log(path: Path | str, topics: Iterable[str] | None = None) -> RawLog:
                 kind = "another MCAP recording" if fh.read(len(MAGIC)) == MAGIC else "data"
                 col.warnings.append(f"{after} bytes of {kind} after the end of the first recording (its footer) "
                                     "were not read")
+        if col.bad_time:
+            col.warnings.append(f"{col.bad_time} messages with a log time past 2^63 ns were dropped")
         if col.unknown_channel:
             col.warnings.append(f"{col.unknown_channel} messages on undeclared channels were ignored")
         result = {cid: _frames_to_topic(col, cid) for cid in col.channels
@@ -273,6 +285,20 @@ def read_log(path: Path | str, topics: Iterable[str] | None = None) -> RawLog:
     if not any(t.count for t in result.values()):
         detail = "; ".join(col.warnings) if col.warnings else "no messages"
         raise LogReadError(f"{path}: no readable messages ({detail})")
-    topics_out = {t.topic: t for t in result.values() if t.topic not in col.dropped}
+    topics_out: dict[str, TopicData] = {}
+    for t in result.values():  # several channels may carry one topic: one series of it, in file order
+        if t.topic in col.dropped or not (t.count or t.topic not in topics_out):
+            continue
+        have = topics_out.get(t.topic)
+        if have is None or not have.count:
+            topics_out[t.topic] = t
+            continue
+        if have.schema_name != t.schema_name:
+            col.warnings.append(f"topic {t.topic} comes on channels of schemas {have.schema_name} and "
+                                f"{t.schema_name}; their messages were merged")
+        frames = [f for f in (have.frame, t.frame) if f.width]
+        topics_out[t.topic] = TopicData(t.topic, have.schema_name, have.message_encoding,
+                                        np.concatenate([have.log_time_ns, t.log_time_ns]),
+                                        pl.concat(frames, how="diagonal_relaxed") if frames else pl.DataFrame())
     return RawLog(path, topics_out, col.metadata, col.attachments, tuple(col.warnings), complete, size,
                   dict(col.dropped))
