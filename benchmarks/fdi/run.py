@@ -91,6 +91,8 @@ CANDIDATES = {
     "whole robust, 90 s windows, 10 s step": replace(_D, calibration="whole", envelope_median_ratio=2.5,
                                                      step_s=10.0, window_s=90.0,
                                                      name="whole robust, 90 s windows, 10 s step"),
+    **{f"default model_error={e:g}": replace(METHODS["default"], model_error=e, name=f"default model_error={e:g}")
+       for e in (0.1, 0.25)},
     "leading, 30 s windows, 10 s step": replace(_D, step_s=10.0, window_s=30.0,
                                                 name="leading, 30 s windows, 10 s step"),
     "leading, 60 s windows, 10 s step": replace(_D, step_s=10.0, window_s=60.0,
@@ -330,6 +332,8 @@ def main(argv=None) -> int:
                     help="run just these methods (names as in the tables, from any of the sets above)")
     ap.add_argument("--every", type=int, default=1, metavar="K",
                     help="only every K-th case of the subset (quick looks while tuning; reports use all)")
+    ap.add_argument("--tag", help="name of the results: benchmarks/results/fdi-<subset>-<tag>.json (default from the "
+                                  "options)")
     ap.add_argument("--grep", metavar="REGEX", help="only the cases whose name matches (quick looks while tuning)")
     args = ap.parse_args(argv)
     cases = [c for c in matrix(args.subset) if args.grep is None or re.search(args.grep, c.name)][:: args.every]
@@ -356,12 +360,15 @@ def main(argv=None) -> int:
     tag = (args.subset + (f"-every{args.every}" if args.every > 1 else "") + ("-grep" if args.grep else "")
            + ("-sweep" if args.sweep else "")
            + ("-ablation" if args.ablation else "") + ("-only" if args.only else ""))
+    if args.tag:
+        tag = f"{args.subset}-{args.tag}"
     command = (f"python -m benchmarks.fdi.run --subset {args.subset}"
                + (f" --every {args.every}" if args.every > 1 else "")
                + (f" --grep '{args.grep}'" if args.grep else "")
                + (" --sweep" if args.sweep else "")
                + (" --ablation" if args.ablation else "")
-               + (" --only " + " ".join(f"'{m}'" for m in args.only) if args.only else ""))
+               + (" --only " + " ".join(f"'{m}'" for m in args.only) if args.only else "")
+               + (f" --tag {args.tag}" if args.tag else ""))
     meta = {"date": time.strftime("%Y-%m-%d"), "cases": len(cases), "seconds": round(seconds), "command": command}
     (args.results / f"fdi-{tag}.json").write_text(json.dumps({"meta": meta, "tables": tables, "cases": results},
                                                              indent=1))
