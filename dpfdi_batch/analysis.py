@@ -296,8 +296,8 @@ def _detect(voyage: Voyage, config: MethodConfig, cal: Calibration):
                            L)[1]
         J = (r**2).mean(axis=2)  # (B, 2) healthy, failed
         back = J[:, 1] >= config.back_ratio * J[:, 0]
-        run = np.convolve(back.astype(int), np.ones(rule.end_after, dtype=int), "valid") == rule.end_after
-        hit = np.flatnonzero(run)
+        settled = np.convolve(back.astype(int), np.ones(rule.end_after, dtype=int), "valid") == rule.end_after
+        hit = np.flatnonzero(settled)
         return int(later[hit[0]]) if len(hit) else None
 
     v, spans = detect_episodes(residual_fn, starts, threshold, step, S, rule, bias_excluding if config.bias else None,

@@ -65,6 +65,9 @@ def build_summary(analysis: Analysis, input_name: str, vessel_source: str) -> di
         "pipeline": voyage.pipeline,
         "velocity_source": voyage.velocity_source,
         "calibration_end_s": _num(analysis.calibration_end_s, 3),
+        **({} if analysis.calibration is None else {"calibration": {
+            "mode": analysis.method.calibration, "windows": analysis.calibration.windows,
+            "trimmed": analysis.calibration.trimmed, "excluded_s": _num(analysis.calibration.excluded_s, 1)}}),
         "windows": {"count": len(analysis.verdicts.starts), "alarms": int(analysis.verdicts.alarm.sum())},
         "wind_curves_used": analysis.wind_curve_source,
     }

@@ -52,7 +52,8 @@ def residual_figure(analysis: Analysis, ev: Evidence) -> bytes:
     fig, ax = plt.subplots(figsize=(11, 3.8))
     ax.plot(ev.t_s, ev.residual, lw=0.8, color="tab:blue", label=f"residual r ({analysis.method.residual})")
     ax.plot(ev.t_s, ev.limit, lw=1.0, color="k", ls=":", label="threshold")
-    ax.axvspan(0, analysis.calibration_end_s, color="tab:green", alpha=0.08, label="calibration span")
+    if analysis.method.calibration == "leading":  # the whole-log calibration has no span to show
+        ax.axvspan(0, analysis.calibration_end_s, color="tab:green", alpha=0.08, label="calibration span")
     _shade_episodes(ax, analysis, float(ev.t_s[-1]))
     ax.set_xlabel("time since start of log [s]")
     ax.set_ylabel("residual r [m]")

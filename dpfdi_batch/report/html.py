@@ -85,8 +85,7 @@ def render(summary: dict, verdict: str, figures: dict[str, bytes], command: str,
     parts.append("<h2>Model and fit quality</h2>")
     th = summary["threshold"]
     parts.append(f"<p>Threshold: mu = {th['mu']:.3f} m, sigma = {th['sigma']:.3f} m, k = {th['k']:.2f}, "
-                 f"delta = {th['delta']:.3f} m at the end of a window; calibration span 0 to "
-                 f"{summary['calibration_end_s']:.0f} s.</p>")
+                 f"delta = {th['delta']:.3f} m at the end of a window; {_e(_calibration_text(summary))}.</p>")
     wf = summary.get("wind_fit")
     if wf:
         flags = "; ".join(wf["flags"]) or "none"
@@ -121,3 +120,11 @@ def render(summary: dict, verdict: str, figures: dict[str, bytes], command: str,
         "</body></html>",
     ]
     return "\n".join(parts)
+
+
+def _calibration_text(summary: dict) -> str:
+    cal = summary.get("calibration", {})
+    if cal.get("mode") != "whole":
+        return f"calibration span 0 to {summary['calibration_end_s']:.0f} s, taken as fault-free"
+    return (f"calibrated on the whole log ({cal['windows']} windows, {cal['trimmed']} over the threshold left out, "
+            f"{cal['excluded_s']:.0f} s of episodes left out in the second pass)")
