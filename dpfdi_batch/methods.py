@@ -20,7 +20,7 @@ class MethodConfig:
     k: float = 1.0  # paper eq. 7
     envelope_quantile: float = 0.99  # envelope: quantile of the calibration residual at each time into a window
     envelope_median_ratio: float = 0.0  # > 0: that quantile taken as this multiple of the median instead (robust to
-    # failure windows among the calibration windows; 2.5 is the 99 % to median ratio measured on fault-free logs)
+    # failure windows among the calibration windows; 2.5: the upper end of that ratio on the tuning fault-free logs)
     envelope_margin: float = 1.5  # envelope: multiple of that quantile that raises an alarm
     envelope_floor_m: float = 0.5
     init: str = "measured"  # measured (paper: r(t0) = 0) | smoothed (Savitzky-Golay state, as a DP observer)
@@ -57,7 +57,7 @@ DEFAULT = replace(
     PAPER, name="default", window_s=60.0, step_s=10.0, calibration="whole", envelope_median_ratio=2.5,
     residual="bow_metres", threshold="envelope", init="smoothed", bias=True,
     isolation="posterior", wind=WindFitConfig(bias=True), bias_memory_s=300.0,
-    envelope_margin=1.75, cusum_reference=0.7, cusum_limit=0.3, min_explained=0.5,
+    envelope_margin=1.5, cusum_reference=0.7, cusum_limit=0.3, min_explained=0.5,
     later_failures=True, end_after_clean_windows=9, back_ratio=0.8,
 )
 METHODS: dict[str, MethodConfig] = {"paper": PAPER, "default": DEFAULT}

@@ -40,12 +40,10 @@ def outdir(tmp_path_factory):
 # check it fails; every other check still runs on these logs, and nothing of another group may be reported.
 KNOWN_MISSES = {
     "stern2_total": "the stern pair carries 10 to 16 % of its rating; the vessel moves 1.3 m and 0.6 deg",
-    "main_port_total": "the mains carry 5 % of their rating",
-    "vessel_style_main_port": "the main_port_total log in vessel style",
     "bow1_degraded_from_start": "no onset in the log: per-thruster health over the voyage is not built yet",
 }
 KNOWN_EFFECTIVENESS_ERRORS = {
-    "bow2_early": "on a hull 6 % heavier and 7 % less damped than its vessel file the loss is put at 0.61, not 0",
+    "bow2_early": "on a hull 6 % heavier and 7 % less damped than its vessel file the loss is put at 0.53, not 0",
 }
 
 

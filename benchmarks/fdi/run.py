@@ -68,8 +68,10 @@ ABLATION = {
 }
 
 
+# The configuration of the default before issue 11 (a leading 1200 s taken as fault-free, 120 s windows every 30 s),
+# run with today's code: its detection time, bias freeze and candidate resumption are today's.
 _D = replace(METHODS["default"], calibration="leading", envelope_median_ratio=0.0, window_s=120.0, step_s=30.0,
-             name="default until 2026-12-14")  # the default before issue 11: a leading 1200 s taken as fault-free
+             envelope_margin=1.75, end_after_clean_windows=3, back_ratio=0.0, name="default until 2026-12-14")
 # Options measured for issue 11 (no fault-free start assumed, faster detection), chosen on the `tune` seeds.
 CANDIDATES = {
     "default until 2026-12-14": _D,
