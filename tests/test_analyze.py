@@ -39,7 +39,7 @@ def outdir(tmp_path_factory):
 # What the default method is known to get wrong on the sample logs (measured, see README "Limits"), each the one
 # check it fails; every other check still runs on these logs, and nothing of another group may be reported.
 KNOWN_MISSES = {
-    "stern2_total": "the stern pair carries 10 to 16 % of its rating; the vessel moves 1.3 m and 0.6 deg",
+    "stern2_total": "the stern pair carries little of its rating, so the vessel hardly moves",
     "bow1_degraded_from_start": "no onset in the log: per-thruster health over the voyage is not built yet",
 }
 KNOWN_EFFECTIVENESS_ERRORS = {
