@@ -13,7 +13,6 @@ import numpy as np
 
 MATCH_WINDOW_S = 300.0  # a detection up to this long after the onset counts for that failure
 CONFIDENT = 0.8  # a wrong thruster stated with at least this probability is a confident error
-HEALTH_MIN_LOAD = 0.15  # thruster health is scored where the thruster carried at least this share of its rating
 DP_WARNING_M, DP_WARNING_DEG = 3.0, 3.0
 
 
@@ -31,7 +30,7 @@ class TrueFailure:
     load: float | None = None
     lost_force_n: float | None = None
     lost_share: float | None = None
-    from_start: bool = False  # the log begins with it: no onset to detect, only health to estimate
+    from_start: bool = False  # the log begins with it: no onset to detect
 
 
 def fault_free_seconds(failures: Sequence[TrueFailure], duration_s: float, after_end_s: float = 60.0) -> float:
@@ -61,7 +60,6 @@ class CaseResult:
     repeats: int = 0  # episodes that reported a failure already matched, while it lasted
     fault_free_hours: float | None = None  # time outside every failure; None: the whole log if it has none
     error: str | None = None  # the analysis failed: counted as such, never as "no episodes"
-    health: dict | None = None  # per thruster: {"estimate", "stderr", "truth", "load"} where both are known
 
 
 def match(episodes: Sequence[dict], failures: Sequence[TrueFailure]) -> tuple[list[dict | None], int, int]:
@@ -111,7 +109,6 @@ class Metrics:
     confusion: dict[tuple[str, str], int] = field(default_factory=dict)
     errors: int = 0
     confident_wrong: int = 0
-    health_errors: list[float] = field(default_factory=list)
     onset_errors: list[float] = field(default_factory=list)
     onset_inside: list[bool] = field(default_factory=list)
 
@@ -122,9 +119,6 @@ class Metrics:
         self.fault_free_hours += ff
         self.fault_free_alarms += r.false_alarms
         self.repeats += r.repeats
-        for h in (r.health or {}).values():
-            if h.get("estimate") is not None and h.get("load") is not None and h["load"] >= HEALTH_MIN_LOAD:
-                self.health_errors.append(abs(h["estimate"] - h["truth"]))
         for k, (f, e) in enumerate(zip(r.failures, r.matched, strict=True)):
             if f.from_start:
                 continue

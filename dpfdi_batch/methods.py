@@ -80,8 +80,9 @@ def check_config(config: MethodConfig) -> None:
 
 def method_from_parameters(params: dict) -> MethodConfig:
     """The method a summary's `parameters` record (every field, as written by the summary), checked."""
-    fields = {k: tuple(v) if isinstance(v, list) else v for k, v in params.items() if k != "wind"}
-    wind = {k: tuple(v) if isinstance(v, list) else v for k, v in params.get("wind", {}).items()}
-    config = MethodConfig(**fields, wind=WindFitConfig(**wind))
+    def fields(d: dict) -> dict:  # JSON gives lists where the dataclasses hold tuples
+        return {k: tuple(v) if isinstance(v, list) else v for k, v in d.items() if k != "wind"}
+
+    config = MethodConfig(**fields(params), wind=WindFitConfig(**fields(params.get("wind", {}))))
     check_config(config)
     return config

@@ -102,25 +102,24 @@ def analyze_file(log: Path, out_dir: Path = DEFAULT_OUT, vessel_path: Path | Non
     log, out_dir = Path(log), Path(out_dir)
     check_out_dir(out_dir)
     voyage, source = load_voyage(log, vessel_path, pipeline)
-    prior, store_warnings = _wind_prior(voyage, METHODS[method], log, wind_store)
+    prior, input_warnings = _wind_prior(voyage, METHODS[method], log, wind_store)
     analysis = analyze_voyage(voyage, METHODS[method], wind_prior=prior)
     summary = build_summary(analysis, log.name, source)
     stem = log.stem
     outputs: list[str] = []
-    store_warnings = [*voyage.vessel.warnings, *store_warnings]
+    input_warnings = [*voyage.vessel.warnings, *input_warnings]
     if source == DEFAULT_VESSEL_SOURCE:
-        store_warnings = [*store_warnings, "no vessel file given (--vessel) and none attached to the log: the paper's "
+        input_warnings = [*input_warnings, "no vessel file given (--vessel) and none attached to the log: the paper's "
                           "OSV-83 was used, so thruster ratings, geometry and M, D may not be this vessel's"]
-    _degrade(summary, store_warnings)
+    _degrade(summary, input_warnings)
     # The outputs are a set: written into a staging folder beside their final place, then renamed into it with
     # the summary last; on any error nothing of the set is left.
     stage = Path(tempfile.mkdtemp(dir=out_dir, prefix=f".{stem}.staging-"))
     try:
         fit_doc, stored = None, None
         if analysis.fit is not None:
-            voyage_ = analysis.voyage
-            fit_doc = fit_document(analysis.fit, analysis.validation, analysis.method.wind, voyage_.vessel.name,
-                                   log.name, voyage_.start_ns)
+            fit_doc = fit_document(analysis.fit, analysis.validation, analysis.method.wind, voyage.vessel.name,
+                                   log.name, voyage.start_ns)
             beside, _ = save_voyage_fit(fit_doc, stem, stage, None)
             outputs.append(beside.name)
             stored = store_path(wind_store, fit_doc["vessel"], fit_doc["log_start_ns"], stem) \

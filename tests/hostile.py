@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import struct
+import zlib
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -84,8 +85,6 @@ def bomb(base: Path, out: Path) -> None:
 def zero_chunk(base: Path, out: Path) -> None:
     """An honest chunk (size and CRC right) whose 8 MiB are all zeros: no records, only a zero run."""
     raw = b"\0" * (8 << 20)
-    import zlib
-
     _splice_after_header(base, out, _chunk(zstandard.ZstdCompressor().compress(raw), len(raw), zlib.crc32(raw)))
 
 

@@ -166,19 +166,6 @@ def true_failures(case: Case, vessel, sc, voyage) -> tuple[TrueFailure, ...]:
     return tuple(out)
 
 
-def health_truth(summary: dict, vessel, sc, failures) -> dict | None:
-    """Estimated thruster health against the truth, where the truth holds over the whole log: logs without a
-    failure and logs that begin with one that never ends."""
-    est = summary.get("thruster_health")
-    if not est or any(not (f.from_start and f.end_s is None) for f in failures):
-        return None
-    truth = sc.thrust_factor_array(len(vessel.names)).copy()
-    for f in failures:
-        truth[vessel.names.index(f.thruster)] = f.effectiveness
-    return {n: {"estimate": est[n]["effectiveness"], "stderr": est[n].get("stderr"), "truth": float(truth[j]),
-                "load": est[n].get("load")} for j, n in enumerate(vessel.names) if n in est}
-
-
 def run_case(case: Case, data_dir: Path, methods: dict) -> list[dict]:
     path = case_log(case, data_dir)
     vessel, _ = resolve_vessel(case.vessel)
@@ -199,18 +186,17 @@ def run_case(case: Case, data_dir: Path, methods: dict) -> list[dict]:
     out = []
     truth_curve = sc.wind_curve(vessel.frontal_area_m2, vessel.lateral_area_m2)
     for name, cfg in methods.items():
-        error, health = None, None
+        error = None
         try:
             curve = truth_curve if cfg.wind_model == "true" else None
             summary = build_summary(analyze_voyage(voyage, cfg, curve), path.name, "benchmark")
             episodes = [{**e, "groups": groups} for e in summary["episodes"]]
-            health = health_truth(summary, vessel, sc, failures)
         except DpfdiError as err:
             print(f"{case.name} {name}: {err}", file=sys.stderr)
             episodes, error = [], str(err)
         matched, false, repeats = match(episodes, failures)
         out.append(asdict(CaseResult(case.name, name, condition, hours, failures, tuple(matched), false, exc,
-                                     repeats, ff_hours, error, health)))
+                                     repeats, ff_hours, error)))
     matched, false, repeats = match(excursion_episodes(voyage.t_s, voyage.eta, setpoint), failures)
     out.append(asdict(CaseResult(case.name, "dp warning 3 m/3 deg", condition, hours, failures,
                                  tuple(matched), false, exc, repeats, ff_hours)))
@@ -220,15 +206,14 @@ def run_case(case: Case, data_dir: Path, methods: dict) -> list[dict]:
 def _result(d: dict) -> CaseResult:
     return CaseResult(d["case"], d["method"], d["condition"], d["hours"],
                       tuple(TrueFailure(**f) for f in d["failures"]), tuple(d["matched"]), d["false_alarms"],
-                      tuple(d["excursion_s"]), d["repeats"], d.get("fault_free_hours"), d.get("error"),
-                      d.get("health"))
+                      tuple(d["excursion_s"]), d["repeats"], d.get("fault_free_hours"), d.get("error"))
 
 
 def replace_failures(r: CaseResult, keep: list[int]) -> CaseResult:
     """The case with only the failures `keep` (and no fault-free time or false alarms): for per-failure tables."""
     return replace(r, failures=tuple(r.failures[i] for i in keep), matched=tuple(r.matched[i] for i in keep),
                    excursion_s=tuple(r.excursion_s[i] for i in keep if i < len(r.excursion_s)), false_alarms=0,
-                   repeats=0, fault_free_hours=0.0, health=None, error=None)
+                   repeats=0, fault_free_hours=0.0, error=None)
 
 
 def aggregate(results: list[dict]) -> dict:

@@ -287,9 +287,9 @@ def read_log(path: Path | str, topics: Iterable[str] | None = None) -> RawLog:
         raise LogReadError(f"{path}: no readable messages ({detail})")
     topics_out: dict[str, TopicData] = {}
     for t in result.values():  # several channels may carry one topic: one series of it, in file order
-        if t.topic in col.dropped or not (t.count or t.topic not in topics_out):
-            continue
         have = topics_out.get(t.topic)
+        if t.topic in col.dropped or (have is not None and not t.count):
+            continue
         if have is None or not have.count:
             topics_out[t.topic] = t
             continue
