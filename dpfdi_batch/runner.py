@@ -62,10 +62,17 @@ def check_out_dir(out: Path) -> None:
 
 def load_voyage(log: Path, vessel_path: Path | None = None, pipeline: Path | str | None = None
                 ) -> tuple[Voyage, str]:
+    voyage, source, _ = _read_voyage(log, vessel_path, pipeline)
+    return voyage, source
+
+
+def _read_voyage(log: Path, vessel_path: Path | None, pipeline: Path | str | None) -> tuple[Voyage, str, bool]:
+    """The voyage, where its vessel came from, and whether the file was read intact (no damage, nothing after
+    its end), which the annotated copy needs to copy it chunk for chunk."""
     raw = read_log(log)
     vessel, source = resolve_vessel(raw, vessel_path)
     pipe = load_pipeline(pipeline) if pipeline else None
-    return build_voyage(raw, vessel, pipe), source
+    return build_voyage(raw, vessel, pipe), source, raw.intact
 
 
 def file_sha256(path: Path) -> str:
@@ -101,7 +108,7 @@ def analyze_file(log: Path, out_dir: Path = DEFAULT_OUT, vessel_path: Path | Non
         raise DpfdiError(f"unknown method {method!r}; choose one of {sorted(METHODS)}")
     log, out_dir = Path(log), Path(out_dir)
     check_out_dir(out_dir)
-    voyage, source = load_voyage(log, vessel_path, pipeline)
+    voyage, source, intact = _read_voyage(log, vessel_path, pipeline)
     prior, input_warnings = _wind_prior(voyage, METHODS[method], log, wind_store)
     analysis = analyze_voyage(voyage, METHODS[method], wind_prior=prior)
     summary = build_summary(analysis, log.name, source)
@@ -142,6 +149,13 @@ def analyze_file(log: Path, out_dir: Path = DEFAULT_OUT, vessel_path: Path | Non
                     outputs.append(f"{stem}.{key}.png")
                 outputs.append(f"{stem}.report.html")
             summary["outputs"] = [*outputs, f"{stem}.annotated.mcap"] if annotated else list(outputs)
+            if annotated:  # decided before the report and the summary are final: they say how it was copied
+                from .logio.copying import plan_copy
+
+                plan = plan_copy(log, intact)
+                if not plan.verbatim:
+                    _degrade(summary, [f"annotated MCAP: {plan.reason}, so its readable records were re-packed "
+                                       "instead of copied chunk for chunk (damaged chunks and records left out)"])
             if report:
                 html_text = _write_report(stage, stem, summary, figures, command, sha)
             if annotated:
@@ -159,7 +173,7 @@ def analyze_file(log: Path, out_dir: Path = DEFAULT_OUT, vessel_path: Path | Non
                 if html_text:
                     atts[f"{stem}.report.html"] = ("text/html", html_text.encode())
                 try:
-                    write_annotated(log, stage / f"{stem}.annotated.mcap", analysis, ev, meta, atts)
+                    write_annotated(log, stage / f"{stem}.annotated.mcap", plan, analysis, ev, meta, atts)
                     outputs.append(f"{stem}.annotated.mcap")
                 except LogReadError as err:
                     _degrade(summary, [f"annotated MCAP not written: {err}"])

@@ -10,7 +10,7 @@ from dpfdi_batch.errors import LogReadError
 from dpfdi_batch.logio import read_log
 from dpfdi_batch.resources import schema_text
 
-from .conftest import make_log, sample_path
+from .conftest import flip_middle_chunk, make_log, rewrite_log, sample_path
 
 
 @pytest.fixture(scope="module")
@@ -72,29 +72,9 @@ def test_truncated_anywhere_gives_a_clear_error_or_the_readable_prefix(small_log
 def test_flipped_bytes_in_a_chunk_skip_that_chunk_with_a_warning(small_log, tmp_path):
     """A log of many chunks with one damaged in the middle: that chunk is skipped with a warning, and the chunks
     before and after it are read whole."""
-    from mcap.reader import make_reader
-
-    many = tmp_path / "many.mcap"
-    with open(small_log, "rb") as fh, open(many, "wb") as oh:
-        reader = make_reader(fh)
-        summary = reader.get_summary()
-        w = Writer(oh, chunk_size=16 * 1024, compression=CompressionType.ZSTD)
-        w.start()
-        sids = {i: w.register_schema(x.name, x.encoding, x.data) for i, x in summary.schemas.items()}
-        cids = {i: w.register_channel(c.topic, c.message_encoding, sids[c.schema_id])
-                for i, c in summary.channels.items()}
-        for _s, ch, m in reader.iter_messages():
-            w.add_message(cids[ch.id], m.log_time, m.data, m.publish_time)
-        w.finish()
-    with open(many, "rb") as fh:
-        chunks = sorted(make_reader(fh).get_summary().chunk_indexes, key=lambda c: c.chunk_start_offset)
-    assert len(chunks) >= 5
-    victim = chunks[len(chunks) // 2]
-    data = bytearray(many.read_bytes())
-    at = victim.chunk_start_offset + victim.chunk_length - 200  # inside its compressed records
-    data[at: at + 64] = bytes(b ^ 0xFF for b in data[at: at + 64])
+    many = rewrite_log(small_log, tmp_path / "many.mcap")
     p = tmp_path / "flipped.mcap"
-    p.write_bytes(bytes(data))
+    victim = flip_middle_chunk(many, p)
     raw = read_log(p)
     assert any("damaged chunk" in w for w in raw.warnings)
     full = read_log(many)

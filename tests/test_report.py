@@ -11,9 +11,8 @@ from mcap.reader import make_reader
 
 from dpfdi_batch.runner import analyze_file
 
-from .conftest import ROOT, sample_path
+from .conftest import ROOT, node_read, sample_path
 
-NODE_DIR = ROOT / "tests" / "node"
 NEW_TOPICS = {"/dpfdi/residual", "/dpfdi/prediction", "/dpfdi/window", "/dpfdi/mode_residual", "/dpfdi/episodes"}
 
 
@@ -62,23 +61,10 @@ def test_annotated_mcap_summary_metadata_and_attachments(two):
     assert "vessel.toml" in atts
 
 
-@pytest.fixture(scope="module")
-def node_reader():
-    if shutil.which("node") is None or shutil.which("npm") is None:
-        pytest.fail("Node.js and npm are needed for the independent MCAP check (the machine image has them)")
-    if not (NODE_DIR / "node_modules" / "@mcap" / "core").exists():
-        subprocess.run(["npm", "ci", "--no-audit", "--no-fund", "--silent"], cwd=NODE_DIR, check=True)
-    return NODE_DIR / "read_mcap.mjs"
-
-
-def _node(reader, path):
-    return subprocess.run(["node", str(reader), str(path)], capture_output=True, text=True, cwd=NODE_DIR)
-
-
 def test_foxglove_typescript_reader_opens_the_annotated_mcap(two, node_reader):
     out, _summary = two
     path = out / "bow_two_episodes.annotated.mcap"
-    run = _node(node_reader, path)
+    run = node_read(node_reader, path)
     assert run.returncode == 0, run.stderr
     doc = json.loads(run.stdout)
     with open(path, "rb") as fh:
@@ -97,7 +83,7 @@ def test_foxglove_typescript_reader_opens_the_annotated_mcap(two, node_reader):
 def test_foxglove_typescript_reader_rejects_a_truncated_file(tmp_path, node_reader):
     cut = tmp_path / "cut.mcap"
     cut.write_bytes(sample_path("fault_free").read_bytes()[:5000])
-    run = _node(node_reader, cut)
+    run = node_read(node_reader, cut)
     assert run.returncode == 1 and "cut.mcap" in run.stderr
 
 

@@ -75,6 +75,29 @@ r = analyze_file(Path(sys.argv[1]), Path(sys.argv[2]), report=sys.argv[3] == "1"
 print(json.dumps({"seconds": time.perf_counter() - t0, "episodes": len(r.summary["episodes"])}))
 """
 
+COPY = """
+import json, shutil, sys, time, tempfile
+from pathlib import Path
+from dpfdi_batch.runner import _read_voyage
+from dpfdi_batch.analysis import analyze_voyage
+from dpfdi_batch.methods import METHODS
+from dpfdi_batch.evidence import evidence
+from dpfdi_batch.logio.copying import plan_copy
+from dpfdi_batch.report.annotated import write_annotated
+log, out = Path(sys.argv[1]), Path(sys.argv[2])
+voyage, _source, intact = _read_voyage(log, None, None)
+analysis = analyze_voyage(voyage, METHODS["default"])
+ev = evidence(analysis)
+t0 = time.perf_counter()
+shutil.copyfile(log, out / "plain-copy.mcap")
+plain = time.perf_counter() - t0
+t0 = time.perf_counter()
+plan = plan_copy(log, intact)
+write_annotated(log, out / "annotated-alone.mcap", plan, analysis, ev, {}, {})
+print(json.dumps({"annotated_copy_s": time.perf_counter() - t0, "file_copy_s": plain, "verbatim": plan.verbatim,
+                  "output_mb": (out / "annotated-alone.mcap").stat().st_size / 1e6}))
+"""
+
 
 def measure(code: str, *args: str) -> dict:
     """Run `code` in a fresh interpreter; wall time and peak RSS (MB) from GNU time where present."""
@@ -118,12 +141,15 @@ def main(argv=None) -> int:
         row["analyze_summary_only"] = measure(ANALYZE, str(log), str(out), "0", "0")
         row["analyze_with_report"] = measure(ANALYZE, str(log), str(out), "1", "0")
         row["analyze_full"] = measure(ANALYZE, str(log), str(out), "1", "1")
+        out.mkdir(parents=True, exist_ok=True)
+        row["annotated_copy"] = measure(COPY, str(log), str(out))
         rows.append(row)
         b = row["bare"]["wall_s"]
         ratios = " | ".join(f"{k} {row[k]['wall_s'] / b:.2f}x {row[k]['peak_rss_mb']:.0f} MB" for k in
                             ("ingest", "analyze_summary_only", "analyze_with_report", "analyze_full"))
         print(f"{h:g} h ({row['file_mb']:.0f} MB, {row['bare']['messages']} messages): bare {b:.1f} s "
-              f"{row['bare']['peak_rss_mb']:.0f} MB | {ratios} | stages {row['stages']}", flush=True)
+              f"{row['bare']['peak_rss_mb']:.0f} MB | {ratios} | stages {row['stages']} | copy {row['annotated_copy']}",
+              flush=True)
     args.results.parent.mkdir(parents=True, exist_ok=True)
     args.results.write_text(json.dumps(rows, indent=1))
     return 0

@@ -60,6 +60,7 @@ class RawLog:
     complete: bool = True
     size_bytes: int = 0
     undecodable: dict[str, str] = field(default_factory=dict)  # topics left out, and why
+    intact: bool = True  # every chunk read whole, footer and closing magic in place, nothing after them
 
     @property
     def start_ns(self) -> int:
@@ -76,7 +77,7 @@ CHUNK_MAX_BYTES = 512 * 2**20  # no chunk decompresses to more than this, whatev
 CHUNK_MAX_RATIO = 200  # nor to more than this many times its compressed size (JSON logs compress 5 to 30 times)
 
 
-def _decompress(chunk: Chunk) -> bytes:
+def decompress_chunk(chunk: Chunk) -> bytes:
     """The chunk's records, bounded: a chunk that declares more than the limits is refused before it is inflated."""
     limit = min(CHUNK_MAX_BYTES, max(16 * 2**20, CHUNK_MAX_RATIO * len(chunk.data)))
     if chunk.compression and chunk.uncompressed_size > limit:
@@ -227,12 +228,13 @@ def read_log(path: Path | str, topics: Iterable[str] | None = None) -> RawLog:
         stats: Statistics | None = None
         complete = False
         bad_chunks = 0
+        tail_ok = False
         reader = StreamReader(fh, emit_chunks=True, record_size_limit=max(size, 1))
         try:
             for record in reader.records:
                 if isinstance(record, Chunk):
                     try:
-                        data = _decompress(record)
+                        data = decompress_chunk(record)
                         col.chunk_records(data)
                     except LogReadError:
                         raise
@@ -265,7 +267,9 @@ def read_log(path: Path | str, topics: Iterable[str] | None = None) -> RawLog:
             if fh.read(len(MAGIC)) != MAGIC:
                 col.warnings.append("the closing magic bytes after the footer are missing or damaged (file cut "
                                     "short?); read what it holds")
-            elif (after := size - fh.tell()) > 0:
+            elif (after := size - fh.tell()) == 0:
+                tail_ok = True
+            else:
                 kind = "another MCAP recording" if fh.read(len(MAGIC)) == MAGIC else "data"
                 col.warnings.append(f"{after} bytes of {kind} after the end of the first recording (its footer) "
                                     "were not read")
@@ -301,4 +305,4 @@ def read_log(path: Path | str, topics: Iterable[str] | None = None) -> RawLog:
                                         np.concatenate([have.log_time_ns, t.log_time_ns]),
                                         pl.concat(frames, how="diagonal_relaxed") if frames else pl.DataFrame())
     return RawLog(path, topics_out, col.metadata, col.attachments, tuple(col.warnings), complete, size,
-                  dict(col.dropped))
+                  dict(col.dropped), complete and tail_ok and not bad_chunks)

@@ -76,7 +76,10 @@ def write_bytes_atomic(path: Path, data: bytes) -> None:
 
 
 def write_mcap(path: Path, content: McapContent, chunk_size: int = 1 << 20) -> None:
-    """Write messages of all series merged in log-time order, zstd-chunked with a full summary and index."""
+    """Write messages of all series merged in log-time order, zstd-chunked with a full summary and index.
+
+    The mcap library's writer, kept here (not `records.RecordWriter`) so that the committed sample logs
+    regenerate byte for byte."""
     path = Path(path)
     tmp = atomic_output(path)
     try:
