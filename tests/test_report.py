@@ -90,7 +90,8 @@ def test_foxglove_typescript_reader_rejects_a_truncated_file(tmp_path, node_read
 def test_every_figure_is_a_png_and_embedded_in_the_report(two):
     out, summary = two
     pngs = sorted(p.name for p in out.glob("*.png"))
-    assert {"bow_two_episodes.residual.png", "bow_two_episodes.probabilities.png", "bow_two_episodes.modes1.png",
+    assert {"bow_two_episodes.residual.png", "bow_two_episodes.zooms.png", "bow_two_episodes.probabilities.png",
+            "bow_two_episodes.modes1.png",
             "bow_two_episodes.modes2.png", "bow_two_episodes.windfit.png", "bow_two_episodes.track.png",
             "bow_two_episodes.thrust.png", "bow_two_episodes.validation.png"} <= set(pngs)
     for p in out.glob("*.png"):
@@ -99,7 +100,7 @@ def test_every_figure_is_a_png_and_embedded_in_the_report(two):
     assert page.count("<img ") == len(pngs) and page.count("data:image/png;base64,") == len(pngs)
     assert "http://" not in page and "https://" not in page  # nothing to fetch: opens from a USB stick
     assert summary["outputs"] == ["bow_two_episodes.windfit.json", *(f"bow_two_episodes.{k}.png" for k in
-                                    ("residual", "track", "thrust", "windfit", "validation", "probabilities",
+                                    ("residual", "zooms", "track", "thrust", "windfit", "validation", "probabilities",
                                      "modes1", "modes2")),
                                   "bow_two_episodes.report.html", "bow_two_episodes.annotated.mcap"]
 

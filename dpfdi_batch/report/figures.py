@@ -13,7 +13,12 @@ import numpy as np
 from ..analysis import Analysis
 from ..evidence import Evidence
 from ..windfit import BLENDERMANN_PRIOR
+from .decimate import extremes, minmax
 
+LONG_LOG_S = 2 * 3600.0  # longer logs get an overview per window and zooms instead of every sample
+ZOOM_S = 1200.0  # span of one zoom panel
+MAX_ZOOMS = 4  # episodes zoomed into; the summary lists them all
+VALIDATION_ZOOM = 12  # validation windows drawn in full
 GROUP_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink",
                  "tab:gray", "tab:olive", "tab:cyan")
 
@@ -46,21 +51,103 @@ def _shade_episodes(ax, analysis: Analysis, end_s: float) -> None:
         ax.axvline(e.detected_at_s, color="tab:red", lw=1.2, ls="--", label="detection" if k == 0 else None)
 
 
+def _window_peaks(ax, analysis: Analysis) -> None:
+    """One point per detection window: its residual's peak over the threshold, the alarm level at 1."""
+    v, t = analysis.verdicts, analysis.voyage.t_s
+    ratio = np.where(np.isfinite(v.ratio_max), v.ratio_max, np.nan)
+    ax.plot(t[v.starts], np.clip(ratio, 1e-2, None), lw=0.7, color="tab:blue",
+            label=f"peak of r / threshold in each {analysis.method.window_s:.0f} s window")
+    ax.axhline(1.0, color="k", lw=1.0, ls=":", label="alarm level (r = threshold)")
+    ax.set_yscale("log")
+    ax.set_ylabel("peak r / threshold [-]")
+
+
 def residual_figure(analysis: Analysis, ev: Evidence) -> bytes:
-    """Residual of the healthy model in consecutive windows against its limit (paper Fig. 5 and 8)."""
+    """The night at a glance: each window's residual peak against the alarm level, episodes shaded; on a log of
+    up to LONG_LOG_S also the residual against its threshold in consecutive windows (paper Fig. 5 and 8)."""
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(11, 3.8))
-    ax.plot(ev.t_s, ev.residual, lw=0.8, color="tab:blue", label=f"residual r ({analysis.method.residual})")
-    ax.plot(ev.t_s, ev.limit, lw=1.0, color="k", ls=":", label="threshold")
-    if analysis.method.calibration == "leading":  # the whole-log calibration has no span to show
-        ax.axvspan(0, analysis.calibration_end_s, color="tab:green", alpha=0.08, label="calibration span")
-    _shade_episodes(ax, analysis, float(ev.t_s[-1]))
-    ax.set_xlabel("time since start of log [s]")
-    ax.set_ylabel("residual r [m]")
-    ax.set_title(f"Detection: healthy-model residual per {analysis.method.window_s:.0f} s window "
-                 f"(method {analysis.method.name})")
-    ax.grid(alpha=0.3)
-    ax.legend(loc="upper left", fontsize=8, ncol=3)
+    end = float(ev.t_s[-1])
+    detail = end <= LONG_LOG_S
+    fig, axes = plt.subplots(2 if detail else 1, 1, figsize=(11, 6.4 if detail else 3.6), sharex=True, squeeze=False)
+    top = axes[0, 0]
+    _window_peaks(top, analysis)
+    _shade_episodes(top, analysis, end)
+    top.set_title(f"Detection over the whole log (method {analysis.method.name}): a window above 1 alarms"
+                  + ("" if detail else "; the zoom figure shows the residual itself"))
+    top.grid(alpha=0.3, which="both")
+    top.legend(loc="upper left", fontsize=8, ncol=4)
+    if detail:
+        ax = axes[1, 0]
+        ax.plot(ev.t_s, ev.residual, lw=0.8, color="tab:blue", label=f"residual r ({analysis.method.residual})")
+        ax.plot(ev.t_s, ev.limit, lw=1.0, color="k", ls=":", label="threshold")
+        if analysis.method.calibration == "leading":  # the whole-log calibration has no span to show
+            ax.axvspan(0, analysis.calibration_end_s, color="tab:green", alpha=0.08, label="calibration span")
+        _shade_episodes(ax, analysis, end)
+        ax.set_ylabel("residual r [m]")
+        ax.set_title("Healthy-model residual in consecutive windows, re-initialised from the measured state")
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper left", fontsize=8, ncol=3)
+    axes[-1, 0].set_xlabel("time since start of log [s]")
+    fig.tight_layout()
+    return _png(fig)
+
+
+def zoom_targets(analysis: Analysis, span_s: float = ZOOM_S) -> list[tuple[str, float, float]]:
+    """(title, from, to) in seconds: around each episode's detection (the first MAX_ZOOMS) and around the
+    worst window outside every episode, the stretch a false alarm would come from."""
+    voy, v = analysis.voyage, analysis.verdicts
+    end = voy.duration_s
+    out = []
+    for k, e in enumerate(analysis.episodes[:MAX_ZOOMS]):
+        who = e.thruster or f"{e.group} group"
+        out.append((f"episode {k + 1} ({who}), detected at {e.detected_at_s:.0f} s", e.detected_at_s))
+    t0 = voy.t_s[v.starts]
+    free = np.isfinite(v.ratio_max)
+    for e in analysis.episodes:
+        free &= ~((t0 + analysis.method.window_s >= e.detected_at_s - analysis.method.window_s)
+                  & (t0 <= (e.ended_at_s if e.ended_at_s is not None else end)))
+    if free.any():
+        k = int(np.flatnonzero(free)[np.argmax(v.ratio_max[free])])
+        out.append((f"worst stretch outside the episodes: peak {v.ratio_max[k]:.2f} x threshold at {t0[k]:.0f} s",
+                    float(t0[k]) + analysis.method.window_s / 2))
+    return [(title, max(0.0, c - span_s / 2), min(end, c + span_s / 2)) for title, c in out]
+
+
+def zoom_figure(analysis: Analysis, ev: Evidence) -> bytes:
+    """One row per zoom (see `zoom_targets`): residual against threshold, position off the setpoint (or off
+    the median position) and heading, at full resolution."""
+    plt = _plt()
+    voy = analysis.voyage
+    targets = zoom_targets(analysis)
+    t, eta, sp = voy.t_s, voy.eta, voy.setpoint
+    ref = sp[:, :2] if sp is not None else np.nanmedian(eta[:, :2], axis=0)[None, :]
+    ref_name = "setpoint" if sp is not None else "median position"
+    fig, axes = plt.subplots(len(targets), 3, figsize=(13, 2.8 * len(targets)), squeeze=False)
+    for row, (title, lo, hi) in enumerate(targets):
+        sel = (t >= lo) & (t <= hi)
+        a_r, a_p, a_h = axes[row]
+        a_r.plot(t[sel], ev.residual[sel], lw=0.9, color="tab:blue", label="residual r")
+        a_r.plot(t[sel], ev.limit[sel], lw=1.0, color="k", ls=":", label="threshold")
+        a_r.set_ylabel("residual r [m]")
+        off = eta[sel, :2] - (ref[sel] if len(ref) > 1 else ref)
+        a_p.plot(t[sel], off[:, 0], lw=0.9, color="tab:blue", label=f"north off {ref_name}")
+        a_p.plot(t[sel], off[:, 1], lw=0.9, color="tab:green", label=f"east off {ref_name}")
+        a_p.set_ylabel("position offset [m]")
+        a_h.plot(t[sel], np.rad2deg(eta[sel, 2]), lw=0.9, color="tab:blue", label="measured heading")
+        a_h.plot(t[sel], np.rad2deg(ev.predicted[sel, 2]), lw=0.9, color="tab:orange", label="model, per window")
+        if sp is not None:
+            a_h.plot(t[sel], np.rad2deg(sp[sel, 2]), lw=1.0, color="k", ls="--", label="heading setpoint")
+        a_h.set_ylabel("heading psi [deg]")
+        for ax in axes[row]:
+            _shade_episodes(ax, analysis, voy.duration_s)
+            ax.set_xlim(lo, hi)
+            ax.grid(alpha=0.3)
+            ax.set_xlabel("time since start of log [s]")
+        a_r.set_title(title, fontsize=9, loc="left")
+        if row == 0:
+            for ax in axes[row]:
+                ax.legend(fontsize=7, loc="upper left")
+    fig.tight_layout()
     return _png(fig)
 
 
@@ -145,41 +232,62 @@ def wind_fit_figure(analysis: Analysis, true_curve=None) -> bytes:
 
 
 def validation_figure(analysis: Analysis) -> bytes:
-    """The fitted model against the measured trajectory on the held-back part of the calibration span, one curve
-    per window re-initialised from the measured state (Fig. 4b)."""
+    """The fitted model against the measured trajectory on the held-back part of the log: the error at each
+    window's end over the whole span, and the first VALIDATION_ZOOM windows drawn in full, each model curve
+    re-initialised from the measured state (Fig. 4b)."""
     plt = _plt()
     val, voy = analysis.validation, analysis.voyage
     t, eta = voy.t_s, voy.eta
-    lo, hi = int(val.starts[0]), int(val.starts[-1]) + val.predicted.shape[1]
-    ref = eta[lo:hi, :2].mean(axis=0)
-    fig, axes = plt.subplots(3, 1, figsize=(11, 6.5), sharex=True)
+    S = val.predicted.shape[1]
+    lo, hi = int(val.starts[0]), int(val.starts[-1]) + S
+    fig, axes = plt.subplots(4, 1, figsize=(11, 8.4), gridspec_kw={"height_ratios": [1.2, 1, 1, 1]})
+    last = np.minimum(val.starts + S - 1, len(t) - 1)
+    err = np.hypot(*(val.predicted[:, -1, :2] - eta[last, :2]).T)
+    err_psi = np.rad2deg(np.abs(np.angle(np.exp(1j * (val.predicted[:, -1, 2] - eta[last, 2])))))
+    a0 = axes[0]
+    a0.plot(t[last], err, ".", ms=3, color="tab:blue", label="position error at window end [m]")
+    a0.plot(t[last], err_psi, ".", ms=3, color="tab:orange", label="heading error at window end [deg]")
+    a0.set_ylabel("error [m] / [deg]")
+    a0.set_xlabel("time since start of log [s]")
+    a0.set_title(f"Model validation on the held-back span {t[lo]:.0f} to {t[hi - 1]:.0f} s: error at window end "
+                 f"RMS {val.position_rms_m:.2f} m, {val.heading_rms_deg:.2f} deg ({val.windows} windows)", fontsize=10)
+    a0.grid(alpha=0.3)
+    a0.legend(fontsize=8)
+    k = min(len(val.starts), VALIDATION_ZOOM)
+    z_hi = min(len(t), int(val.starts[k - 1]) + S)
+    ref = eta[lo:z_hi, :2].mean(axis=0)
+    idx = np.minimum(val.starts[:k, None] + np.arange(S), len(t) - 1)
+    tt = np.concatenate([t[idx], np.full((k, 1), np.nan)], axis=1).ravel()  # one line, a gap between windows
     labels = ("north x - mean [m]", "east y - mean [m]", "heading psi [deg]")
-    for j, (ax, lab) in enumerate(zip(axes, labels, strict=True)):
-        meas = np.rad2deg(eta[lo:hi, 2]) if j == 2 else eta[lo:hi, j] - ref[j]
-        ax.plot(t[lo:hi], meas, color="tab:blue", lw=0.8, label="measured")
-        for b, st in enumerate(val.starts):
-            tt = t[st: st + val.predicted.shape[1]]
-            pred = np.rad2deg(np.unwrap(val.predicted[b, :, 2])) if j == 2 else val.predicted[b, :, j] - ref[j]
-            ax.plot(tt[: len(pred)], pred[: len(tt)], color="tab:orange", lw=1.2,
-                    label="model from the measured state, per window" if b == 0 else None)
-            ax.plot(tt[0], pred[0], "o", color="tab:orange", ms=3)
+    for j, (ax, lab) in enumerate(zip(axes[1:], labels, strict=True)):
+        meas = np.rad2deg(eta[lo:z_hi, 2]) if j == 2 else eta[lo:z_hi, j] - ref[j]
+        ax.plot(t[lo:z_hi], meas, color="tab:blue", lw=0.8, label="measured")
+        pred = np.rad2deg(np.unwrap(val.predicted[:k, :, 2], axis=1)) if j == 2 else val.predicted[:k, :, j] - ref[j]
+        ax.plot(tt, np.concatenate([pred, np.full((k, 1), np.nan)], axis=1).ravel(), color="tab:orange", lw=1.2,
+                label="model from the measured state, per window")
+        ax.plot(t[val.starts[:k]], pred[:, 0], "o", color="tab:orange", ms=3)
         ax.set_ylabel(lab)
         ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=8)
+    axes[1].legend(fontsize=8)
+    axes[1].set_title(f"The first {k} validation windows in full", fontsize=10)
     axes[-1].set_xlabel("time since start of log [s]")
-    fig.suptitle(f"Model validation on the held-back span {t[lo]:.0f} to {t[hi - 1]:.0f} s: error at window end "
-                 f"RMS {val.position_rms_m:.2f} m, {val.heading_rms_deg:.2f} deg ({val.windows} windows)")
     fig.tight_layout()
     return _png(fig)
 
 
 def track_figure(analysis: Analysis, ev: Evidence) -> bytes:
-    """Measured track and heading with the DP setpoint where logged, and the healthy model's heading."""
+    """Measured track and heading with the DP setpoint where logged, and the healthy model's heading (long logs
+thinned to each pixel column's extremes, so every excursion shows)."""
     plt = _plt()
     voy = analysis.voyage
     eta = voy.eta
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 4), gridspec_kw={"width_ratios": [1, 2]})
-    a1.plot(eta[:, 1], eta[:, 0], lw=0.6, color="tab:blue", label="measured")
+    keep = extremes(voy.t_s, eta[:, 0], eta[:, 1])
+    if len(keep) < len(eta):  # thinned: points, since a line between kept points would draw a path never sailed
+        a1.plot(eta[keep, 1], eta[keep, 0], ".", ms=1.5, color="tab:blue",
+                label="measured (nearest and farthest point per time step)")
+    else:
+        a1.plot(eta[:, 1], eta[:, 0], lw=0.6, color="tab:blue", label="measured")
     sp = voy.setpoint
     if sp is not None:
         a1.plot(sp[:, 1], sp[:, 0], "k+", ms=12, mew=2, label="DP setpoint")
@@ -189,10 +297,10 @@ def track_figure(analysis: Analysis, ev: Evidence) -> bytes:
     a1.set_title("Track")
     a1.grid(alpha=0.3)
     a1.legend(fontsize=8)
-    a2.plot(voy.t_s, np.rad2deg(eta[:, 2]), lw=0.6, color="tab:blue", label="measured heading")
-    a2.plot(ev.t_s, np.rad2deg(ev.predicted[:, 2]), lw=0.8, color="tab:orange", label="model, per window")
+    a2.plot(*minmax(voy.t_s, np.rad2deg(eta[:, 2])), lw=0.6, color="tab:blue", label="measured heading")
+    a2.plot(*minmax(ev.t_s, np.rad2deg(ev.predicted[:, 2])), lw=0.8, color="tab:orange", label="model, per window")
     if sp is not None:
-        a2.plot(voy.t_s, np.rad2deg(sp[:, 2]), lw=1.2, color="k", ls="--", label="heading setpoint")
+        a2.plot(*minmax(voy.t_s, np.rad2deg(sp[:, 2])), lw=1.2, color="k", ls="--", label="heading setpoint")
     _shade_episodes(a2, analysis, voy.duration_s)
     a2.set_xlabel("time since start of log [s]")
     a2.set_ylabel("heading psi [deg]")
@@ -203,15 +311,16 @@ def track_figure(analysis: Analysis, ev: Evidence) -> bytes:
 
 
 def thrust_figure(analysis: Analysis) -> bytes:
-    """Commanded thrust of every thruster, the isolated ones drawn thick."""
+    """Commanded thrust of every thruster, the isolated ones drawn thick (min/max per pixel column on long logs)."""
     plt = _plt()
     voy = analysis.voyage
     named = {e.thruster for e in analysis.episodes if e.thruster}
     groups = {e.group for e in analysis.episodes if not e.thruster}
     fig, ax = plt.subplots(figsize=(11, 3.8))
+    t, kn = minmax(voy.t_s, voy.thrust / 1e3)
     for j, th in enumerate(voy.vessel.thrusters):
         hot = th.name in named or (th.group or th.name) in groups
-        ax.plot(voy.t_s, voy.thrust[:, j] / 1e3, lw=1.6 if hot else 0.6, alpha=1.0 if hot else 0.6,
+        ax.plot(t, kn[:, j], lw=1.6 if hot else 0.6, alpha=1.0 if hot else 0.6,
                 label=th.name + (" (isolated)" if hot else ""))
     _shade_episodes(ax, analysis, voy.duration_s)
     ax.set_xlabel("time since start of log [s]")
@@ -224,8 +333,8 @@ def thrust_figure(analysis: Analysis) -> bytes:
 
 def all_figures(analysis: Analysis, ev: Evidence) -> dict[str, bytes]:
     """Every figure of the report by file suffix."""
-    figs = {"residual": residual_figure(analysis, ev), "track": track_figure(analysis, ev),
-            "thrust": thrust_figure(analysis)}
+    figs = {"residual": residual_figure(analysis, ev), "zooms": zoom_figure(analysis, ev),
+            "track": track_figure(analysis, ev), "thrust": thrust_figure(analysis)}
     if analysis.fit is not None:
         figs["windfit"] = wind_fit_figure(analysis)
     if analysis.validation is not None:

@@ -1,0 +1,63 @@
+"""Figures that read on long logs: series thinned to each pixel column's extremes keep every peak and gap, and
+a log of several hours gets an overview per window plus zooms on the episode and on the worst other stretch."""
+
+import numpy as np
+import pytest
+
+from dpfdi_batch.report.decimate import COLUMNS, extremes, minmax
+from dpfdi_batch.report.figures import LONG_LOG_S, ZOOM_S, zoom_targets
+from dpfdi_batch.runner import analyze_file
+
+from .conftest import make_log
+
+
+def test_minmax_keeps_every_peak_and_gap_of_a_long_series():
+    rng = np.random.default_rng(5)
+    t = np.arange(500_000) * 0.1
+    y = rng.normal(size=(t.size, 2))
+    spikes = rng.choice(t.size, 40, replace=False)
+    y[spikes, 0] = 50 + np.arange(40)  # one-sample spikes, each a different height
+    y[200_000:203_000] = np.nan  # a gap of about nine columns
+    tt, yy = minmax(t, y)
+    assert len(tt) <= 2 * COLUMNS and yy.shape == (len(tt), 2)
+    assert set(np.round(y[spikes, 0])) <= set(np.round(yy[:, 0]))  # every spike drawn at its height
+    assert np.nanmin(yy[:, 1]) == np.nanmin(y[:, 1]) and np.nanmax(yy[:, 1]) == np.nanmax(y[:, 1])
+    inside = (tt > t[200_100]) & (tt < t[202_900])
+    assert inside.any() and np.isnan(yy[inside]).all()  # the gap stays a gap
+    short = np.arange(100.0)
+    ts, ys = minmax(short, short)
+    assert np.array_equal(ts, short) and np.array_equal(ys, short)  # a short series is drawn as it is
+
+
+def test_track_thinning_keeps_the_largest_excursion():
+    rng = np.random.default_rng(6)
+    t = np.arange(200_000) * 0.5
+    x, y = rng.normal(size=t.size), rng.normal(size=t.size)
+    x[123_456], y[123_456] = 9.0, -7.0  # the drift-off a reader must see
+    keep = extremes(t, x, y)
+    assert 123_456 in keep and len(keep) <= 2 * COLUMNS and np.all(np.diff(keep) > 0)
+
+
+@pytest.fixture(scope="module")
+def long_log(tmp_path_factory):
+    """Three hours with a dead stern thruster from 9000 s: a night in miniature."""
+    tmp = tmp_path_factory.mktemp("long")
+    log = make_log(tmp / "three_hours.mcap", scenario={"duration_s": 10800.0, "seed": 21},
+                   wind={"speed_mps": 14.0, "from_deg": 70.0},
+                   failures=[{"thruster": "stern1", "onset_s": 9000.0, "effectiveness": 0.0}])
+    return tmp, analyze_file(log, tmp / "out", annotated=False)
+
+
+def test_a_long_log_gets_an_overview_and_a_zoom_on_its_episode(long_log):
+    tmp, result = long_log
+    analysis, summary = result.analysis, result.summary
+    assert analysis.voyage.duration_s > LONG_LOG_S
+    first = summary["episodes"][0]
+    assert 9000 <= first["detected_at_s"] <= 9120 and first["group"] == "stern"
+    targets = zoom_targets(analysis)
+    assert targets[0][1] <= first["detected_at_s"] <= targets[0][2] and targets[0][2] - targets[0][1] <= ZOOM_S
+    assert targets[-1][0].startswith("worst stretch outside the episodes")
+    lo, hi = targets[-1][1], targets[-1][2]
+    assert hi < 9000 - analysis.method.window_s or lo > 9000 + ZOOM_S  # not in the episode
+    page = (tmp / "out" / "three_hours.report.html").read_text()
+    assert "id='fig-zooms'" in page and "id='fig-residual'" in page
