@@ -62,9 +62,21 @@ class FourierWind:
         return slice(0, k + 1), slice(k + 1, 2 * k + 1), slice(2 * k + 1, 3 * k + 1)
 
     def __call__(self, gamma: np.ndarray) -> np.ndarray:
-        th = np.asarray(self.theta)
-        out = [b @ th[s] for b, s in zip(fourier_basis(gamma, self.order), self.slices, strict=True)]
-        return np.stack(out, axis=-1)
+        """(..., 3) coefficients at `gamma`. cos(k g) and sin(k g) by the angle-addition recurrence: two
+        trigonometric calls per angle instead of 2K (the model evaluates this at every step of every window)."""
+        g = np.asarray(gamma, dtype=float)
+        th = self.theta
+        a, b, c = (th[s] for s in self.slices)
+        c1, s1 = np.cos(g), np.sin(g)
+        out = np.zeros((*g.shape, 3))
+        out[..., 0] = a[0]
+        ck, sk = c1, s1
+        for k in range(self.order):
+            out[..., 0] += a[k + 1] * ck
+            out[..., 1] += b[k] * sk
+            out[..., 2] += c[k] * sk
+            ck, sk = ck * c1 - sk * s1, sk * c1 + ck * s1
+        return out
 
     @staticmethod
     def n_params(order: int) -> int:
