@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import shutil
@@ -66,21 +65,21 @@ def load_voyage(log: Path, vessel_path: Path | None = None, pipeline: Path | str
     return voyage, source
 
 
-def _read_voyage(log: Path, vessel_path: Path | None, pipeline: Path | str | None) -> tuple[Voyage, str, bool]:
-    """The voyage, where its vessel came from, and whether the file was read intact (no damage, nothing after
-    its end), which the annotated copy needs to copy it chunk for chunk."""
+@dataclass(frozen=True)
+class FileFacts:
+    """What reading the file found out about it as a file: its sha256, and whether it was read intact (no
+    damage, nothing after its end), which the annotated copy needs to copy it chunk for chunk."""
+
+    sha256: str
+    intact: bool
+
+
+def _read_voyage(log: Path, vessel_path: Path | None, pipeline: Path | str | None) -> tuple[Voyage, str, FileFacts]:
+    """The voyage, where its vessel came from, and the file's facts; the decoded log is dropped here."""
     raw = read_log(log)
     vessel, source = resolve_vessel(raw, vessel_path)
     pipe = load_pipeline(pipeline) if pipeline else None
-    return build_voyage(raw, vessel, pipe), source, raw.intact
-
-
-def file_sha256(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
+    return build_voyage(raw, vessel, pipe), source, FileFacts(raw.sha256, raw.intact)
 
 
 def _wind_prior(voyage: Voyage, config, log: Path, wind_store: Path | None) -> tuple[WindPrior | None, list[str]]:
@@ -108,7 +107,7 @@ def analyze_file(log: Path, out_dir: Path = DEFAULT_OUT, vessel_path: Path | Non
         raise DpfdiError(f"unknown method {method!r}; choose one of {sorted(METHODS)}")
     log, out_dir = Path(log), Path(out_dir)
     check_out_dir(out_dir)
-    voyage, source, intact = _read_voyage(log, vessel_path, pipeline)
+    voyage, source, facts = _read_voyage(log, vessel_path, pipeline)
     prior, input_warnings = _wind_prior(voyage, METHODS[method], log, wind_store)
     analysis = analyze_voyage(voyage, METHODS[method], wind_prior=prior)
     summary = build_summary(analysis, log.name, source)
@@ -138,7 +137,7 @@ def analyze_file(log: Path, out_dir: Path = DEFAULT_OUT, vessel_path: Path | Non
             from .evidence import evidence
 
             ev = evidence(analysis)
-            sha = file_sha256(log)
+            sha = facts.sha256
             figures = {}
             if report:
                 from .report.figures import all_figures
@@ -152,7 +151,7 @@ def analyze_file(log: Path, out_dir: Path = DEFAULT_OUT, vessel_path: Path | Non
             if annotated:  # decided before the report and the summary are final: they say how it was copied
                 from .logio.copying import plan_copy
 
-                plan = plan_copy(log, intact)
+                plan = plan_copy(log, facts.intact)
                 if not plan.verbatim:
                     _degrade(summary, [f"annotated MCAP: {plan.reason}, so its readable records were re-packed "
                                        "instead of copied chunk for chunk (damaged chunks and records left out)"])

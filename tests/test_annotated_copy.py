@@ -39,6 +39,11 @@ def _data_end(path) -> int:
     return summary_start - 13
 
 
+def _input_sha(path) -> str:
+    with open(path, "rb") as fh:
+        return {m.name: m.metadata for m in make_reader(fh).iter_metadata()}["dpfdi.analysis"]["input_sha256"]
+
+
 def _check_readers_agree(path, node_reader):
     """The three readers see the same messages, and the summary's statistics count exactly those."""
     msgs = _indexed(path)
@@ -97,6 +102,7 @@ def test_every_input_message_is_kept_and_the_analysis_is_found_by_topic(intact, 
     assert len(res) > 1000 and all(r["ratio"] == pytest.approx(r["r_m"] / r["limit_m"], abs=2e-3) for r in res)
     assert atts["bow_two_episodes.summary.json"] == (out.parent / "bow_two_episodes.summary.json").read_bytes()
     assert "vessel.toml" in atts  # the input's attachment is still there
+    assert _input_sha(out) == hashlib.sha256(src.read_bytes()).hexdigest()  # hashed while it was read
 
 
 def test_a_damaged_input_is_repacked_from_its_readable_chunks(tmp_path, node_reader):
@@ -114,6 +120,7 @@ def test_a_damaged_input_is_repacked_from_its_readable_chunks(tmp_path, node_rea
     assert set(outside) <= kept  # the chunks before and after the damaged one, byte for byte
     assert len(kept) < len(full)  # and the damaged chunk's messages are not invented
     assert any(m[0] == "/dpfdi/residual" for m in msgs)
+    assert _input_sha(out / "damaged.annotated.mcap") == hashlib.sha256(bad.read_bytes()).hexdigest()
 
 
 def test_an_input_without_chunks_is_repacked_whole(tmp_path, node_reader):

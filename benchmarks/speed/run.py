@@ -85,14 +85,14 @@ from dpfdi_batch.evidence import evidence
 from dpfdi_batch.logio.copying import plan_copy
 from dpfdi_batch.report.annotated import write_annotated
 log, out = Path(sys.argv[1]), Path(sys.argv[2])
-voyage, _source, intact = _read_voyage(log, None, None)
+voyage, _source, facts = _read_voyage(log, None, None)
 analysis = analyze_voyage(voyage, METHODS["default"])
 ev = evidence(analysis)
 t0 = time.perf_counter()
 shutil.copyfile(log, out / "plain-copy.mcap")
 plain = time.perf_counter() - t0
 t0 = time.perf_counter()
-plan = plan_copy(log, intact)
+plan = plan_copy(log, facts.intact)
 write_annotated(log, out / "annotated-alone.mcap", plan, analysis, ev, {}, {})
 print(json.dumps({"annotated_copy_s": time.perf_counter() - t0, "file_copy_s": plain, "verbatim": plan.verbatim,
                   "output_mb": (out / "annotated-alone.mcap").stat().st_size / 1e6}))

@@ -8,6 +8,7 @@ check that nothing was silently lost.
 
 from __future__ import annotations
 
+import hashlib
 import io
 import struct
 import zlib
@@ -61,6 +62,7 @@ class RawLog:
     size_bytes: int = 0
     undecodable: dict[str, str] = field(default_factory=dict)  # topics left out, and why
     intact: bool = True  # every chunk read whole, footer and closing magic in place, nothing after them
+    sha256: str = ""  # of the whole file, hashed as it was read
 
     @property
     def start_ns(self) -> int:
@@ -209,6 +211,28 @@ def _frames_to_topic(col: _Collector, cid: int) -> TopicData:
                      np.frombuffer(col.times[cid], dtype=np.int64).copy(), frame)
 
 
+class _Hashing:
+    """A file read front to back, hashed on the way, so the log is read once for both."""
+
+    def __init__(self, fh) -> None:
+        self.fh, self.hash, self.pos = fh, hashlib.sha256(), 0
+
+    def read(self, n: int = -1) -> bytes:
+        data = self.fh.read(n)
+        self.hash.update(data)
+        self.pos += len(data)
+        return data
+
+    def tell(self) -> int:
+        return self.pos
+
+    def finish(self) -> str:
+        """Hash what the reader left unread, and return the whole file's digest."""
+        while self.read(1 << 20):
+            pass
+        return self.hash.hexdigest()
+
+
 def read_log(path: Path | str, topics: Iterable[str] | None = None) -> RawLog:
     """Read a log, optionally only some topics. Raises LogReadError when nothing usable can be read."""
     path = Path(path)
@@ -224,6 +248,7 @@ def read_log(path: Path | str, topics: Iterable[str] | None = None) -> RawLog:
         if head != MAGIC:
             raise LogReadError(f"{path}: not an MCAP file (bad magic bytes)")
         fh.seek(0)
+        fh = _Hashing(fh)
         col = _Collector(path, set(topics) if topics is not None else None)
         stats: Statistics | None = None
         complete = False
@@ -279,6 +304,7 @@ def read_log(path: Path | str, topics: Iterable[str] | None = None) -> RawLog:
             col.warnings.append(f"{col.unknown_channel} messages on undeclared channels were ignored")
         result = {cid: _frames_to_topic(col, cid) for cid in col.channels
                   if col.wanted is None or col.channels[cid].topic in col.wanted}
+        digest = fh.finish()
     if not complete and not any(w.startswith("file ends early") for w in col.warnings):
         col.warnings.append("file has no footer: it was not closed properly; read what it holds")
     if stats is not None and not bad_chunks:
@@ -305,4 +331,4 @@ def read_log(path: Path | str, topics: Iterable[str] | None = None) -> RawLog:
                                         np.concatenate([have.log_time_ns, t.log_time_ns]),
                                         pl.concat(frames, how="diagonal_relaxed") if frames else pl.DataFrame())
     return RawLog(path, topics_out, col.metadata, col.attachments, tuple(col.warnings), complete, size,
-                  dict(col.dropped), complete and tail_ok and not bad_chunks)
+                  dict(col.dropped), complete and tail_ok and not bad_chunks, digest)
