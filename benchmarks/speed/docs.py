@@ -1,0 +1,74 @@
+"""Write the speed tables of docs/BENCHMARKS.md from committed results.
+
+    python -m benchmarks.speed.docs
+
+Reads benchmarks/results/speed.json (and speed-48h.json, writers.json where present) and replaces what stands
+between the `<!-- speed:begin -->` and `<!-- speed:end -->` markers, so every figure there is backed by a file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from ..fdi.docs import replace_block
+
+ROOT = Path(__file__).resolve().parents[2]
+RESULTS = ROOT / "benchmarks" / "results"
+STAGES = ("ingest", "analyze_summary_only", "analyze_with_report", "analyze_full")
+
+
+def _row(r: dict) -> str:
+    b = r["bare"]["wall_s"]
+    ratios = " | ".join(f"{r[k]['wall_s'] / b:.2f}x, {r[k]['peak_rss_mb']:.0f} MB" for k in STAGES)
+    c = r.get("annotated_copy", {})
+    copy = f"{c['annotated_copy_s']:.2f} s ({c['file_copy_s']:.2f} s)" if c else "-"
+    eps = r["analyze_summary_only"].get("episodes", "-")
+    return (f"| {r['hours']:g} h, {r['file_mb']:.0f} MB | {_n(r['bare']['messages'])} | {b:.1f} s | {ratios} | {copy} "
+            f"| {eps} |")
+
+
+def _n(x: int) -> str:
+    return f"{x:,}".replace(",", " ")
+
+
+def section(rows: list[dict], writers: dict | None) -> str:
+    lines = ["| log | messages | bare read + decode | ingest (read, resample) | analyze, summary only | "
+             "+ PNG/HTML report | + annotated MCAP | annotated copy alone (plain file copy) | episodes |",
+             "|---|---|---|---|---|---|---|---|---|", *(_row(r) for r in rows), ""]
+    if len(rows) > 1:
+        per_h = [f"{r['hours']:g} h: {r['analyze_full']['wall_s'] / r['hours']:.1f} s per hour of log" for r in rows]
+        lines += ["Cost per hour of log, `analyze` with every output (wall time of a fresh process, imports "
+                  "included): " + "; ".join(per_h) + ".", ""]
+    if writers:
+        n = writers["messages"]
+        fox = writers.get("foxglove_sdk_s")
+        lines += [f"Writers, {_n(n)} `/dpfdi/residual` messages (`python -m benchmarks.speed.writers`, "
+                  "`benchmarks/results/writers.json`):", "",
+                  "| writer | seconds |", "|---|---|",
+                  f"| numpy chunk packer (`RecordWriter.add_messages`, used) | {writers['recordwriter_s']:.2f} |",
+                  f"| mcap Python `Writer`, one `add_message` per message | {writers['mcap_writer_s']:.2f} |",
+                  f"| foxglove-sdk native writer, one `log` per message | "
+                  f"{'not installed' if fox is None else f'{fox:.2f}'} |",
+                  f"| payloads by f-string per message | {writers['format_fstrings_s']:.2f} |",
+                  f"| payloads by polars `write_ndjson` (used) | {writers['format_polars_ndjson_s']:.2f} |", ""]
+    return "\n".join(lines).rstrip()
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--results", type=Path, default=RESULTS)
+    args = ap.parse_args(argv)
+    rows = json.loads((args.results / "speed.json").read_text())
+    extra = args.results / "speed-48h.json"
+    if extra.exists():
+        rows += json.loads(extra.read_text())
+    w = args.results / "writers.json"
+    replace_block(ROOT / "docs" / "BENCHMARKS.md", "speed",
+                  section(sorted(rows, key=lambda r: r["hours"]), json.loads(w.read_text()) if w.exists() else None))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
