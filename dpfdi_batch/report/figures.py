@@ -115,17 +115,17 @@ def zoom_targets(analysis: Analysis, span_s: float = ZOOM_S) -> list[tuple[str, 
 
 def zoom_figure(analysis: Analysis, ev: Evidence) -> bytes:
     """One row per zoom (see `zoom_targets`): residual against threshold, position off the setpoint (or off
-    the median position) and heading, at full resolution."""
+    the median position), heading and the thruster commands, at full resolution."""
     plt = _plt()
     voy = analysis.voyage
     targets = zoom_targets(analysis)
     t, eta, sp = voy.t_s, voy.eta, voy.setpoint
     ref = sp[:, :2] if sp is not None else np.nanmedian(eta[:, :2], axis=0)[None, :]
     ref_name = "setpoint" if sp is not None else "median position"
-    fig, axes = plt.subplots(len(targets), 3, figsize=(13, 2.8 * len(targets)), squeeze=False)
+    fig, axes = plt.subplots(len(targets), 4, figsize=(16, 2.8 * len(targets)), squeeze=False)
     for row, (title, lo, hi) in enumerate(targets):
         sel = (t >= lo) & (t <= hi)
-        a_r, a_p, a_h = axes[row]
+        a_r, a_p, a_h, a_t = axes[row]
         a_r.plot(t[sel], ev.residual[sel], lw=0.9, color="tab:blue", label="residual r")
         a_r.plot(t[sel], ev.limit[sel], lw=1.0, color="k", ls=":", label="threshold")
         a_r.set_ylabel("residual r [m]")
@@ -138,6 +138,9 @@ def zoom_figure(analysis: Analysis, ev: Evidence) -> bytes:
         if sp is not None:
             a_h.plot(t[sel], np.rad2deg(sp[sel, 2]), lw=1.0, color="k", ls="--", label="heading setpoint")
         a_h.set_ylabel("heading psi [deg]")
+        for j, th in enumerate(voy.vessel.thrusters):
+            a_t.plot(t[sel], voy.thrust[sel, j] / 1e3, lw=0.9, label=th.name)
+        a_t.set_ylabel("commanded thrust [kN]")
         for ax in axes[row]:
             _shade_episodes(ax, analysis, voy.duration_s)
             ax.set_xlim(lo, hi)

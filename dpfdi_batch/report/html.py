@@ -13,7 +13,7 @@ FIGURE_CAPTIONS = {
     "residual": "Each detection window's residual peak against the alarm level (log scale), episodes shaded; on "
                 "logs up to two hours also the residual in consecutive windows against the threshold.",
     "zooms": "Zooms around each episode's detection and around the worst stretch outside the episodes: residual "
-             "against threshold, position off the setpoint, heading.",
+             "against threshold, position off the setpoint, heading, thruster commands.",
     "probabilities": "Isolation probabilities per episode; colours are thruster groups.",
     "thrust": "Commanded thrust of every thruster; isolated thrusters thick.",
     "track": "Measured track and heading, with the model's heading per window.",
