@@ -26,7 +26,7 @@ from .errors import AnalysisError
 from .ingest.voyage import Voyage
 from .isolation import Isolation, paper_isolation, posterior_isolation
 from .methods import MethodConfig, check_config
-from .model import Model, wrap
+from .model import Model, relative_wind, wrap
 from .windcoef import NoWind
 from .windfit import WindFit, WindPrior, fit_wind
 from .windows import Drive, mode_residuals, predict, valid_starts
@@ -35,6 +35,7 @@ CALIBRATION_ENVELOPE_STEP_S = 5.0
 WHOLE_LOG_ENVELOPE_STEP_S = 10.0  # a whole log has more windows than a leading span: a coarser grid does
 TRIM_ITERATIONS = 8
 MIN_CALIBRATION_WINDOWS = 30
+EXTRAPOLATED_SHARE = 0.1  # a narrow wind fit is a warning when this share of the log lies outside its angles
 MIN_USABLE_SHARE = 0.3  # a whole-log calibration needs this share of the log usable (outside earlier episodes)
 CONTAMINATED_SHARE = 0.05  # more calibration windows than this over the threshold: say the calibration was spoilt
 
@@ -220,13 +221,32 @@ def analyze_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind_p
             break  # nothing to leave out, or too little left to calibrate on: the first pass stands
         cal = calibrate_voyage(voyage, config, wind_curve, wind_prior, excluded)
         v, found, S, step = _detect(voyage, config, cal)
-    warnings = list(voyage.warnings)
+    warnings = [*voyage.warnings, *([] if cal.fit is None else fit_warnings(cal.fit, voyage))]
     if cal.trimmed > CONTAMINATED_SHARE * (cal.windows + cal.trimmed):
         warnings.append(f"calibration looked contaminated: {cal.trimmed} of {cal.windows + cal.trimmed} calibration "
                         "windows exceeded the threshold set on the others and were left out of it")
     episodes = tuple(_episode(span, iso, config, voyage, v.starts) for span, iso in found)
     return Analysis(voyage, config, cal.fit, cal.validation, cal.threshold, v, S, step, episodes, cal.end_s,
                     tuple(warnings), cal.model, cal.drive, cal.curve_source, cal)
+
+
+def fit_warnings(fit: WindFit, voyage: Voyage) -> list[str]:
+    """The wind fit's flags as warnings where they bear on the result: a span too short always; an angle range too
+    narrow when at least EXTRAPOLATED_SHARE of the log lies where the prior outweighs the fit (blend weight < 0.5)."""
+    out = []
+    for flag in fit.flags_:
+        if not flag.startswith("relative wind angle"):
+            out.append(f"wind fit: {flag}")
+            continue
+        eta, nu, w = voyage.eta, voyage.nu, voyage.wind_ne
+        gamma = relative_wind(eta[:, 2], nu[:, 0], nu[:, 1], w[:, 0], w[:, 1])[1]
+        ok = voyage.valid & np.isfinite(gamma)
+        share = float(np.mean(fit.curve_.weight(gamma[ok]) < 0.5)) if ok.any() else 0.0
+        if share >= EXTRAPOLATED_SHARE:
+            lo, hi = fit.gamma_range_deg_
+            out.append(f"wind fit: {flag} ({lo:.0f} to {hi:.0f} deg); {share:.0%} of the log lay outside that "
+                       "range, where the model runs mostly on the prior")
+    return out
 
 
 def _detect(voyage: Voyage, config: MethodConfig, cal: Calibration):

@@ -112,7 +112,8 @@ def test_a_damaged_input_is_repacked_from_its_readable_chunks(tmp_path, node_rea
     out = tmp_path / "out"
     summary = analyze_file(bad, out, report=False).summary
     assert summary["status"] == "degraded"
-    assert any("annotated MCAP: the input is damaged" in w and "re-packed" in w for w in summary["warnings"])
+    assert any("annotated MCAP: the reader found the input damaged" in w and "re-packed" in w
+               for w in summary["warnings"])
     msgs, _s = _check_readers_agree(out / "damaged.annotated.mcap", node_reader)
     kept = {m for m in msgs if not m[0].startswith("/dpfdi/")}
     full = _indexed(many)

@@ -57,3 +57,33 @@ def test_a_decompression_bomb_stays_within_memory(base, tmp_path):
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     assert int(done.stdout.split()[-1]) < MEMORY_LIMIT_MB
+
+
+@pytest.mark.parametrize("case", [c for c in CORPUS if 2 not in c.exit_codes], ids=lambda c: c.name)
+def test_a_hostile_log_gets_every_output_whole_within_memory(case: Hostile, base, tmp_path):
+    """With the report and the annotated copy too (the copy is re-packed from what is readable): every output
+    listed is there and opens, the HTML holds no raw control character, the annotated MCAP's index matches its
+    data, and the process stays under MEMORY_LIMIT_MB."""
+    from mcap.reader import make_reader
+
+    log = tmp_path / f"{case.name}.mcap"
+    case.build(base, log)
+    out = tmp_path / "out"
+    code = ("import resource, sys\n"
+            "from dpfdi_batch.runner import analyze_file\n"
+            f"analyze_file({str(log)!r}, {str(out)!r})\n"
+            "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss // 1024)\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert int(done.stdout.split()[-1]) < MEMORY_LIMIT_MB
+    doc = json.loads((out / f"{case.name}.summary.json").read_text())
+    assert summary_problems(doc) == [] and doc["status"] == "degraded"
+    assert sorted(p.name for p in out.iterdir()) == sorted([*doc["outputs"], f"{case.name}.summary.json"])
+    page = (out / f"{case.name}.report.html").read_text()
+    assert not any(ch in page for ch in "\x1b\x07\u202e")
+    annotated = out / f"{case.name}.annotated.mcap"
+    if annotated.name in doc["outputs"]:
+        with open(annotated, "rb") as fh:
+            reader = make_reader(fh, validate_crcs=True)
+            stats = reader.get_summary().statistics
+            assert stats.message_count == sum(1 for _ in reader.iter_messages())

@@ -78,3 +78,26 @@ def test_the_blendermann_form_recovers_all_three_curves(wandering):
     assert np.all(rms < 0.1) and np.all(rms[1:] < 0.5 * rms_prior[1:]), (rms, rms_prior)
     g = np.deg2rad(np.linspace(lo, hi, 50))
     assert np.all(np.mean(np.abs(fit.curve_(g) - TRUE_CURVE(g)) / fit.coefficient_std(g), axis=0) < 3.0)
+
+
+def test_a_narrow_wind_fit_is_a_warning_only_where_the_log_leaves_its_angles():
+    """DP holds heading in a steady wind, so most fits cover a few tens of degrees: that alone is no warning.
+    When the wind veers so that much of the log lies outside the fitted angles, the model runs on the prior there,
+    and the summary says so."""
+    import polars as pl
+
+    from dpfdi_batch.analysis import calibrate_voyage, fit_warnings
+
+    from .conftest import sample_path
+
+    voyage, _ = load_voyage(sample_path("fault_free"))
+    fit = calibrate_voyage(voyage, DEFAULT).fit
+    assert any("covered only" in f for f in fit.flags_) and fit_warnings(fit, voyage) == []
+    half = voyage.frame.height // 2
+    veered = voyage.frame.with_columns(pl.when(pl.int_range(pl.len()) >= half)
+                                       .then(pl.col("wind_from_rad") + np.deg2rad(60.0))
+                                       .otherwise(pl.col("wind_from_rad")).alias("wind_from_rad"))
+    warned = fit_warnings(fit, replace(voyage, frame=veered))
+    assert len(warned) == 1 and "of the log lay outside that range" in warned[0]
+    share = int(warned[0].split("; ")[-1].split("%")[0])
+    assert 45 <= share <= 55  # the veered half

@@ -79,7 +79,7 @@ def plan_copy(path: Path, intact: bool) -> CopyPlan:
     """Check, from the file's tail and summary alone, whether `path` can be copied verbatim; `intact` is the
     reader's word that every chunk was read whole and nothing follows the footer."""
     if not intact:
-        return CopyPlan(False, "the input is damaged or cut short")
+        return CopyPlan(False, "the reader found the input damaged, cut short or followed by other data")
     try:
         with open(path, "rb") as fh:
             size = fh.seek(0, io.SEEK_END)
