@@ -20,6 +20,19 @@ from .windcoef import Blendermann
 from .windfit import WIND_FORMS
 
 
+def _fields(frame) -> str:
+    """The field paths of a topic as a pipeline file names them (dotted for nested messages), with their types
+    and the first message's values, so a pipeline can be written from what `inspect` prints."""
+    if not frame.width:
+        return "none"
+    first = frame.row(0)
+    out = []
+    for name, dtype, value in zip(frame.columns, frame.dtypes, first, strict=True):
+        shown = repr(value)
+        out.append(f"{name} ({dtype}) = {shown[:40] + '...' if len(shown) > 40 else shown}")
+    return "; ".join(out)
+
+
 def describe(log: Path, vessel_path: Path | None, pipeline: str | None) -> str:
     raw = read_log(log)
     vessel, source = resolve_vessel(raw, vessel_path)
@@ -33,7 +46,10 @@ def describe(log: Path, vessel_path: Path | None, pipeline: str | None) -> str:
         times = np.sort(t.log_time_ns)
         span = (times[-1] - times[0]) / 1e9 if t.count > 1 else 0.0
         rate = (t.count - 1) / span if span > 0 else 0.0
-        lines.append(f"  {t.topic:<34} {t.schema_name:<24} {t.count:>8} msgs {rate:7.2f} Hz")
+        lines.append(f"  {t.topic:<34} {t.schema_name:<24} {t.message_encoding:<8} {t.count:>8} msgs {rate:7.2f} Hz")
+        lines.append(f"    fields: {_fields(t.frame)}")
+    for topic, why in sorted(raw.undecodable.items()):
+        lines.append(f"  {topic:<34} not decoded: {why}")
     warnings = list(raw.warnings)
     voyage = None
     if pipe is not None:

@@ -1,24 +1,29 @@
 """Message decoders, keyed by MCAP message encoding: each turns a batch of payloads into a polars frame.
 
-JSON is the contract's encoding. A protobuf or ros2msg decoder is added by registering a function
-`(payloads, schema_name, schema_data) -> polars.DataFrame` under its encoding name in `DECODERS`.
+JSON is the contract's encoding and the fast path (one polars call per batch). ROS 2 CDR (`cdr`, from the
+`ros2msg` schemas in the file, by mcap-ros2-support) and protobuf (`protobuf`, from the file descriptor sets in
+the file, by mcap-protobuf-support) are decoded message by message by those libraries and their messages turned
+into rows. Nested messages become dotted columns (`pose.position.x`), arrays list columns. Another encoding is
+added by registering `(payloads, schema_name, schema_data, schema_encoding) -> polars.DataFrame` in `DECODERS`.
 """
 
 from __future__ import annotations
 
 import json
+import operator
 from collections.abc import Callable, Sequence
 
 import polars as pl
 
-Decoder = Callable[[Sequence[bytes], str, bytes], pl.DataFrame]
+Decoder = Callable[[Sequence[bytes], str, bytes, str], pl.DataFrame]
 
 
 class DecodeError(ValueError):
     """A payload batch could not be decoded; the caller adds the file and topic."""
 
 
-def decode_json(payloads: Sequence[bytes], schema_name: str, schema_data: bytes) -> pl.DataFrame:
+def decode_json(payloads: Sequence[bytes], schema_name: str, schema_data: bytes, schema_encoding: str = ""
+                ) -> pl.DataFrame:
     """Decode JSON objects in one polars call (newline-delimited), falling back to per-message parsing
     so that the message at fault can be named."""
     if not payloads:
@@ -30,6 +35,8 @@ def decode_json(payloads: Sequence[bytes], schema_name: str, schema_data: bytes)
         frame = pl.read_ndjson(joined, infer_schema_length=None)
     except Exception:
         frame = None
+    if frame is not None and frame.height == len(payloads):
+        return flatten(frame)
     if frame is None or frame.height != len(payloads):
         rows = []
         for i, p in enumerate(payloads):
@@ -43,7 +50,123 @@ def decode_json(payloads: Sequence[bytes], schema_name: str, schema_data: bytes)
                 raise DecodeError(f"message {i} of the batch is not a JSON object")
             rows.append(obj)
         frame = pl.DataFrame(rows, infer_schema_length=None)
+    return flatten(frame)
+
+
+def flatten(frame: pl.DataFrame) -> pl.DataFrame:
+    """Struct columns (nested objects or messages) replaced by one column per leaf, named by its dotted path."""
+    while any(isinstance(dt, pl.Struct) for dt in frame.dtypes):
+        cols = []
+        for name, dt in zip(frame.columns, frame.dtypes, strict=True):
+            if isinstance(dt, pl.Struct):
+                cols += [pl.col(name).struct.field(f.name).alias(f"{name}.{f.name}") for f in dt.fields]
+            else:
+                cols.append(pl.col(name))
+        frame = frame.select(cols)
     return frame
 
 
-DECODERS: dict[str, Decoder] = {"json": decode_json}
+_MESSAGE_TYPES: dict[tuple[str, str, bytes], Callable[[bytes], object]] = {}  # by (encoding, name, schema data)
+
+
+def _message_type(message_encoding: str, schema_name: str, schema_data: bytes, schema_encoding: str):
+    """The libraries' decode function for one schema (kept: a batch log holds the same schemas again and again)."""
+    key = (message_encoding, schema_name, schema_data)
+    if key not in _MESSAGE_TYPES:
+        from mcap.records import Schema
+
+        if message_encoding == "cdr":
+            from mcap_ros2.decoder import DecoderFactory
+        else:
+            from mcap_protobuf.decoder import DecoderFactory
+        schema = Schema(id=1, name=schema_name, encoding=schema_encoding, data=schema_data)
+        try:
+            fn = DecoderFactory().decoder_for(message_encoding, schema)
+        except Exception as err:  # the libraries raise their own kinds for a schema they cannot parse
+            raise DecodeError(f"schema {schema_name!r} ({schema_encoding}) cannot be parsed: {err}") from err
+        if fn is None:
+            raise DecodeError(f"message encoding {message_encoding!r} with schema encoding {schema_encoding!r} "
+                              "has no decoder (ROS 2 needs ros2msg schemas, protobuf a file descriptor set)")
+        _MESSAGE_TYPES[key] = fn
+    return _MESSAGE_TYPES[key]
+
+
+def _ros2_plain(value):
+    """A decoded ROS 2 message as plain dicts and lists (its fields are its __slots__)."""
+    slots = getattr(value, "__slots__", None)
+    if slots is not None:
+        return {k: _ros2_plain(getattr(value, k)) for k in slots}
+    if isinstance(value, (list, tuple)):
+        return [_ros2_plain(v) for v in value]
+    if isinstance(value, (bytes, bytearray)):
+        return list(value)
+    return value
+
+
+def _proto_plain(message) -> dict:
+    """A protobuf message as plain dicts and lists, every field present (defaults included), enums by number."""
+    out = {}
+    for field in message.DESCRIPTOR.fields:
+        value = getattr(message, field.name)
+        if field.message_type is not None and field.message_type.GetOptions().map_entry:
+            out[field.name] = [{"key": k, "value": v} for k, v in value.items()]
+        elif field.message_type is not None:
+            out[field.name] = ([_proto_plain(v) for v in value] if _repeated(field) else _proto_plain(value))
+        else:
+            out[field.name] = list(value) if _repeated(field) else value
+    return out
+
+
+def _repeated(field) -> bool:
+    repeated = getattr(field, "is_repeated", None)  # protobuf 6 and later; `label` before
+    return bool(repeated) if repeated is not None else field.label == field.LABEL_REPEATED
+
+
+def _decode_messages(message_encoding: str, payloads: Sequence[bytes], schema_name: str, schema_data: bytes,
+                     schema_encoding: str) -> list:
+    fn = _message_type(message_encoding, schema_name, schema_data, schema_encoding)
+    out = []
+    for i, p in enumerate(payloads):
+        try:
+            out.append(fn(p))
+        except Exception as err:  # a payload the schema does not describe
+            raise DecodeError(f"message {i} of the batch does not decode as {schema_name} ({err})") from err
+    return out
+
+
+def _leaf_paths(value, prefix: str = "") -> list[str]:
+    """Dotted paths of a decoded ROS 2 message's leaf fields (nested messages walked through their __slots__)."""
+    slots = getattr(value, "__slots__", None)
+    if slots is None:
+        return [prefix]
+    return [p for k in slots for p in _leaf_paths(getattr(value, k), f"{prefix}.{k}" if prefix else k)]
+
+
+def decode_cdr(payloads: Sequence[bytes], schema_name: str, schema_data: bytes, schema_encoding: str = ""
+               ) -> pl.DataFrame:
+    """ROS 2 CDR by mcap-ros2-support, then every leaf taken by one attrgetter call per message (nested messages
+    become dotted columns without building a dict per message)."""
+    if not payloads:
+        return pl.DataFrame()
+    msgs = _decode_messages("cdr", payloads, schema_name, schema_data, schema_encoding)
+    paths = _leaf_paths(msgs[0])
+    get = operator.attrgetter(*paths)
+    rows = [get(m) for m in msgs] if len(paths) > 1 else [(get(m),) for m in msgs]
+    frame = pl.DataFrame(rows, schema=paths, orient="row", infer_schema_length=None)
+    objects = [c for c, dt in zip(frame.columns, frame.dtypes, strict=True) if dt == pl.Object]
+    if objects:  # arrays of messages, byte strings: as plain lists and dicts
+        frame = frame.with_columns([pl.Series(c, [_ros2_plain(v) for v in frame[c].to_list()], strict=False)
+                                    for c in objects])
+    return flatten(frame)
+
+
+def decode_protobuf(payloads: Sequence[bytes], schema_name: str, schema_data: bytes, schema_encoding: str = ""
+                    ) -> pl.DataFrame:
+    """Protobuf by mcap-protobuf-support's message classes, each message as plain dicts, nested fields dotted."""
+    if not payloads:
+        return pl.DataFrame()
+    msgs = _decode_messages("protobuf", payloads, schema_name, schema_data, schema_encoding)
+    return flatten(pl.DataFrame([_proto_plain(m) for m in msgs], infer_schema_length=None))
+
+
+DECODERS: dict[str, Decoder] = {"json": decode_json, "cdr": decode_cdr, "protobuf": decode_protobuf}

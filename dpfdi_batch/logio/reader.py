@@ -163,7 +163,8 @@ class _Collector:
                                          f"(known: {sorted(DECODERS)})")
             return
         try:
-            frame = decoder(buf, schema.name if schema else "", schema.data if schema else b"")
+            frame = decoder(buf, schema.name if schema else "", schema.data if schema else b"",
+                            schema.encoding if schema else "")
         except DecodeError as err:
             self.undecodable(channel_id, str(err))
             return

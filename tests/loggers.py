@@ -1,0 +1,222 @@
+"""A contract-style log written again in the shapes real loggers use: ROS 2 CDR with ros2msg schemas, and
+protobuf with a file descriptor set, both with nested messages. The values are the same float64s, so an analysis
+of either must give the verdict of the original."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from mcap.reader import make_reader
+from mcap.writer import Writer
+
+ROS2_POSE = """std_msgs/Header header
+geometry_msgs/Pose pose
+================================================================================
+MSG: std_msgs/Header
+builtin_interfaces/Time stamp
+string frame_id
+================================================================================
+MSG: builtin_interfaces/Time
+int32 sec
+uint32 nanosec
+================================================================================
+MSG: geometry_msgs/Pose
+Point position
+Quaternion orientation
+================================================================================
+MSG: geometry_msgs/Point
+float64 x
+float64 y
+float64 z
+================================================================================
+MSG: geometry_msgs/Quaternion
+float64 x 0
+float64 y 0
+float64 z 0
+float64 w 1
+"""
+ROS2_TWIST = """std_msgs/Header header
+geometry_msgs/Twist twist
+================================================================================
+MSG: std_msgs/Header
+builtin_interfaces/Time stamp
+string frame_id
+================================================================================
+MSG: builtin_interfaces/Time
+int32 sec
+uint32 nanosec
+================================================================================
+MSG: geometry_msgs/Twist
+Vector3 linear
+Vector3 angular
+================================================================================
+MSG: geometry_msgs/Vector3
+float64 x
+float64 y
+float64 z
+"""
+ROS2_FLOAT64 = "float64 data\n"
+ROS2_ARRAY = """std_msgs/MultiArrayLayout layout
+float64[] data
+================================================================================
+MSG: std_msgs/MultiArrayLayout
+MultiArrayDimension[] dim
+uint32 data_offset
+================================================================================
+MSG: std_msgs/MultiArrayDimension
+string label
+uint32 size
+uint32 stride
+"""
+ROS2_WIND = "float64 speed_mps\nfloat64 from_rad\n"
+
+# The pipeline for both shapes: nested fields by their dotted path.
+PIPELINE = """[pipeline]
+name = "{name}"
+description = "test: the osc sample written as {name}"
+rate_hz = 2.0
+max_gap_s = 5.0
+
+[position]
+topic = "/nav/pose"
+frame = "ned"
+north = "pose.position.x"
+east = "pose.position.y"
+
+[heading]
+topic = "/nav/heading"
+field = "data"
+unit = "rad"
+
+[velocity]
+topic = "/nav/twist"
+u = "twist.linear.x"
+v = "twist.linear.y"
+r = "twist.angular.z"
+
+[thrust]
+layout = "array"
+topic = "/dp/thrust"
+field = "data"
+unit = "N"
+
+[wind]
+topic = "/env/wind"
+speed = "speed_mps"
+speed_unit = "mps"
+angle = "from_rad"
+angle_unit = "rad"
+reference = "true"
+"""
+
+
+def _contract_messages(src: Path):
+    """(topic, log_time, decoded JSON) of the osc topics the analysis needs."""
+    wanted = {"/vessel/pose", "/vessel/velocity", "/thrusters/command", "/environment/wind"}
+    with open(src, "rb") as fh:
+        for _s, ch, m in make_reader(fh).iter_messages(topics=sorted(wanted)):
+            yield ch.topic, m.log_time, json.loads(m.data)
+
+
+def _stamp(t: int) -> dict:
+    return {"stamp": {"sec": t // 1_000_000_000, "nanosec": t % 1_000_000_000}, "frame_id": "ned"}
+
+
+def ros2_shape(src: Path, dst: Path) -> Path:
+    """`src` (osc style) as ROS 2: PoseStamped position, Float64 heading, TwistStamped velocity, Float64MultiArray
+    thrust, a custom wind message."""
+    from mcap_ros2.writer import Writer as Ros2Writer
+
+    with open(dst, "wb") as fh:
+        w = Ros2Writer(fh)
+        pose = w.register_msgdef("geometry_msgs/msg/PoseStamped", ROS2_POSE)
+        twist = w.register_msgdef("geometry_msgs/msg/TwistStamped", ROS2_TWIST)
+        f64 = w.register_msgdef("std_msgs/msg/Float64", ROS2_FLOAT64)
+        arr = w.register_msgdef("std_msgs/msg/Float64MultiArray", ROS2_ARRAY)
+        wind = w.register_msgdef("dpfdi_msgs/msg/Wind", ROS2_WIND)
+        for topic, t, d in _contract_messages(src):
+            if topic == "/vessel/pose":
+                w.write_message("/nav/pose", pose, {"header": _stamp(t), "pose": {
+                    "position": {"x": d["x"], "y": d["y"], "z": 0.0},
+                    "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}}}, log_time=t, publish_time=t)
+                w.write_message("/nav/heading", f64, {"data": d["psi"]}, log_time=t, publish_time=t)
+            elif topic == "/vessel/velocity":
+                w.write_message("/nav/twist", twist, {"header": _stamp(t), "twist": {
+                    "linear": {"x": d["u"], "y": d["v"], "z": 0.0}, "angular": {"x": 0.0, "y": 0.0, "z": d["r"]}}},
+                    log_time=t, publish_time=t)
+            elif topic == "/thrusters/command":
+                w.write_message("/dp/thrust", arr, {"layout": {"dim": [], "data_offset": 0}, "data": d["thrust"]},
+                                log_time=t, publish_time=t)
+            else:
+                w.write_message("/env/wind", wind, {"speed_mps": d["speed"], "from_rad": d["direction_from"]},
+                                log_time=t, publish_time=t)
+        w.finish()
+    return dst
+
+
+def _proto_types():
+    """Message classes and the file descriptor set (bytes) of a small nested protobuf schema."""
+    from google.protobuf import descriptor_pb2, descriptor_pool
+    from google.protobuf.message_factory import GetMessageClass
+
+    fd = descriptor_pb2.FileDescriptorProto(name="dpfdi_test.proto", package="dpfdi_test", syntax="proto3")
+    D = descriptor_pb2.FieldDescriptorProto
+
+    def message(name, fields):
+        m = fd.message_type.add(name=name)
+        for i, (fname, ftype, type_name, repeated) in enumerate(fields, 1):
+            f = m.field.add(name=fname, number=i, type=ftype,
+                            label=D.LABEL_REPEATED if repeated else D.LABEL_OPTIONAL)
+            if type_name:
+                f.type_name = type_name
+
+    message("Vec", [("x", D.TYPE_DOUBLE, None, False), ("y", D.TYPE_DOUBLE, None, False),
+                    ("z", D.TYPE_DOUBLE, None, False)])
+    message("Pose", [("position", D.TYPE_MESSAGE, ".dpfdi_test.Vec", False)])
+    message("Twist", [("linear", D.TYPE_MESSAGE, ".dpfdi_test.Vec", False),
+                      ("angular", D.TYPE_MESSAGE, ".dpfdi_test.Vec", False)])
+    message("PoseStamped", [("stamp_ns", D.TYPE_INT64, None, False),
+                            ("pose", D.TYPE_MESSAGE, ".dpfdi_test.Pose", False)])
+    message("TwistStamped", [("twist", D.TYPE_MESSAGE, ".dpfdi_test.Twist", False)])
+    message("Scalar", [("data", D.TYPE_DOUBLE, None, False)])
+    message("Array", [("data", D.TYPE_DOUBLE, None, True)])
+    message("Wind", [("speed_mps", D.TYPE_DOUBLE, None, False), ("from_rad", D.TYPE_DOUBLE, None, False)])
+    pool = descriptor_pool.DescriptorPool()
+    pool.Add(fd)
+    fds = descriptor_pb2.FileDescriptorSet(file=[fd]).SerializeToString()
+    names = ("PoseStamped", "TwistStamped", "Scalar", "Array", "Wind")
+    return {n: GetMessageClass(pool.FindMessageTypeByName(f"dpfdi_test.{n}")) for n in names}, fds
+
+
+def protobuf_shape(src: Path, dst: Path) -> Path:
+    """`src` (osc style) as protobuf messages with nested fields, the schema a file descriptor set."""
+    types, fds = _proto_types()
+    with open(dst, "wb") as fh:
+        w = Writer(fh)
+        w.start(profile="", library="dpfdi-batch tests")
+        ch = {}
+        for topic, name in (("/nav/pose", "PoseStamped"), ("/nav/heading", "Scalar"), ("/nav/twist", "TwistStamped"),
+                            ("/dp/thrust", "Array"), ("/env/wind", "Wind")):
+            sid = w.register_schema(f"dpfdi_test.{name}", "protobuf", fds)
+            ch[topic] = w.register_channel(topic, "protobuf", sid)
+
+        def put(topic, t, msg):
+            w.add_message(ch[topic], log_time=t, data=msg.SerializeToString(), publish_time=t)
+
+        for topic, t, d in _contract_messages(src):
+            if topic == "/vessel/pose":
+                m = types["PoseStamped"](stamp_ns=t)
+                m.pose.position.x, m.pose.position.y = d["x"], d["y"]
+                put("/nav/pose", t, m)
+                put("/nav/heading", t, types["Scalar"](data=d["psi"]))
+            elif topic == "/vessel/velocity":
+                m = types["TwistStamped"]()
+                m.twist.linear.x, m.twist.linear.y, m.twist.angular.z = d["u"], d["v"], d["r"]
+                put("/nav/twist", t, m)
+            elif topic == "/thrusters/command":
+                put("/dp/thrust", t, types["Array"](data=d["thrust"]))
+            else:
+                put("/env/wind", t, types["Wind"](speed_mps=d["speed"], from_rad=d["direction_from"]))
+        w.finish()
+    return dst
