@@ -220,3 +220,58 @@ def protobuf_shape(src: Path, dst: Path) -> Path:
                 put("/env/wind", t, types["Wind"](speed_mps=d["speed"], from_rad=d["direction_from"]))
         w.finish()
     return dst
+
+
+ROS2_VECTOR3 = """std_msgs/Header header
+geometry_msgs/Vector3 vector
+================================================================================
+MSG: std_msgs/Header
+builtin_interfaces/Time stamp
+string frame_id
+================================================================================
+MSG: builtin_interfaces/Time
+int32 sec
+uint32 nanosec
+================================================================================
+MSG: geometry_msgs/Vector3
+float64 x
+float64 y
+float64 z
+"""
+
+
+def ros2_standard_shape(src: Path, dst: Path) -> Path:
+    """`src` (osc style) as ROS 2 standard messages in REP-103 frames: PoseStamped in an ENU map frame with a
+    quaternion, TwistStamped in the body's FLU axes, Float64MultiArray thrust (N), and the true wind as a
+    Vector3Stamped ENU velocity (where the air goes): what `pipelines/loggers/ros2_standard.toml` maps."""
+    import math
+
+    from mcap_ros2.writer import Writer as Ros2Writer
+
+    with open(dst, "wb") as fh:
+        w = Ros2Writer(fh)
+        pose = w.register_msgdef("geometry_msgs/msg/PoseStamped", ROS2_POSE)
+        twist = w.register_msgdef("geometry_msgs/msg/TwistStamped", ROS2_TWIST)
+        arr = w.register_msgdef("std_msgs/msg/Float64MultiArray", ROS2_ARRAY)
+        vec = w.register_msgdef("geometry_msgs/msg/Vector3Stamped", ROS2_VECTOR3)
+        for topic, t, d in _contract_messages(src):
+            if topic == "/vessel/pose":
+                yaw = math.pi / 2 - d["psi"]  # ENU yaw: from east, counter-clockwise
+                w.write_message("/map/pose", pose, {"header": {**_stamp(t), "frame_id": "map"}, "pose": {
+                    "position": {"x": d["y"], "y": d["x"], "z": 0.0},
+                    "orientation": {"x": 0.0, "y": 0.0, "z": math.sin(yaw / 2), "w": math.cos(yaw / 2)}}},
+                    log_time=t, publish_time=t)
+            elif topic == "/vessel/velocity":
+                w.write_message("/odom/twist", twist, {"header": {**_stamp(t), "frame_id": "base_link"}, "twist": {
+                    "linear": {"x": d["u"], "y": -d["v"], "z": 0.0}, "angular": {"x": 0.0, "y": 0.0, "z": -d["r"]}}},
+                    log_time=t, publish_time=t)
+            elif topic == "/thrusters/command":
+                w.write_message("/dp/thrust", arr, {"layout": {"dim": [], "data_offset": 0}, "data": d["thrust"]},
+                                log_time=t, publish_time=t)
+            else:
+                to = d["direction_from"] + math.pi
+                w.write_message("/wind", vec, {"header": {**_stamp(t), "frame_id": "map"}, "vector": {
+                    "x": d["speed"] * math.sin(to), "y": d["speed"] * math.cos(to), "z": 0.0}},
+                    log_time=t, publish_time=t)
+        w.finish()
+    return dst

@@ -1,6 +1,8 @@
 """Real logger shapes: the same voyage as ROS 2 CDR and as protobuf, with nested fields mapped by their dotted
 paths, gives the verdict of the contract-style log; the decoders name what they cannot decode."""
 
+from dataclasses import replace
+
 import pytest
 
 from dpfdi_batch.logio import read_log
@@ -50,3 +52,45 @@ def test_a_payload_that_does_not_match_its_schema_is_named():
 def test_an_unparsable_schema_is_named():
     with pytest.raises(DecodeError, match="cannot be parsed"):
         DECODERS["protobuf"]([b"\x08\x01"], "nope.Missing", b"not a descriptor set", "protobuf")
+
+
+def test_ros2_standard_messages_in_rep103_frames_get_the_same_verdict(contract, tmp_path):
+    """ENU map pose with a quaternion, FLU twist and an ENU wind vector, mapped by the shipped pipeline file:
+    the frames are converted to NED, so the verdict is the contract log's (to rounding of the conversions)."""
+    from .conftest import ROOT
+    from .loggers import ros2_standard_shape
+
+    log = ros2_standard_shape(sample_path("stern1_total"), tmp_path / "stern1_ros2_standard.mcap")
+    pipe = ROOT / "pipelines" / "loggers" / "ros2_standard.toml"
+    summary = analyze_file(log, tmp_path / "out", pipeline=pipe, report=False, annotated=False).summary
+    got, want = summary["episodes"], contract["episodes"]
+    assert len(got) == len(want) >= 1
+    for g, w in zip(got, want, strict=True):
+        assert abs(g["detected_at_s"] - w["detected_at_s"]) <= 1.0
+        assert (g["group"], g["thruster"]) == (w["group"], w["thruster"])
+        assert abs(g["effectiveness"] - w["effectiveness"]) <= 0.02
+
+
+@pytest.mark.parametrize("frame, x, y", [("ned", -3.0, -4.0), ("enu", -4.0, -3.0), ("frd", -3.0, -4.0),
+                                         ("flu", -3.0, 4.0)])
+def test_a_wind_vector_in_any_frame_gives_its_speed_and_where_it_comes_from(frame, x, y):
+    """Air moving towards (north, east) = (-3, -4) (or forward/starboard on the hull) comes from 53.13 deg."""
+    import numpy as np
+    import polars as pl
+
+    from dpfdi_batch.ingest.conventions import FROM, SPEED, apply_conventions
+    from dpfdi_batch.ingest.pipeline import load_pipeline
+    from dpfdi_batch.logio.reader import RawLog, TopicData
+
+    from .conftest import ROOT
+
+    pipe = load_pipeline(ROOT / "pipelines" / "loggers" / "ros2_standard.toml")
+    pipe = replace(pipe, wind=replace(pipe.wind, frame=frame))
+    td = TopicData("/wind", "geometry_msgs/msg/Vector3Stamped", "cdr", np.array([0]),
+                   pl.DataFrame({"vector.x": [x], "vector.y": [y]}))
+    raw, mapped = apply_conventions(RawLog(ROOT / "x.mcap", {"/wind": td}, {}, {}), pipe)
+    frame_out = raw.topics["/wind"].frame
+    assert mapped.wind.speed == SPEED and mapped.wind.angle == FROM
+    assert frame_out[SPEED][0] == pytest.approx(5.0)
+    assert np.rad2deg(frame_out[FROM][0]) == pytest.approx(53.130102, abs=1e-5)
+    assert mapped.wind.reference == ("true" if frame in ("ned", "enu") else "relative")

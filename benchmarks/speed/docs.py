@@ -2,8 +2,9 @@
 
     python -m benchmarks.speed.docs
 
-Reads benchmarks/results/speed.json (and speed-48h.json, writers.json where present) and replaces what stands
-between the `<!-- speed:begin -->` and `<!-- speed:end -->` markers, so every figure there is backed by a file.
+Reads benchmarks/results/speed.json (and speed-48h.json, writers.json, encodings.json where present) and
+replaces what stands between the `<!-- speed:begin -->` and `<!-- speed:end -->` markers, so every figure
+there is backed by a file.
 """
 
 from __future__ import annotations
@@ -33,7 +34,18 @@ def _n(x: int) -> str:
     return f"{x:,}".replace(",", " ")
 
 
-def section(rows: list[dict], writers: dict | None) -> str:
+def encodings_table(rows: list[dict]) -> list[str]:
+    out = [f"Reading the {rows[0]['hours']:g} h voyage in each message encoding "
+           "(`python -m benchmarks.speed.encodings`, `benchmarks/results/encodings.json`): `read_log` decodes "
+           "into polars columns, the library loop only "
+           "decodes (`json.loads`, or `iter_decoded_messages` with the ROS 2 or protobuf decoder factory):", "",
+           "| encoding | file | messages | read_log | library loop |", "|---|---|---|---|---|"]
+    out += [f"| {r['encoding']} | {r['file_mb']:.0f} MB | {_n(r['read_log']['messages'])} | "
+            f"{r['read_log']['seconds']:.1f} s | {r['library_loop']['seconds']:.1f} s |" for r in rows]
+    return [*out, ""]
+
+
+def section(rows: list[dict], writers: dict | None, encodings: list[dict] | None = None) -> str:
     lines = ["| log | messages | bare read + decode | ingest (read, resample) | analyze, summary only | "
              "+ PNG/HTML report | + annotated MCAP | annotated copy alone (plain file copy) | episodes |",
              "|---|---|---|---|---|---|---|---|---|", *(_row(r) for r in rows), ""]
@@ -53,6 +65,8 @@ def section(rows: list[dict], writers: dict | None) -> str:
                   f"{'not installed' if fox is None else f'{fox:.2f}'} |",
                   f"| payloads by f-string per message | {writers['format_fstrings_s']:.2f} |",
                   f"| payloads by polars `write_ndjson` (used) | {writers['format_polars_ndjson_s']:.2f} |", ""]
+    if encodings:
+        lines += encodings_table(encodings)
     return "\n".join(lines).rstrip()
 
 
@@ -64,9 +78,10 @@ def main(argv=None) -> int:
     extra = args.results / "speed-48h.json"
     if extra.exists():
         rows += json.loads(extra.read_text())
-    w = args.results / "writers.json"
+    w, e = args.results / "writers.json", args.results / "encodings.json"
     replace_block(ROOT / "docs" / "BENCHMARKS.md", "speed",
-                  section(sorted(rows, key=lambda r: r["hours"]), json.loads(w.read_text()) if w.exists() else None))
+                  section(sorted(rows, key=lambda r: r["hours"]), json.loads(w.read_text()) if w.exists() else None,
+                          json.loads(e.read_text()) if e.exists() else None))
     return 0
 
 

@@ -25,6 +25,8 @@ class HeadingMap:
     topic: str
     field: str
     unit: str  # rad | deg
+    quaternion: str = ""  # or the prefix of a quaternion's x, y, z, w fields ("pose.orientation")...
+    frame: str = "ned"  # ...whose yaw is in this frame: ned (clockwise from north) | enu (REP-103: from east, CCW)
 
 
 @dataclass(frozen=True)
@@ -33,6 +35,7 @@ class VelocityMap:
     u: str
     v: str
     r: str
+    frame: str = "frd"  # body axes: frd (forward, starboard, down) | flu (ROS REP-103: forward, port, up)
 
 
 @dataclass(frozen=True)
@@ -62,6 +65,15 @@ class WindMap:
     angle: str
     angle_unit: str  # rad | deg
     reference: str  # true | relative
+    x: str = ""  # or the wind as a vector: its components' fields...
+    y: str = ""
+    frame: str = ""  # ...in this frame: ned | enu (earth: true wind) | frd | flu (body: relative wind)
+    blowing: str = "to"  # the vector points where the air goes (to) or where it comes from (from)
+
+
+def vector_reference(frame: str) -> str:
+    """A wind vector on earth axes is the true wind; on the hull's axes, the relative wind."""
+    return "true" if frame in ("ned", "enu") else "relative"
 
 
 @dataclass(frozen=True)
@@ -89,7 +101,9 @@ class Pipeline:
         return list(dict.fromkeys(topics))
 
 
-_CHOICES = {("position", "frame"): ("ned", "geodetic"), ("heading", "unit"): ("rad", "deg"),
+_CHOICES = {("position", "frame"): ("ned", "enu", "geodetic"), ("heading", "unit"): ("rad", "deg"),
+            ("heading", "frame"): ("ned", "enu"), ("velocity", "frame"): ("frd", "flu"),
+            ("wind", "frame"): ("ned", "enu", "frd", "flu"), ("wind", "blowing"): ("to", "from"),
             ("setpoint", "unit"): ("rad", "deg"),
             ("thrust", "layout"): ("array", "per_thruster"), ("thrust", "unit"): ("N", "kN", "percent"),
             ("wind", "speed_unit"): ("mps", "kn"), ("wind", "angle_unit"): ("rad", "deg"),
@@ -121,10 +135,10 @@ def _positive(doc: dict, key: str, name: str) -> float:
 PIPELINE_KEYS = {
     "pipeline": {"name", "description", "rate_hz", "max_gap_s"},
     "position": {"topic", "frame", "north", "east", "latitude", "longitude"},
-    "heading": {"topic", "field", "unit"},
-    "velocity": {"topic", "u", "v", "r"},
+    "heading": {"topic", "field", "unit", "quaternion", "frame"},
+    "velocity": {"topic", "u", "v", "r", "frame"},
     "thrust": {"layout", "topic", "field", "unit"},
-    "wind": {"topic", "speed", "speed_unit", "angle", "angle_unit", "reference"},
+    "wind": {"topic", "speed", "speed_unit", "angle", "angle_unit", "reference", "x", "y", "frame", "blowing"},
     "setpoint": {"topic", "north", "east", "heading", "unit"},
 }
 
@@ -143,18 +157,30 @@ def parse_pipeline(doc: dict, name: str) -> Pipeline:
                                     f"{sorted(keys)})")
     pname = _str(doc, "pipeline", "name", name)
     frame = _str(doc, "position", "frame", name)
-    keys = ("north", "east") if frame == "ned" else ("latitude", "longitude")
+    keys = ("latitude", "longitude") if frame == "geodetic" else ("north", "east")  # enu: the same two, named
     position = PositionMap(_str(doc, "position", "topic", name), frame,
                            _str(doc, "position", keys[0], name), _str(doc, "position", keys[1], name))
-    heading = HeadingMap(*(_str(doc, "heading", k, name) for k in ("topic", "field", "unit")))
+    if "quaternion" in doc.get("heading", {}):
+        heading = HeadingMap(_str(doc, "heading", "topic", name), "", "rad", _str(doc, "heading", "quaternion", name),
+                             _str(doc, "heading", "frame", name))
+    else:
+        heading = HeadingMap(*(_str(doc, "heading", k, name) for k in ("topic", "field", "unit")))
     thrust = ThrustMap(*(_str(doc, "thrust", k, name) for k in ("layout", "topic", "field", "unit")))
     if thrust.layout == "per_thruster" and "{name}" not in thrust.topic:
         raise PipelineFileError(f"{name}: thrust.topic must contain {{name}} when thrust.layout is per_thruster")
-    wind = WindMap(*(_str(doc, "wind", k, name)
-                     for k in ("topic", "speed", "speed_unit", "angle", "angle_unit", "reference")))
+    if "x" in doc.get("wind", {}):
+        frame_w = _str(doc, "wind", "frame", name)
+        blowing = _str(doc, "wind", "blowing", name) if "blowing" in doc["wind"] else "to"
+        wind = WindMap(_str(doc, "wind", "topic", name), "", _str(doc, "wind", "speed_unit", name), "", "rad",
+                       vector_reference(frame_w), _str(doc, "wind", "x", name),
+                       _str(doc, "wind", "y", name), frame_w, blowing)
+    else:
+        wind = WindMap(*(_str(doc, "wind", k, name)
+                         for k in ("topic", "speed", "speed_unit", "angle", "angle_unit", "reference")))
     velocity = None
     if "velocity" in doc:
-        velocity = VelocityMap(*(_str(doc, "velocity", k, name) for k in ("topic", "u", "v", "r")))
+        velocity = VelocityMap(*(_str(doc, "velocity", k, name) for k in ("topic", "u", "v", "r")),
+                               _str(doc, "velocity", "frame", name) if "frame" in doc["velocity"] else "frd")
     setpoint = None
     if "setpoint" in doc:
         setpoint = SetpointMap(*(_str(doc, "setpoint", k, name) for k in ("topic", "north", "east", "heading", "unit")))

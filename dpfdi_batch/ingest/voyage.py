@@ -16,6 +16,7 @@ from ..logio.reader import RawLog, TopicData
 from ..model import wrap
 from ..units import deg_to_rad_wrapped, geodetic_to_ned, knots_to_mps, percent_to_newton
 from ..vessel import Vessel
+from .conventions import apply_conventions
 from .pipeline import Pipeline, detect_pipeline
 from .resample import SignalQuality, clean, hold, interpolate, invalid_spans
 
@@ -134,6 +135,7 @@ def build_voyage(raw: RawLog, vessel: Vessel, pipeline: Pipeline | None = None) 
         raise LogReadError(f"{raw.path}: cannot tell the log style: it has neither /vessel/pose (osc) nor "
                            f"/gnss/fix with /gyro/heading (vessel); pass --pipeline FILE to map its topics. "
                            f"Topics: {', '.join(sorted(raw.topics)) or 'none'}")
+    raw, pipeline = apply_conventions(raw, pipeline)
     warnings = list(raw.warnings)
     qualities: list[SignalQuality] = []
     gap_ns = int(pipeline.max_gap_s * 1e9)
