@@ -275,3 +275,103 @@ def ros2_standard_shape(src: Path, dst: Path) -> Path:
                     log_time=t, publish_time=t)
         w.finish()
     return dst
+
+
+def datastream_shape(src: Path, dst: Path, vessel) -> Path:
+    """`src` (osc style) as a DP data-stream export in JSON: position and heading (deg) on one topic, one thruster
+    topic carrying every thruster keyed by `ThrusterNR` (1-based, setpoint in percent of the rating), the relative
+    wind off the bow (deg, coming from) on the hull's axes: what `pipelines/loggers/dp_datastream.toml` maps."""
+    import math
+
+    ratings = [t.max_thrust_n for t in vessel.thrusters]
+    with open(dst, "wb") as fh:
+        w = Writer(fh)
+        w.start(profile="", library="dpfdi-batch tests")
+        sid = w.register_schema("DpStream", "jsonschema", b'{"type": "object"}')
+        ch = {t: w.register_channel(t, "json", sid) for t in ("/dp/position", "/dp/velocity", "/dp/thrusters",
+                                                              "/dp/wind")}
+        vel = (0.0, 0.0)
+
+        def put(topic, t, obj):
+            w.add_message(ch[topic], log_time=t, data=json.dumps(obj).encode(), publish_time=t)
+
+        psi = 0.0
+        for topic, t, d in _contract_messages(src):
+            if topic == "/vessel/pose":
+                psi = d["psi"]
+                put("/dp/position", t, {"PosNorth": d["x"], "PosEast": d["y"], "HeadingDeg": math.degrees(psi)})
+            elif topic == "/vessel/velocity":
+                vel = (d["u"], d["v"])
+                put("/dp/velocity", t, {"Surge": d["u"], "Sway": d["v"], "YawRate": d["r"]})
+            elif topic == "/thrusters/command":
+                for i, (f, rating) in enumerate(zip(d["thrust"], ratings, strict=True), 1):
+                    pct = 100.0 * f / rating
+                    put("/dp/thrusters", t, {"ThrusterNR": i, "ThrusterSetpunktProsent": pct, "FeedbackProsent": pct})
+            else:
+                speed, angle = relative_wind(d, psi, vel)
+                put("/dp/wind", t, {"Wind_speed": speed, "Wind_Direction": angle})
+        w.finish()
+    return dst
+
+
+def relative_wind(d: dict, psi: float, vel: tuple[float, float]) -> tuple[float, float]:
+    """The contract's true wind as an anemometer on board sees it: speed (m/s) and the direction it comes from,
+    clockwise off the bow (deg, 0 to 360), the vessel's own velocity taken out."""
+    import math
+
+    to = d["direction_from"] + math.pi
+    n, e = d["speed"] * math.cos(to), d["speed"] * math.sin(to)
+    c, s = math.cos(psi), math.sin(psi)
+    a, b = c * n + s * e - vel[0], -s * n + c * e - vel[1]
+    return math.hypot(a, b), math.degrees(math.atan2(-b, -a)) % 360.0
+
+
+def _nmea(body: str) -> str:
+    """A sentence with its checksum: the XOR of the characters between $ and *."""
+    x = 0
+    for ch in body:
+        x ^= ord(ch)
+    return f"${body}*{x:02X}"
+
+
+def nmea_shape(src: Path, dst: Path) -> Path:
+    """`src` (osc style) with position (GGA, about 59 N 10 E), heading (HDT) and the relative wind (MWV) as NMEA
+    0183 sentences in the string field `sentence` of one topic, velocity and thrust as JSON beside them; every
+    50th GGA has a damaged checksum."""
+    import math
+
+    from dpfdi_batch.units import ned_to_geodetic
+
+    with open(dst, "wb") as fh:
+        w = Writer(fh)
+        w.start(profile="", library="dpfdi-batch tests")
+        sid = w.register_schema("Nmea", "jsonschema", b'{"type": "object"}')
+        ch = {t: w.register_channel(t, "json", sid) for t in ("/nmea", "/dp/velocity", "/dp/thrust")}
+        vel, psi, k = (0.0, 0.0), 0.0, 0
+
+        def put(topic, t, obj):
+            w.add_message(ch[topic], log_time=t, data=json.dumps(obj).encode(), publish_time=t)
+
+        def deg_min(value: float, width: int) -> str:
+            deg = int(abs(value))
+            return f"{deg:0{width}d}{(abs(value) - deg) * 60.0:010.7f}"
+
+        for topic, t, d in _contract_messages(src):
+            if topic == "/vessel/pose":
+                psi = d["psi"]
+                lat, lon = ned_to_geodetic(d["x"], d["y"], 59.0, 10.0)
+                gga = _nmea(f"GPGGA,120000.00,{deg_min(float(lat), 2)},N,{deg_min(float(lon), 3)},E,1,12,0.8,5.0,M,"
+                            "40.0,M,,")
+                k += 1
+                put("/nmea", t, {"sentence": gga[:-2] + "00" if k % 50 == 0 else gga})
+                put("/nmea", t, {"sentence": _nmea(f"HEHDT,{math.degrees(psi) % 360.0:.4f},T")})
+            elif topic == "/vessel/velocity":
+                vel = (d["u"], d["v"])
+                put("/dp/velocity", t, {"u": d["u"], "v": d["v"], "r": d["r"]})
+            elif topic == "/thrusters/command":
+                put("/dp/thrust", t, {"thrust": d["thrust"]})
+            else:
+                speed, angle = relative_wind(d, psi, vel)
+                put("/nmea", t, {"sentence": _nmea(f"WIMWV,{angle:.3f},R,{speed:.3f},M,A")})
+        w.finish()
+    return dst

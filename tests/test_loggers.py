@@ -61,14 +61,20 @@ def test_ros2_standard_messages_in_rep103_frames_get_the_same_verdict(contract, 
     from .loggers import ros2_standard_shape
 
     log = ros2_standard_shape(sample_path("stern1_total"), tmp_path / "stern1_ros2_standard.mcap")
-    pipe = ROOT / "pipelines" / "loggers" / "ros2_standard.toml"
+    _same_verdict(log, ROOT / "pipelines" / "loggers" / "ros2_standard.toml", contract, tmp_path, 1.0, 0.02)
+
+
+def _same_verdict(log, pipe, contract: dict, tmp_path, seconds: float, effectiveness: float) -> dict:
+    """The log analysed with `pipe` has the contract log's episodes: same thruster or group, detection within
+    `seconds`, effectiveness within `effectiveness` (the frame conversions round)."""
     summary = analyze_file(log, tmp_path / "out", pipeline=pipe, report=False, annotated=False).summary
     got, want = summary["episodes"], contract["episodes"]
     assert len(got) == len(want) >= 1
     for g, w in zip(got, want, strict=True):
-        assert abs(g["detected_at_s"] - w["detected_at_s"]) <= 1.0
+        assert abs(g["detected_at_s"] - w["detected_at_s"]) <= seconds
         assert (g["group"], g["thruster"]) == (w["group"], w["thruster"])
-        assert abs(g["effectiveness"] - w["effectiveness"]) <= 0.02
+        assert abs(g["effectiveness"] - w["effectiveness"]) <= effectiveness
+    return summary
 
 
 @pytest.mark.parametrize("frame, x, y", [("ned", -3.0, -4.0), ("enu", -4.0, -3.0), ("frd", -3.0, -4.0),
@@ -94,3 +100,75 @@ def test_a_wind_vector_in_any_frame_gives_its_speed_and_where_it_comes_from(fram
     assert frame_out[SPEED][0] == pytest.approx(5.0)
     assert np.rad2deg(frame_out[FROM][0]) == pytest.approx(53.130102, abs=1e-5)
     assert mapped.wind.reference == ("true" if frame in ("ned", "enu") else "relative")
+
+
+def test_a_dp_datastream_with_one_topic_for_every_thruster_gets_the_same_verdict(contract, tmp_path):
+    """Thrust keyed by thruster number in percent, heading in degrees, the relative wind off the bow: mapped by the
+    shipped pipeline file, the verdict is the contract log's."""
+    from dpfdi_batch.resources import default_vessel_path
+    from dpfdi_batch.vessel import load_vessel
+
+    from .conftest import ROOT
+    from .loggers import datastream_shape
+
+    log = datastream_shape(sample_path("stern1_total"), tmp_path / "stern1_stream.mcap",
+                           load_vessel(default_vessel_path()))
+    _same_verdict(log, ROOT / "pipelines" / "loggers" / "dp_datastream.toml", contract, tmp_path, 2.0, 0.05)
+
+
+def test_a_keyed_thrust_table_must_name_thrusters(tmp_path):
+    from dpfdi_batch.errors import PipelineFileError
+    from dpfdi_batch.ingest.pipeline import load_pipeline
+
+    from .conftest import ROOT
+
+    text = (ROOT / "pipelines" / "loggers" / "dp_datastream.toml").read_text()
+    bad = tmp_path / "bad.toml"
+    head, table = text.split("\n[thrust.keys]")
+    bad.write_text(head + "\n[wind]" + table.split("\n[wind]")[1])  # the keys table left out
+    with pytest.raises(PipelineFileError, match=r"thrust\.keys must be a table"):
+        load_pipeline(bad)
+
+
+def test_every_topic_a_pipeline_cannot_use_is_named_at_once(tmp_path):
+    from dpfdi_batch.errors import LogReadError
+    from dpfdi_batch.runner import load_voyage
+
+    from .conftest import ROOT
+
+    log = ros2_shape(sample_path("bow1_total"), tmp_path / "bow1_ros2.mcap")  # its topics are /nav/..., /env/wind
+    with pytest.raises(LogReadError, match=r"2 topics that pipeline ros2-standard needs cannot be used: "
+                                           r"/map/pose \(missing\); /wind \(missing\)\. The log has: /dp/thrust"):
+        load_voyage(log, None, ROOT / "pipelines" / "loggers" / "ros2_standard.toml")
+
+
+def test_nmea_sentences_get_the_same_verdict_and_a_bad_checksum_is_counted(contract, tmp_path):
+    """GGA, HDT and MWV sentences in one string field, mapped by the shipped pipeline file: the verdict is the
+    contract log's (to the sentences' rounding); the GGA sentences with a damaged checksum are named."""
+    from .conftest import ROOT
+    from .loggers import nmea_shape
+
+    log = nmea_shape(sample_path("stern1_total"), tmp_path / "stern1_nmea.mcap")
+    pipe = ROOT / "pipelines" / "loggers" / "nmea_bridge.toml"
+    summary = _same_verdict(log, pipe, contract, tmp_path, 2.0, 0.05)
+    assert any("/nmea: 540 GGA/GNS sentences with a bad checksum" in w for w in summary["warnings"])
+
+
+def test_nmea_checksums_fix_quality_and_units():
+    import polars as pl
+
+    from dpfdi_batch.ingest import nmea
+
+    s = pl.Series(["$GPGGA,123519,4807.038,N,01131.000,E,1,08,0.9,545.4,M,46.9,M,,*47",
+                   "$GPGGA,123519,4807.038,N,01131.000,E,1,08,0.9,545.4,M,46.9,M,,*48",  # bad checksum
+                   "$GPGGA,123520,4807.038,S,01131.000,W,0,08,0.9,545.4,M,46.9,M,,",  # no fix
+                   "$HEHDT,274.07,T*19", "$HETHS,10.5,V", "$WIMWV,214.8,R,10.0,N,A*1B", "$WIMWV,30.0,T,5.0,M,A",
+                   None, "garbage"])
+    assert nmea.checksum_ok(s).tolist() == [True, False, True, True, True, False, True, True, True]
+    pos, rows, left = nmea.position(s)
+    assert pos.rows() == [(pytest.approx(48.1173), pytest.approx(11.516667, abs=1e-6))] and left == 2
+    assert rows.tolist() == [True] + [False] * 8
+    hd, _rows, left = nmea.heading(s)
+    assert hd["heading_deg"].to_list() == [274.07] and left == 1  # THS mode V: invalid
+    wind, _rows, left = nmea.wind(s, "true")
+    assert wind.rows() == [(30.0, 5.0)] and left == 1  # the relative one has a bad checksum (*1B)

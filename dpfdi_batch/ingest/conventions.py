@@ -1,7 +1,8 @@
-"""Frame conventions of real loggers, turned into the columns the rest of ingest reads: heading from a quaternion
-(NED or ENU/REP-103 yaw), body velocities in ROS axes (x forward, y port, z up), wind as a vector in an earth or
-body frame. Each adds derived columns (named `~...`, which no log field is) to the topic's frame and points the
-pipeline at them, so that resampling and units stay in one place."""
+"""Conventions of real loggers, turned into the columns the rest of ingest reads: NMEA 0183 sentences (position,
+heading, wind), heading from a quaternion (NED or ENU/REP-103 yaw), body velocities in ROS axes (x forward,
+y port, z up), wind as a vector on earth or body axes, one topic keyed by thruster. Each adds derived topics or
+columns (named `topic#kind`, `topic[thruster]` or `~...`, which no log field is) and points the pipeline at
+them, so that resampling and units stay in one place."""
 
 from __future__ import annotations
 
@@ -11,7 +12,8 @@ import numpy as np
 import polars as pl
 
 from ..errors import LogReadError
-from ..logio.reader import RawLog
+from ..logio.reader import RawLog, TopicData
+from . import nmea
 from .pipeline import Pipeline, vector_reference
 
 HEADING, SPEED, FROM = "~heading_rad", "~wind_speed", "~wind_from_rad"
@@ -37,6 +39,37 @@ def _need(raw: RawLog, topic: str, fields: list[str], what: str) -> pl.DataFrame
 def apply_conventions(raw: RawLog, pipe: Pipeline) -> tuple[RawLog, Pipeline]:
     """The log with derived columns for every convention the pipeline names, and the pipeline reading them."""
     topics = dict(raw.topics)
+    warnings = list(raw.warnings)
+
+    def sentences(topic: str, field: str, kind: str, parse) -> str:
+        """A topic of the sentences' parsed columns (`topic#kind`), its times those of the sentences used."""
+        td = topics.get(topic)
+        name = f"{topic}#{kind}"
+        if td is None or not td.count:
+            return topic  # missing: reported by the caller with the log's topic list
+        if field not in td.frame.columns:
+            raise LogReadError(f"{raw.path}: topic {topic} has no field {field!r} of NMEA sentences; its fields are "
+                               f"{td.frame.columns}")
+        frame, rows, left_out = parse(td.frame[field])
+        if left_out:
+            warnings.append(f"topic {topic}: {left_out} {kind} sentences with a bad checksum or flagged invalid "
+                            "were left out")
+        topics[name] = replace(td, topic=name, log_time_ns=td.log_time_ns[rows], frame=frame)
+        return name
+
+    pos = pipe.position
+    if pos.nmea:
+        topic = sentences(pos.topic, pos.nmea, "GGA/GNS", nmea.position)
+        pipe = replace(pipe, position=replace(pos, topic=topic, first="lat_deg", second="lon_deg"))
+    if pipe.heading.nmea:
+        hd = pipe.heading
+        topic = sentences(hd.topic, hd.nmea, "HDT/THS", nmea.heading)
+        pipe = replace(pipe, heading=replace(hd, topic=topic, field="heading_deg", unit="deg"))
+    if pipe.wind.nmea:
+        wd = pipe.wind
+        topic = sentences(wd.topic, wd.nmea, "MWV", lambda s: nmea.wind(s, wd.reference))
+        pipe = replace(pipe, wind=replace(wd, topic=topic, speed="speed_mps", speed_unit="mps", angle="angle_deg",
+                                          angle_unit="deg"))
 
     def add(topic: str, exprs: list[pl.Expr]) -> None:
         topics[topic] = replace(topics[topic], frame=topics[topic].frame.with_columns(exprs))
@@ -64,4 +97,35 @@ def apply_conventions(raw: RawLog, pipe: Pipeline) -> tuple[RawLog, Pipeline]:
             add(wd.topic, [(a * a + b * b).sqrt().alias(SPEED), pl.arctan2(-b, -a).alias(FROM)])
         pipe = replace(pipe, wind=replace(wd, speed=SPEED, angle=FROM, angle_unit="rad",
                                           reference=vector_reference(wd.frame)))
-    return replace(raw, topics=topics), pipe
+    th = pipe.thrust
+    if th.layout == "keyed":
+        td = topics.get(th.topic)
+        if td is not None and td.count:
+            per, left_out = split_by_key(td, th.key, th.field, dict(th.keys), raw)
+            topics.update(per)
+            if left_out:
+                warnings.append(f"topic {th.topic}: messages for thruster ids {left_out[:5]} that thrust.keys does "
+                                "not name were left out")
+        template = th.topic.replace("{", "{{").replace("}", "}}") + "[{name}]"
+        pipe = replace(pipe, thrust=replace(th, layout="per_thruster", topic=template))
+    return replace(raw, topics=topics, warnings=tuple(warnings)), pipe
+
+
+def split_by_key(td: TopicData, key: str, field: str, names: dict[str, str], raw: RawLog
+                 ) -> tuple[dict[str, TopicData], list[str]]:
+    """One topic that carries every thruster (a thruster-id field beside the value) as one topic per thruster
+    name of the table (`topic[name]`), and the ids in the log that the table does not name."""
+    for f in (key, field):
+        if f not in td.frame.columns:
+            raise LogReadError(f"{raw.path}: topic {td.topic} has no field {f!r} for the keyed thrust; its fields are "
+                               f"{td.frame.columns}")
+    col = td.frame[key]
+    if col.dtype.is_float():  # 3.0 and "3" name the same thruster
+        col = col.cast(pl.Int64, strict=False)
+    ids = col.cast(pl.String, strict=False).fill_null("").to_numpy()
+    out = {}
+    for value, name in names.items():
+        sel = ids == value
+        out[f"{td.topic}[{name}]"] = replace(td, topic=f"{td.topic}[{name}]", log_time_ns=td.log_time_ns[sel],
+                                             frame=td.frame.filter(pl.Series(sel)).select(field))
+    return out, sorted(set(ids.tolist()) - set(names) - {""})

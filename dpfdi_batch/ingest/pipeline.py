@@ -18,6 +18,7 @@ class PositionMap:
     frame: str  # "ned" (fields in m) or "geodetic" (fields in deg, WGS-84)
     first: str  # north or latitude field
     second: str  # east or longitude field
+    nmea: str = ""  # or a string field of NMEA 0183 sentences (GGA, GNS)
 
 
 @dataclass(frozen=True)
@@ -27,6 +28,7 @@ class HeadingMap:
     unit: str  # rad | deg
     quaternion: str = ""  # or the prefix of a quaternion's x, y, z, w fields ("pose.orientation")...
     frame: str = "ned"  # ...whose yaw is in this frame: ned (clockwise from north) | enu (REP-103: from east, CCW)
+    nmea: str = ""  # or a string field of NMEA 0183 sentences (HDT, THS)
 
 
 @dataclass(frozen=True)
@@ -51,10 +53,12 @@ class SetpointMap:
 
 @dataclass(frozen=True)
 class ThrustMap:
-    layout: str  # array | per_thruster
+    layout: str  # array | per_thruster | keyed
     topic: str  # for per_thruster, contains "{name}"
     field: str
     unit: str  # N | kN | percent
+    key: str = ""  # keyed: the field that says which thruster a message is about...
+    keys: tuple[tuple[str, str], ...] = ()  # ...and its values (as text) against the vessel file's thruster names
 
 
 @dataclass(frozen=True)
@@ -69,6 +73,7 @@ class WindMap:
     y: str = ""
     frame: str = ""  # ...in this frame: ned | enu (earth: true wind) | frd | flu (body: relative wind)
     blowing: str = "to"  # the vector points where the air goes (to) or where it comes from (from)
+    nmea: str = ""  # or a string field of NMEA 0183 MWV sentences (those of `reference`)
 
 
 def vector_reference(frame: str) -> str:
@@ -94,7 +99,7 @@ class Pipeline:
 
     def required_topics(self, thruster_names: tuple[str, ...]) -> list[str]:
         topics = [self.position.topic, self.heading.topic, self.wind.topic]
-        if self.thrust.layout == "array":
+        if self.thrust.layout in ("array", "keyed"):
             topics.append(self.thrust.topic)
         else:
             topics += [self.thrust.topic.format(name=n) for n in thruster_names]
@@ -105,7 +110,7 @@ _CHOICES = {("position", "frame"): ("ned", "enu", "geodetic"), ("heading", "unit
             ("heading", "frame"): ("ned", "enu"), ("velocity", "frame"): ("frd", "flu"),
             ("wind", "frame"): ("ned", "enu", "frd", "flu"), ("wind", "blowing"): ("to", "from"),
             ("setpoint", "unit"): ("rad", "deg"),
-            ("thrust", "layout"): ("array", "per_thruster"), ("thrust", "unit"): ("N", "kN", "percent"),
+            ("thrust", "layout"): ("array", "per_thruster", "keyed"), ("thrust", "unit"): ("N", "kN", "percent"),
             ("wind", "speed_unit"): ("mps", "kn"), ("wind", "angle_unit"): ("rad", "deg"),
             ("wind", "reference"): ("true", "relative")}
 
@@ -134,11 +139,12 @@ def _positive(doc: dict, key: str, name: str) -> float:
 
 PIPELINE_KEYS = {
     "pipeline": {"name", "description", "rate_hz", "max_gap_s"},
-    "position": {"topic", "frame", "north", "east", "latitude", "longitude"},
-    "heading": {"topic", "field", "unit", "quaternion", "frame"},
+    "position": {"topic", "frame", "north", "east", "latitude", "longitude", "nmea"},
+    "heading": {"topic", "field", "unit", "quaternion", "frame", "nmea"},
     "velocity": {"topic", "u", "v", "r", "frame"},
-    "thrust": {"layout", "topic", "field", "unit"},
-    "wind": {"topic", "speed", "speed_unit", "angle", "angle_unit", "reference", "x", "y", "frame", "blowing"},
+    "thrust": {"layout", "topic", "field", "unit", "key", "keys"},
+    "wind": {"topic", "speed", "speed_unit", "angle", "angle_unit", "reference", "x", "y", "frame", "blowing",
+             "nmea"},
     "setpoint": {"topic", "north", "east", "heading", "unit"},
 }
 
@@ -156,11 +162,17 @@ def parse_pipeline(doc: dict, name: str) -> Pipeline:
             raise PipelineFileError(f"{name}: unknown key {section}.{unknown[0]} (known in [{section}]: "
                                     f"{sorted(keys)})")
     pname = _str(doc, "pipeline", "name", name)
-    frame = _str(doc, "position", "frame", name)
-    keys = ("latitude", "longitude") if frame == "geodetic" else ("north", "east")  # enu: the same two, named
-    position = PositionMap(_str(doc, "position", "topic", name), frame,
-                           _str(doc, "position", keys[0], name), _str(doc, "position", keys[1], name))
-    if "quaternion" in doc.get("heading", {}):
+    if "nmea" in doc.get("position", {}):
+        position = PositionMap(_str(doc, "position", "topic", name), "geodetic", "", "",
+                               _str(doc, "position", "nmea", name))
+    else:
+        frame = _str(doc, "position", "frame", name)
+        keys = ("latitude", "longitude") if frame == "geodetic" else ("north", "east")  # enu: the same two, named
+        position = PositionMap(_str(doc, "position", "topic", name), frame,
+                               _str(doc, "position", keys[0], name), _str(doc, "position", keys[1], name))
+    if "nmea" in doc.get("heading", {}):
+        heading = HeadingMap(_str(doc, "heading", "topic", name), "", "deg", nmea=_str(doc, "heading", "nmea", name))
+    elif "quaternion" in doc.get("heading", {}):
         heading = HeadingMap(_str(doc, "heading", "topic", name), "", "rad", _str(doc, "heading", "quaternion", name),
                              _str(doc, "heading", "frame", name))
     else:
@@ -168,7 +180,19 @@ def parse_pipeline(doc: dict, name: str) -> Pipeline:
     thrust = ThrustMap(*(_str(doc, "thrust", k, name) for k in ("layout", "topic", "field", "unit")))
     if thrust.layout == "per_thruster" and "{name}" not in thrust.topic:
         raise PipelineFileError(f"{name}: thrust.topic must contain {{name}} when thrust.layout is per_thruster")
-    if "x" in doc.get("wind", {}):
+    if thrust.layout == "keyed":
+        table = doc["thrust"].get("keys")
+        if not isinstance(table, dict) or not table or not all(isinstance(v, str) and v for v in table.values()):
+            raise PipelineFileError(f"{name}: thrust.keys must be a table of the log's thruster ids against the "
+                                    "vessel file's thruster names, e.g. keys = {{ 1 = \"bow1\", 2 = \"bow2\" }}")
+        thrust = ThrustMap(thrust.layout, thrust.topic, thrust.field, thrust.unit, _str(doc, "thrust", "key", name),
+                           tuple((str(k), v) for k, v in table.items()))
+    elif "key" in doc["thrust"] or "keys" in doc["thrust"]:
+        raise PipelineFileError(f"{name}: thrust.key and thrust.keys belong to thrust.layout = \"keyed\"")
+    if "nmea" in doc.get("wind", {}):
+        wind = WindMap(_str(doc, "wind", "topic", name), "", "mps", "", "deg", _str(doc, "wind", "reference", name),
+                       nmea=_str(doc, "wind", "nmea", name))
+    elif "x" in doc.get("wind", {}):
         frame_w = _str(doc, "wind", "frame", name)
         blowing = _str(doc, "wind", "blowing", name) if "blowing" in doc["wind"] else "to"
         wind = WindMap(_str(doc, "wind", "topic", name), "", _str(doc, "wind", "speed_unit", name), "", "rad",

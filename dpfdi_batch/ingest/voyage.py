@@ -135,6 +135,12 @@ def build_voyage(raw: RawLog, vessel: Vessel, pipeline: Pipeline | None = None) 
         raise LogReadError(f"{raw.path}: cannot tell the log style: it has neither /vessel/pose (osc) nor "
                            f"/gnss/fix with /gyro/heading (vessel); pass --pipeline FILE to map its topics. "
                            f"Topics: {', '.join(sorted(raw.topics)) or 'none'}")
+    unusable = {t: raw.undecodable.get(t, "missing") for t in pipeline.required_topics(vessel.names)
+                if t in raw.undecodable or t not in raw.topics or not raw.topics[t].count}
+    if len(unusable) > 1:  # name them all at once; one alone gets its own message below
+        raise LogReadError(f"{raw.path}: {len(unusable)} topics that pipeline {pipeline.name} needs cannot be used: "
+                           + "; ".join(f"{t} ({why})" for t, why in unusable.items())
+                           + f". The log has: {', '.join(sorted(raw.topics)) or 'none'}")
     raw, pipeline = apply_conventions(raw, pipeline)
     warnings = list(raw.warnings)
     qualities: list[SignalQuality] = []
