@@ -33,6 +33,25 @@ def percent_to_newton(percent, max_thrust_n):
     return np.asarray(percent, dtype=float) / 100.0 * np.asarray(max_thrust_n, dtype=float)
 
 
+THRUST_UNITS = ("N", "kN", "percent", "percent_rpm", "percent_pitch")
+
+
+def command_to_newton(value, unit: str, max_thrust_n: float):
+    """A thrust command in a logger's unit as force (N): newtons, kilonewtons, percent of the rating, or percent of
+    full rpm or pitch, whose thrust goes as n|n| (the propeller law), so 50 % rpm is 25 % of the rating."""
+    v = np.asarray(value, dtype=float)
+    if unit == "N":
+        return v
+    if unit == "kN":
+        return v * 1e3
+    if unit == "percent":
+        return percent_to_newton(v, max_thrust_n)
+    if unit in ("percent_rpm", "percent_pitch"):
+        s = v / 100.0
+        return s * np.abs(s) * float(max_thrust_n)
+    raise ValueError(f"unknown thrust unit {unit!r}; known: {THRUST_UNITS}")
+
+
 def _radii(lat0_rad: float) -> tuple[float, float]:
     """Meridional and prime-vertical radii of curvature (m) at latitude lat0."""
     s2 = np.sin(lat0_rad) ** 2

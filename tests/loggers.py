@@ -277,10 +277,11 @@ def ros2_standard_shape(src: Path, dst: Path) -> Path:
     return dst
 
 
-def datastream_shape(src: Path, dst: Path, vessel) -> Path:
+def datastream_shape(src: Path, dst: Path, vessel, rpm: bool = False) -> Path:
     """`src` (osc style) as a DP data-stream export in JSON: position and heading (deg) on one topic, one thruster
     topic carrying every thruster keyed by `ThrusterNR` (1-based, setpoint in percent of the rating), the relative
-    wind off the bow (deg, coming from) on the hull's axes: what `pipelines/loggers/dp_datastream.toml` maps."""
+    wind off the bow (deg, coming from) on the hull's axes: what `pipelines/loggers/dp_datastream.toml` maps.
+    With `rpm`, the setpoint is in percent of full rpm instead (thrust as n|n|)."""
     import math
 
     ratings = [t.max_thrust_n for t in vessel.thrusters]
@@ -306,6 +307,8 @@ def datastream_shape(src: Path, dst: Path, vessel) -> Path:
             elif topic == "/thrusters/command":
                 for i, (f, rating) in enumerate(zip(d["thrust"], ratings, strict=True), 1):
                     pct = 100.0 * f / rating
+                    if rpm:
+                        pct = math.copysign(100.0 * math.sqrt(abs(f) / rating), f)
                     put("/dp/thrusters", t, {"ThrusterNR": i, "ThrusterSetpunktProsent": pct, "FeedbackProsent": pct})
             else:
                 speed, angle = relative_wind(d, psi, vel)

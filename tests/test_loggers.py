@@ -102,9 +102,10 @@ def test_a_wind_vector_in_any_frame_gives_its_speed_and_where_it_comes_from(fram
     assert mapped.wind.reference == ("true" if frame in ("ned", "enu") else "relative")
 
 
-def test_a_dp_datastream_with_one_topic_for_every_thruster_gets_the_same_verdict(contract, tmp_path):
-    """Thrust keyed by thruster number in percent, heading in degrees, the relative wind off the bow: mapped by the
-    shipped pipeline file, the verdict is the contract log's."""
+@pytest.mark.parametrize("unit", ["percent", "percent_rpm"])
+def test_a_dp_datastream_with_one_topic_for_every_thruster_gets_the_same_verdict(unit, contract, tmp_path):
+    """Thrust keyed by thruster number in percent (of the rating, or of full rpm: thrust as n|n|), heading in
+    degrees, the relative wind off the bow: mapped by the shipped pipeline file, the verdict is the contract log's."""
     from dpfdi_batch.resources import default_vessel_path
     from dpfdi_batch.vessel import load_vessel
 
@@ -112,8 +113,19 @@ def test_a_dp_datastream_with_one_topic_for_every_thruster_gets_the_same_verdict
     from .loggers import datastream_shape
 
     log = datastream_shape(sample_path("stern1_total"), tmp_path / "stern1_stream.mcap",
-                           load_vessel(default_vessel_path()))
-    _same_verdict(log, ROOT / "pipelines" / "loggers" / "dp_datastream.toml", contract, tmp_path, 2.0, 0.05)
+                           load_vessel(default_vessel_path()), rpm=unit == "percent_rpm")
+    pipe = tmp_path / "stream.toml"
+    text = (ROOT / "pipelines" / "loggers" / "dp_datastream.toml").read_text()
+    pipe.write_text(text.replace('unit = "percent"', f'unit = "{unit}"'))
+    _same_verdict(log, pipe, contract, tmp_path, 2.0, 0.05)
+
+
+def test_thrust_in_percent_of_rpm_or_pitch_goes_as_n_abs_n():
+    from dpfdi_batch.units import command_to_newton
+
+    assert command_to_newton([50.0, -50.0, 100.0], "percent_rpm", 200e3).tolist() == [50e3, -50e3, 200e3]
+    assert command_to_newton([50.0], "percent", 200e3).tolist() == [100e3]
+    assert command_to_newton([1.5], "kN", 200e3).tolist() == [1500.0]
 
 
 def test_a_keyed_thrust_table_must_name_thrusters(tmp_path):

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from ..errors import PipelineFileError
 from ..resources import data_dir
 from ..tomlfile import read_toml
+from ..units import THRUST_UNITS
 
 BUILTIN = ("osc", "vessel")
 
@@ -56,7 +57,7 @@ class ThrustMap:
     layout: str  # array | per_thruster | keyed
     topic: str  # for per_thruster, contains "{name}"
     field: str
-    unit: str  # N | kN | percent
+    unit: str  # N | kN | percent (of the rating) | percent_rpm | percent_pitch (thrust as n|n|)
     key: str = ""  # keyed: the field that says which thruster a message is about...
     keys: tuple[tuple[str, str], ...] = ()  # ...and its values (as text) against the vessel file's thruster names
 
@@ -110,7 +111,7 @@ _CHOICES = {("position", "frame"): ("ned", "enu", "geodetic"), ("heading", "unit
             ("heading", "frame"): ("ned", "enu"), ("velocity", "frame"): ("frd", "flu"),
             ("wind", "frame"): ("ned", "enu", "frd", "flu"), ("wind", "blowing"): ("to", "from"),
             ("setpoint", "unit"): ("rad", "deg"),
-            ("thrust", "layout"): ("array", "per_thruster", "keyed"), ("thrust", "unit"): ("N", "kN", "percent"),
+            ("thrust", "layout"): ("array", "per_thruster", "keyed"), ("thrust", "unit"): THRUST_UNITS,
             ("wind", "speed_unit"): ("mps", "kn"), ("wind", "angle_unit"): ("rad", "deg"),
             ("wind", "reference"): ("true", "relative")}
 

@@ -14,7 +14,7 @@ from scipy.signal import savgol_filter
 from ..errors import LogReadError
 from ..logio.reader import RawLog, TopicData
 from ..model import wrap
-from ..units import deg_to_rad_wrapped, geodetic_to_ned, knots_to_mps, percent_to_newton
+from ..units import command_to_newton, deg_to_rad_wrapped, geodetic_to_ned, knots_to_mps
 from ..vessel import Vessel
 from .conventions import apply_conventions
 from .pipeline import Pipeline, detect_pipeline
@@ -192,7 +192,6 @@ def build_voyage(raw: RawLog, vessel: Vessel, pipeline: Pipeline | None = None) 
         cols["u_mps"], cols["v_mps"], cols["r_radps"] = _derive_velocity(
             t_s, cols["x_m"], cols["y_m"], cols["psi_rad"], pose_ok, 1.0 / pipeline.rate_hz)
 
-    scale = {"N": 1.0, "kN": 1e3, "percent": None}[th.unit]
     names = vessel.names
     if th.layout == "array":
         td = _topic(raw, th.topic, [th.field], pipeline)
@@ -213,16 +212,14 @@ def build_voyage(raw: RawLog, vessel: Vessel, pipeline: Pipeline | None = None) 
         v, ok = hold(grid, df, fields, gap_ns)
         masks.append(ok)
         for j, f in enumerate(fields):
-            cols[f] = v[f] * (scale if scale else vessel.thrusters[j].max_thrust_n / 100.0)
+            cols[f] = command_to_newton(v[f], th.unit, vessel.thrusters[j].max_thrust_n)
     else:
         for thr in vessel.thrusters:
             topic = th.topic.format(name=thr.name)
             df = cleaned(topic, [th.field])
             v, ok = hold(grid, df, [th.field], gap_ns)
             masks.append(ok)
-            raw_v = v[th.field]
-            cols[thrust_column(thr.name)] = (percent_to_newton(raw_v, thr.max_thrust_n) if scale is None
-                                             else raw_v * scale)
+            cols[thrust_column(thr.name)] = command_to_newton(v[th.field], th.unit, thr.max_thrust_n)
 
     df = cleaned(wd.topic, [wd.speed, wd.angle])
     speed = df[wd.speed].to_numpy()
