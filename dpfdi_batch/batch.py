@@ -50,6 +50,9 @@ class BatchItem:
     warnings: list[str]
     error: str | None
     seconds: float
+    start_ns: int | None = None
+    tool_version: str | None = None
+    skipped: bool = False  # up to date from an earlier run: not analysed again
 
 
 def _not_a_log(p: Path) -> str | None:
@@ -110,6 +113,34 @@ def _relative(path: Path, out: Path) -> str:
     return str(Path(path).relative_to(out))
 
 
+def _item(job: BatchJob, summary: dict, summary_path: Path, out: Path, seconds: float, skipped: bool) -> BatchItem:
+    report = job.out_dir / f"{job.log.stem}.report.html"
+    return BatchItem(str(job.log), summary["status"], _relative(summary_path, out),
+                     _relative(report, out) if job.report else None, summary["vessel"], summary["duration_s"],
+                     summary["episodes"], summary["warnings"], None, seconds, summary.get("start_ns"),
+                     summary.get("tool_version"), skipped)
+
+
+def up_to_date(job: BatchJob, out: Path) -> BatchItem | None:
+    """The index entry of a log whose outputs an earlier run left whole, for the same input content (sha256) and
+    the same configuration (`runner.configuration_sha256`); None when it must be analysed."""
+    from .runner import configuration_sha256, file_sha256
+
+    path = job.out_dir / f"{job.log.stem}.summary.json"
+    try:
+        summary = json.loads(path.read_text())
+        if summary.get("configuration_sha256") != configuration_sha256(job.method, job.pipeline, job.vessel,
+                                                                       job.report, job.annotated):
+            return None
+        if not all((job.out_dir / name).is_file() for name in summary.get("outputs", [])):
+            return None
+        if summary.get("input_sha256") != file_sha256(job.log):
+            return None
+    except (OSError, ValueError, KeyError, TypeError, DpfdiError):
+        return None
+    return _item(job, summary, path, out, 0.0, True)
+
+
 def run_job(job: BatchJob, out: Path) -> BatchItem:
     """Analyse one log; any error becomes the item's error message, never an exception."""
     from .runner import analyze_file
@@ -126,27 +157,35 @@ def run_job(job: BatchJob, out: Path) -> BatchItem:
         return failed(str(err))
     except Exception as err:  # a bug must not stop the other logs; it is reported like bad input
         return failed(f"{job.log}: internal error ({type(err).__name__}: {err}); please report it")
-    s = res.summary
-    report = job.out_dir / f"{job.log.stem}.report.html"
-    return BatchItem(str(job.log), s["status"], _relative(res.summary_path, out),
-                     _relative(report, out) if job.report else None,
-                     s["vessel"], s["duration_s"], s["episodes"], s["warnings"], None, time.perf_counter() - t0)
+    return _item(job, res.summary, res.summary_path, out, time.perf_counter() - t0, False)
 
 
 def run_batch(jobs: list[BatchJob], out: Path, workers: int = 1,
-              progress: Callable[[BatchItem], None] | None = None) -> list[BatchItem]:
-    """Every job, in order with one worker (so a wind store fills voyage by voyage), else in parallel processes."""
-    items: list[BatchItem] = []
-    if workers <= 1:
-        for job in jobs:
-            items.append(run_job(job, out))
+              progress: Callable[[BatchItem], None] | None = None, force: bool = False) -> list[BatchItem]:
+    """Every job, in order with one worker (so a wind store fills voyage by voyage), else in parallel processes;
+    a job whose outputs are up to date (`up_to_date`) is taken from them unless `force`."""
+    kept = {} if force else {i: it for i, job in enumerate(jobs) if (it := up_to_date(job, out)) is not None}
+    for it in kept.values():
+        if progress:
+            progress(it)
+    todo = [i for i in range(len(jobs)) if i not in kept]
+    done = _run(jobs, todo, out, workers, progress)
+    return [kept[i] if i in kept else done[i] for i in range(len(jobs))]
+
+
+def _run(jobs: list[BatchJob], todo: list[int], out: Path, workers: int,
+         progress: Callable[[BatchItem], None] | None) -> dict[int, BatchItem]:
+    items: dict[int, BatchItem] = {}
+    if workers <= 1 or len(todo) <= 1:
+        for i in todo:
+            items[i] = run_job(jobs[i], out)
             if progress:
-                progress(items[-1])
+                progress(items[i])
         return items
     # spawn, not fork: polars' thread pool does not survive a fork
     with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-        futures = {pool.submit(run_job, job, out): i for i, job in enumerate(jobs)}
-        done: dict[int, BatchItem] = {}
+        futures = {pool.submit(run_job, jobs[i], out): i for i in todo}
+        done = items
         for fut in as_completed(futures):
             try:
                 done[futures[fut]] = fut.result()
@@ -156,7 +195,7 @@ def run_batch(jobs: list[BatchJob], out: Path, workers: int = 1,
                                                           f"({type(err).__name__}: {err})")
             if progress:
                 progress(done[futures[fut]])
-    return [done[i] for i in range(len(jobs))]
+    return done
 
 
 def exit_status(items: list[BatchItem]) -> int:
@@ -198,11 +237,51 @@ def index_html(items: list[BatchItem], command: str, started: str) -> str:
             "<th>warnings / error</th></tr>" + "".join(rows) + "</table></body></html>\n")
 
 
+FLEET_COLUMNS = ("log", "vessel", "start_utc", "duration_h", "status", "episodes", "thrusters", "probabilities",
+                 "effectiveness", "warnings", "error", "runtime_s", "tool_version", "skipped")
+
+
+def fleet_table(items: list[BatchItem]):
+    """One row per log, for polars or a spreadsheet: the episodes' thrusters (the group where undecided), their
+    top probability and effectiveness, each joined by "; " in episode order."""
+    import polars as pl
+
+    def joined(values) -> str:
+        return "; ".join(values)
+
+    rows = []
+    for it in items:
+        eps = it.episodes
+        rows.append({
+            "log": it.log, "vessel": it.vessel,
+            "start_utc": None if it.start_ns is None else time.strftime("%Y-%m-%dT%H:%M:%SZ",
+                                                                         time.gmtime(it.start_ns / 1e9)),
+            "duration_h": None if it.duration_s is None else round(it.duration_s / 3600.0, 4),
+            "status": it.status, "episodes": len(eps),
+            "thrusters": joined(e["thruster"] or f"{e['group']} group" for e in eps),
+            "probabilities": joined(f"{max(e['probabilities'].values()):.2f}" for e in eps),
+            "effectiveness": joined("" if e.get("effectiveness") is None else f"{e['effectiveness']:.2f}" for e in eps),
+            "warnings": joined(it.warnings), "error": it.error or "", "runtime_s": round(it.seconds, 3),
+            "tool_version": it.tool_version or __version__, "skipped": it.skipped})
+    schema = {c: pl.String for c in FLEET_COLUMNS} | {"duration_h": pl.Float64, "episodes": pl.Int64,
+                                                        "runtime_s": pl.Float64, "skipped": pl.Boolean}
+    return pl.DataFrame(rows, schema=schema)
+
+
 def write_index(out: Path, items: list[BatchItem], command: str, started: str) -> tuple[Path, Path]:
-    """`batch.json` and `batch.html` in the out folder, each written whole or not at all."""
+    """`batch.json` and `batch.html` in the out folder, and the fleet table `fleet.parquet` and `fleet.csv`, each
+    written whole or not at all."""
+    import io
+
+    table = fleet_table(items)
+    for name, write in (("fleet.parquet", table.write_parquet), ("fleet.csv", table.write_csv)):
+        buf = io.BytesIO()
+        write(buf)
+        write_bytes_atomic(Path(out) / name, buf.getvalue())
     doc = {"format": INDEX_FORMAT, "tool_version": __version__, "command": command, "started": started,
            "logs": len(items), "with_failure": sum(1 for it in items if it.episodes),
-           "errors": sum(1 for it in items if it.status == "error"), "items": [asdict(it) for it in items]}
+           "errors": sum(1 for it in items if it.status == "error"),
+           "skipped_up_to_date": sum(1 for it in items if it.skipped), "items": [asdict(it) for it in items]}
     j, h = Path(out) / "batch.json", Path(out) / "batch.html"
     write_bytes_atomic(j, (json.dumps(doc, indent=2) + "\n").encode())
     write_bytes_atomic(h, index_html(items, command, started).encode())

@@ -137,12 +137,17 @@ def batch(
     mcap: McapOpt = False,
     wind_store: WindStoreOpt = None,
     jobs: Annotated[int, typer.Option(help="Logs analysed in parallel (processes).", min=1)] = 1,
+    force: Annotated[bool, typer.Option("--force", help="Analyse every log again, even one whose outputs are up "
+                                        "to date (same input content, tool version and configuration).")] = False,
 ) -> None:
     """Analyse many logs, a nightly run over a fleet's logs: one bad log never stops the others.
 
     Writes each log's outputs as `analyze` does, then OUT/batch.json and OUT/batch.html, an index of every log
-    with its status, episodes and warnings or error, linking to each report. With --jobs 1 the logs are
-    analysed in name order, so with --wind-store each voyage can start from the fits of the ones before it.
+    with its status, episodes and warnings or error, linking to each report, and OUT/fleet.parquet and
+    OUT/fleet.csv, one row per log. A log whose outputs are up to date (same input sha256, tool version and
+    configuration) is not analysed again unless --force: a run stopped half way finishes the rest when run
+    again. With --jobs 1 the logs are analysed in name order, so with --wind-store each voyage can start from
+    the fits of the ones before it.
 
     Exit status: 1 a failure found in some log, else 2 some log could not be analysed, else 0.
     """
@@ -165,14 +170,18 @@ def batch(
     todo = plan(logs, out, vessel=vessel, method=method, pipeline=pipeline, report=report, annotated=mcap,
                 wind_store=wind_store, command=command)
     with typer.progressbar(length=len(todo), label=f"analysing {len(todo)} logs") as bar:
-        items = run_batch(todo, out, jobs, progress=lambda item: bar.update(1))
+        items = run_batch(todo, out, jobs, progress=lambda item: bar.update(1), force=force)
     items += [error_item(path, f"{path}: skipped, {why}") for path, why in skipped]
     index, page = write_index(out, items, command, started)
     for it in items:
         found = f"{len(it.episodes)} episode(s)" if it.episodes else "no failure"
         warned = f", {len(it.warnings)} warning(s)" if it.warnings else ""
         typer.echo(for_terminal(f"{it.status:>8}  " + (it.error if it.error else f"{it.log}: {found}{warned}")))
-    typer.echo(for_terminal(f"index: {page} and {index}"))
+    skipped_n = sum(1 for it in items if it.skipped)
+    if skipped_n:
+        typer.echo(f"{skipped_n} of {len(items)} logs up to date from an earlier run, not analysed again "
+                   "(--force redoes them)")
+    typer.echo(for_terminal(f"index: {page} and {index}; table: {out / 'fleet.parquet'} and {out / 'fleet.csv'}"))
     raise typer.Exit(exit_status(items))
 
 

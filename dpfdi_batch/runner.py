@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import shutil
 import tempfile
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from . import __version__
 from .analysis import Analysis, analyze_voyage
 from .errors import DpfdiError, LogReadError, VesselFileError
 from .fitstore import fit_document, last_good_fit, save_fit, save_voyage_fit, store_path
@@ -82,6 +84,35 @@ def _read_voyage(log: Path, vessel_path: Path | None, pipeline: Path | str | Non
     return build_voyage(raw, vessel, pipe), source, FileFacts(raw.sha256, raw.intact)
 
 
+def file_sha256(path: Path) -> str:
+    """The file's sha256, read in blocks (the batch's check that a log has not changed since its summary)."""
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def _file_or_name(path: Path | str | None) -> str:
+    """A file given by path stands for its content; a built-in name (or nothing) for itself."""
+    if path is None:
+        return ""
+    p = Path(path)
+    if p.is_file():
+        return hashlib.sha256(p.read_bytes()).hexdigest()
+    return str(path)
+
+
+def configuration_sha256(method: str, pipeline: Path | str | None, vessel_path: Path | None, report: bool,
+                         annotated: bool) -> str:
+    """What besides the input decides a run's outputs: the tool version, the method's every parameter, the
+    pipeline and vessel files' contents, the outputs asked for. A batch skips a log whose summary holds the
+    same hash and the same input hash (a wind store's contents are not in it: `--force` after editing one)."""
+    doc = {"tool_version": __version__, "method": asdict(METHODS[method]), "pipeline": _file_or_name(pipeline),
+           "vessel": _file_or_name(vessel_path), "report": report, "annotated": annotated}
+    return hashlib.sha256(json.dumps(doc, sort_keys=True, default=str).encode()).hexdigest()
+
+
 def _wind_prior(voyage: Voyage, config, log: Path, wind_store: Path | None) -> tuple[WindPrior | None, list[str]]:
     """The vessel's last good fit from the store, as the prior of this voyage's fit."""
     if wind_store is None or config.wind_model != "fitted":
@@ -111,6 +142,8 @@ def analyze_file(log: Path, out_dir: Path = DEFAULT_OUT, vessel_path: Path | Non
     prior, input_warnings = _wind_prior(voyage, METHODS[method], log, wind_store)
     analysis = analyze_voyage(voyage, METHODS[method], wind_prior=prior)
     summary = build_summary(analysis, log.name, source)
+    summary["input_sha256"] = facts.sha256
+    summary["configuration_sha256"] = configuration_sha256(method, pipeline, vessel_path, report, annotated)
     stem = log.stem
     outputs: list[str] = []
     input_warnings = [*voyage.vessel.warnings, *input_warnings]

@@ -75,3 +75,37 @@ def test_fifos_and_looping_links_are_passed_over_and_the_good_log_is_analysed(tm
     assert "FIFO" in by_name["pipe.mcap"]["error"] and "symlink" in by_name["loop.mcap"]["error"]
     assert "symlink" in by_name["dangling.mcap"]["error"] and by_name["missing.mcap"]["status"] == "error"
     assert "warning:" in result.output and "pipe.mcap" in result.output
+
+
+def test_a_second_run_skips_what_is_up_to_date_and_force_redoes_it(tmp_path):
+    import polars as pl
+
+    from dpfdi_batch.batch import FLEET_COLUMNS
+
+    logs, out = tmp_path / "fleet", tmp_path / "out"
+    logs.mkdir()
+    shutil.copy(sample_path("bow1_total"), logs / "a.mcap")
+    shutil.copy(sample_path("fault_free"), logs / "b.mcap")
+
+    def run(*extra):
+        result = CliRunner().invoke(app, ["batch", str(logs), "--out", str(out), "--no-report", *extra])
+        assert result.exit_code == 1, result.output
+        return result.output, json.loads((out / "batch.json").read_text())
+
+    _text, first = run()
+    assert first["skipped_up_to_date"] == 0
+    text, second = run()
+    assert "2 of 2 logs up to date" in text and second["skipped_up_to_date"] == 2
+    assert [it["episodes"] for it in second["items"]] == [it["episodes"] for it in first["items"]]
+    table = pl.read_csv(out / "fleet.csv")
+    assert table.columns == list(FLEET_COLUMNS) and table.height == 2
+    assert table.filter(pl.col("log").str.ends_with("a.mcap"))["thrusters"].to_list() == ["bow group"]
+    assert table["skipped"].to_list() == [True, True] and table["start_utc"].str.starts_with("2025").all()
+    assert pl.read_parquet(out / "fleet.parquet").equals(table)
+
+    shutil.copy(sample_path("fault_free_wind_shift"), logs / "b.mcap")  # new content under the old name
+    (out / "a.summary.json").unlink()  # as if a run was killed before a's summary was written
+    _text, third = run()
+    assert third["skipped_up_to_date"] == 0  # both changed: a has no summary, b another input
+    _text, forced = run("--force")
+    assert forced["skipped_up_to_date"] == 0 and not any(it["skipped"] for it in forced["items"])
