@@ -161,16 +161,60 @@ def run_job(job: BatchJob, out: Path) -> BatchItem:
 
 
 def run_batch(jobs: list[BatchJob], out: Path, workers: int = 1,
-              progress: Callable[[BatchItem], None] | None = None, force: bool = False) -> list[BatchItem]:
-    """Every job, in order with one worker (so a wind store fills voyage by voyage), else in parallel processes;
-    a job whose outputs are up to date (`up_to_date`) is taken from them unless `force`."""
+              progress: Callable[[BatchItem], None] | None = None, force: bool = False,
+              scheduler: str | None = None) -> list[BatchItem]:
+    """Every job, in order with one worker (so a wind store fills voyage by voyage), else in parallel processes,
+    or on a Dask cluster (`scheduler`: "local" for a LocalCluster of `workers` processes, or the address of a
+    running scheduler); a job whose outputs are up to date (`up_to_date`) is taken from them unless `force`."""
     kept = {} if force else {i: it for i, job in enumerate(jobs) if (it := up_to_date(job, out)) is not None}
     for it in kept.values():
         if progress:
             progress(it)
     todo = [i for i in range(len(jobs)) if i not in kept]
-    done = _run(jobs, todo, out, workers, progress)
+    done = _run_dask(jobs, todo, out, workers, progress, scheduler) if scheduler and todo else \
+        _run(jobs, todo, out, workers, progress)
     return [kept[i] if i in kept else done[i] for i in range(len(jobs))]
+
+
+def _died(job: BatchJob, err: BaseException) -> BatchItem:
+    return error_item(str(job.log), f"{job.log}: the worker analysing it died ({type(err).__name__}: {err})")
+
+
+def _run_dask(jobs: list[BatchJob], todo: list[int], out: Path, workers: int,
+              progress: Callable[[BatchItem], None] | None, scheduler: str) -> dict[int, BatchItem]:
+    """The same per-log tasks on Dask distributed: logs and outputs must be paths every worker sees."""
+    try:
+        from dask.distributed import Client, LocalCluster
+        from dask.distributed import as_completed as dask_completed
+    except ImportError as err:
+        raise DpfdiError("--scheduler needs Dask: pip install 'dpfdi-batch[dask]'") from err
+    cluster = None
+    try:
+        if scheduler == "local":
+            cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1, processes=True,
+                                   host="127.0.0.1", dashboard_address=None)
+            client = Client(cluster)
+        else:
+            client = Client(scheduler, timeout="30s")
+    except OSError as err:
+        raise DpfdiError(f"cannot reach the Dask scheduler {scheduler!r} ({err})") from err
+    items: dict[int, BatchItem] = {}
+    try:
+        futures = {client.submit(run_job, jobs[i], out, key=f"dpfdi-{i}-{jobs[i].log.name}", pure=False): i
+                   for i in todo}
+        for fut in dask_completed(list(futures)):
+            i = futures[fut]
+            try:
+                items[i] = fut.result()
+            except Exception as err:  # a worker that died or lost the task: that log's error, not the batch's
+                items[i] = _died(jobs[i], err)
+            if progress:
+                progress(items[i])
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    return items
 
 
 def _run(jobs: list[BatchJob], todo: list[int], out: Path, workers: int,
@@ -190,9 +234,7 @@ def _run(jobs: list[BatchJob], todo: list[int], out: Path, workers: int,
             try:
                 done[futures[fut]] = fut.result()
             except Exception as err:  # a worker that died (killed, out of memory): that log's error, not the batch's
-                log = jobs[futures[fut]].log
-                done[futures[fut]] = error_item(str(log), f"{log}: the worker analysing it died "
-                                                          f"({type(err).__name__}: {err})")
+                done[futures[fut]] = _died(jobs[futures[fut]], err)
             if progress:
                 progress(done[futures[fut]])
     return done

@@ -137,6 +137,10 @@ def batch(
     mcap: McapOpt = False,
     wind_store: WindStoreOpt = None,
     jobs: Annotated[int, typer.Option(help="Logs analysed in parallel (processes).", min=1)] = 1,
+    scheduler: Annotated[str | None, typer.Option(help="Run the logs on Dask distributed: 'local' starts a "
+                                                  "LocalCluster of --jobs processes, tcp://HOST:8786 uses a running "
+                                                  "scheduler (logs and --out must be paths every worker sees). "
+                                                  "Needs pip install 'dpfdi-batch[dask]'.")] = None,
     force: Annotated[bool, typer.Option("--force", help="Analyse every log again, even one whose outputs are up "
                                         "to date (same input content, tool version and configuration).")] = False,
 ) -> None:
@@ -170,7 +174,10 @@ def batch(
     todo = plan(logs, out, vessel=vessel, method=method, pipeline=pipeline, report=report, annotated=mcap,
                 wind_store=wind_store, command=command)
     with typer.progressbar(length=len(todo), label=f"analysing {len(todo)} logs") as bar:
-        items = run_batch(todo, out, jobs, progress=lambda item: bar.update(1), force=force)
+        try:
+            items = run_batch(todo, out, jobs, progress=lambda item: bar.update(1), force=force, scheduler=scheduler)
+        except DpfdiError as err:
+            raise _fail(err) from err
     items += [error_item(path, f"{path}: skipped, {why}") for path, why in skipped]
     index, page = write_index(out, items, command, started)
     for it in items:

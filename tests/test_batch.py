@@ -109,3 +109,23 @@ def test_a_second_run_skips_what_is_up_to_date_and_force_redoes_it(tmp_path):
     assert third["skipped_up_to_date"] == 0  # both changed: a has no summary, b another input
     _text, forced = run("--force")
     assert forced["skipped_up_to_date"] == 0 and not any(it["skipped"] for it in forced["items"])
+
+
+def test_a_batch_on_a_dask_local_cluster_gives_the_process_pools_summaries(tmp_path):
+    logs = tmp_path / "fleet"
+    logs.mkdir()
+    shutil.copy(sample_path("bow2_total"), logs / "a.mcap")
+    shutil.copy(sample_path("fault_free"), logs / "b.mcap")
+    (logs / "c.mcap").write_bytes(b"\x89MCAP0\r\n" + b"\x00" * 64)  # an error travels back from a worker too
+    outs = {}
+    for name, extra in (("pool", ["--jobs", "2"]), ("dask", ["--jobs", "2", "--scheduler", "local"])):
+        out = tmp_path / name
+        result = CliRunner().invoke(app, ["batch", str(logs), "--out", str(out), "--no-report", *extra])
+        assert result.exit_code == 1, result.output
+        outs[name] = out
+    for stem in ("a", "b"):
+        pool, dask = (json.loads((outs[k] / f"{stem}.summary.json").read_text()) for k in ("pool", "dask"))
+        assert dask["episodes"] == pool["episodes"] and dask["input_sha256"] == pool["input_sha256"]
+    assert json.loads((outs["pool"] / "a.summary.json").read_text())["episodes"][0]["group"] == "bow"
+    index = json.loads((outs["dask"] / "batch.json").read_text())
+    assert [it["status"] for it in index["items"]] == ["ok", "ok", "error"] and "c.mcap" in index["items"][2]["error"]

@@ -2,7 +2,7 @@
 
     python -m benchmarks.speed.docs
 
-Reads benchmarks/results/speed.json (and speed-48h.json, writers.json, encodings.json where present) and
+Reads benchmarks/results/speed.json (and speed-48h.json, writers.json, encodings.json, fleet.json where present) and
 replaces what stands between the `<!-- speed:begin -->` and `<!-- speed:end -->` markers, so every figure
 there is backed by a file.
 """
@@ -45,7 +45,22 @@ def encodings_table(rows: list[dict]) -> list[str]:
     return [*out, ""]
 
 
-def section(rows: list[dict], writers: dict | None, encodings: list[dict] | None = None) -> str:
+def fleet_lines(f: dict) -> list[str]:
+    h = f["hours_per_minute"]
+    return [f"Fleet batch, {f['logs']} logs ({f['log_hours']:.1f} h of log), summaries only "
+            "(`python -m benchmarks.fleet.run --logs 20`, `benchmarks/results/fleet.json`):", "",
+            "| run | seconds | hours of log per minute |", "|---|---|---|",
+            f"| `--jobs 1` | {f['jobs1_s']:.1f} | {h['jobs1']:.0f} |",
+            f"| `--jobs 2` | {f['jobs2_s']:.1f} | {h['jobs2']:.0f} |",
+            f"| `--jobs 2 --scheduler local` (Dask LocalCluster, its start included) | {f['dask_local2_s']:.1f} | "
+            f"{h['dask_local2']:.0f} |",
+            f"| second run, every log up to date | {f['rerun_skip_s']:.1f} | |", "",
+            f"Speed-up with 2 workers {f['speedup_2_workers']:.2f}x; Dask's overhead against the process pool "
+            f"{f['dask_overhead']:.0%}.", ""]
+
+
+def section(rows: list[dict], writers: dict | None, encodings: list[dict] | None = None,
+            fleet: dict | None = None) -> str:
     lines = ["| log | messages | bare read + decode | ingest (read, resample) | analyze, summary only | "
              "+ PNG/HTML report | + annotated MCAP | annotated copy alone (plain file copy) | episodes |",
              "|---|---|---|---|---|---|---|---|---|", *(_row(r) for r in rows), ""]
@@ -67,6 +82,8 @@ def section(rows: list[dict], writers: dict | None, encodings: list[dict] | None
                   f"| payloads by polars `write_ndjson` (used) | {writers['format_polars_ndjson_s']:.2f} |", ""]
     if encodings:
         lines += encodings_table(encodings)
+    if fleet:
+        lines += fleet_lines(fleet)
     return "\n".join(lines).rstrip()
 
 
@@ -78,10 +95,13 @@ def main(argv=None) -> int:
     extra = args.results / "speed-48h.json"
     if extra.exists():
         rows += json.loads(extra.read_text())
-    w, e = args.results / "writers.json", args.results / "encodings.json"
+    def optional(name: str):
+        path = args.results / name
+        return json.loads(path.read_text()) if path.exists() else None
+
     replace_block(ROOT / "docs" / "BENCHMARKS.md", "speed",
-                  section(sorted(rows, key=lambda r: r["hours"]), json.loads(w.read_text()) if w.exists() else None,
-                          json.loads(e.read_text()) if e.exists() else None))
+                  section(sorted(rows, key=lambda r: r["hours"]), optional("writers.json"), optional("encodings.json"),
+                          optional("fleet.json")))
     return 0
 
 

@@ -1,0 +1,65 @@
+"""Fleet throughput: a batch of logs with 1 and 2 worker processes, the same on a Dask LocalCluster, and the
+skip path of a second run (every log up to date).
+
+    python -m benchmarks.fleet.run --logs 20
+
+The logs are the sample logs copied round-robin to `--logs` files (each 45 to 50 min of log); each run is the
+`dpfdi-batch batch` command in a fresh process, summaries only (`--no-report`), into its own output folder.
+Results: benchmarks/results/fleet.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _batch(logs: Path, out: Path, *extra: str) -> float:
+    t0 = time.perf_counter()
+    run = subprocess.run([sys.executable, "-m", "dpfdi_batch", "batch", str(logs), "--out", str(out), "--no-report",
+                          *extra], capture_output=True, text=True)
+    if run.returncode not in (0, 1):
+        raise SystemExit(f"batch failed ({run.returncode}): {run.stderr[-2000:]}")
+    return time.perf_counter() - t0
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--logs", type=int, default=20)
+    ap.add_argument("--results", type=Path, default=ROOT / "benchmarks" / "results" / "fleet.json")
+    args = ap.parse_args(argv)
+    samples = sorted((ROOT / "sample_logs").glob("*.mcap"))
+    with tempfile.TemporaryDirectory() as tmp:
+        logs = Path(tmp) / "logs"
+        logs.mkdir()
+        for i in range(args.logs):
+            shutil.copy(samples[i % len(samples)], logs / f"{i:03d}-{samples[i % len(samples)].name}")
+        from dpfdi_batch.logio import read_log
+
+        hours = sum((lambda r: (r.end_ns - r.start_ns) / 3.6e12)(read_log(p)) for p in logs.glob("*.mcap"))
+        row = {"logs": args.logs, "log_hours": hours}
+        for name, extra in (("jobs1", ["--jobs", "1"]), ("jobs2", ["--jobs", "2"]),
+                            ("dask_local2", ["--jobs", "2", "--scheduler", "local"])):
+            out = Path(tmp) / name
+            row[f"{name}_s"] = _batch(logs, out, *extra)
+            print(f"{name}: {row[f'{name}_s']:.1f} s", flush=True)
+        row["rerun_skip_s"] = _batch(logs, Path(tmp) / "jobs2", "--jobs", "2")
+        print(f"rerun (all up to date): {row['rerun_skip_s']:.1f} s", flush=True)
+    row["hours_per_minute"] = {k[:-2]: hours / (row[k] / 60.0) for k in ("jobs1_s", "jobs2_s", "dask_local2_s")}
+    row["speedup_2_workers"] = row["jobs1_s"] / row["jobs2_s"]
+    row["dask_overhead"] = row["dask_local2_s"] / row["jobs2_s"] - 1.0
+    print(json.dumps(row, indent=1))
+    args.results.write_text(json.dumps(row, indent=1) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
