@@ -153,8 +153,9 @@ def calibrate_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind
     curve_source = "given by the caller"
     if wind_curve is None and config.wind_model == "fitted":
         sl = slice(0, fit_end)
+        cols = voyage.thrust_columns
         fit = fit_wind(vessel, t[sl], eta[sl], nu[sl], np.nan_to_num(thrust[sl]), np.nan_to_num(wind[sl]),
-                       usable[sl], config.wind, wind_prior)
+                       usable[sl], config.wind, wind_prior, None if cols is None else np.nan_to_num(cols[sl]))
         wind_curve, curve_source = fit.curve_, "the voyage's fit (its prior outside the covered angles)"
         if fit.flags_ and config.untrusted_fit == "prior":
             wind_curve = fit.curve_.prior
@@ -164,7 +165,8 @@ def calibrate_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind
     elif wind_curve is None:
         raise AnalysisError(f"wind model {config.wind_model!r} needs the caller to pass its curves")
     model = Model.of(vessel, wind_curve)
-    drive = make_drive(t, eta, nu, thrust, wind, vessel.T, dt, config.init)
+    columns = voyage.thrust_columns
+    drive = make_drive(t, eta, nu, thrust, wind, vessel.T, dt, config.init, columns)
     L = vessel.length_pp_m
     memory = int(round(config.bias_memory_s / dt))
     err = equation_error(model, drive) if config.bias else None
@@ -267,7 +269,7 @@ def _detect(voyage: Voyage, config: MethodConfig, cal: Calibration):
         """The bias learnt with a failure in the model (thrusters delivering `effectiveness` of their command)."""
         if not config.bias:
             return None
-        missing = ((1.0 - effectiveness)[None, :] * drive.thrust) @ drive.T.T
+        missing = drive.force(1.0 - effectiveness)
         return trailing_bias(err + missing, valid, starts, memory)
 
     starts = valid_starts(valid, S, step)

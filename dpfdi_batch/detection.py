@@ -56,7 +56,7 @@ class EpisodeSpan:
     earliest: int | None = None  # window whose start bounds the onset from below (a window length before `rise`)
 
 
-def make_drive(t, eta, nu, thrust, wind_ne, T, dt, init: str) -> Drive:
+def make_drive(t, eta, nu, thrust, wind_ne, T, dt, init: str, columns: np.ndarray | None = None) -> Drive:
     """Inputs of the window batch; the initial state is measured (paper) or Savitzky-Golay smoothed."""
     if init == "smoothed":
         eta0 = smooth(eta, dt, SMOOTH_STATE_S)
@@ -64,7 +64,8 @@ def make_drive(t, eta, nu, thrust, wind_ne, T, dt, init: str) -> Drive:
         nu0 = smooth(nu, dt, SMOOTH_STATE_S)
     else:
         eta0, nu0 = eta, nu
-    return Drive(np.column_stack([eta0, nu0]), eta, np.nan_to_num(thrust), np.nan_to_num(wind_ne), T, dt)
+    return Drive(np.column_stack([eta0, nu0]), eta, np.nan_to_num(thrust), np.nan_to_num(wind_ne), T, dt,
+                 None if columns is None else np.nan_to_num(columns))
 
 
 def equation_error(model: Model, drive: Drive) -> np.ndarray:
@@ -74,7 +75,7 @@ def equation_error(model: Model, drive: Drive) -> np.ndarray:
     nu_dot = smooth(nu, drive.dt, 20.0, deriv=1)
     speed, gamma = relative_wind(drive.x0[:, 2], nu_s[:, 0], nu_s[:, 1], drive.wind_ne[:, 0], drive.wind_ne[:, 1])
     tau_w = wind_load(model.wind_scale, model.wind_curve, speed, gamma)
-    return nu_dot @ model.M.T + nu_s @ model.D.T - drive.thrust @ drive.T.T - tau_w
+    return nu_dot @ model.M.T + nu_s @ model.D.T - drive.force() - tau_w
 
 
 def trailing_bias(err: np.ndarray, usable: np.ndarray, starts: np.ndarray, memory: int) -> np.ndarray:

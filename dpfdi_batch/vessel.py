@@ -13,6 +13,14 @@ from .tomlfile import read_toml
 THRUSTER_KINDS = ("tunnel", "main", "azimuth")
 
 
+def thrust_force(thrust: np.ndarray, T: np.ndarray, columns: np.ndarray | None = None,
+                 effectiveness: np.ndarray | None = None) -> np.ndarray:
+    """Body force (n, 3) of commands (n, N): through the fixed configuration T (3, N), or sample by sample through
+    `columns` (n, 3, N) where azimuth angles were logged; `effectiveness` (N,) scales each thruster's command."""
+    u = thrust if effectiveness is None else thrust * effectiveness
+    return u @ T.T if columns is None else np.einsum("tn,tkn->tk", u, columns)
+
+
 @dataclass(frozen=True)
 class Thruster:
     """One fixed-direction thruster; `angle_rad` is the direction of thrust for a positive command."""
@@ -55,6 +63,15 @@ class Vessel:
     def T(self) -> np.ndarray:
         """Thruster configuration matrix, 3 x N."""
         return np.stack([t.column for t in self.thrusters], axis=1)
+
+    def columns_at(self, angles_rad: np.ndarray) -> np.ndarray:
+        """The configuration per sample (n, 3, N): each thruster's column at its logged direction of thrust
+        (rad, vessel-file convention), the file's own angle where `angles_rad` is NaN."""
+        fixed = np.array([t.angle_rad for t in self.thrusters])
+        a = np.where(np.isfinite(angles_rad), angles_rad, fixed)
+        x, y = np.array([t.x_m for t in self.thrusters]), np.array([t.y_m for t in self.thrusters])
+        c, s = np.cos(a), np.sin(a)
+        return np.stack([c, s, x * s - y * c], axis=1)
 
     @property
     def names(self) -> tuple[str, ...]:

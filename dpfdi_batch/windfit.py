@@ -16,7 +16,7 @@ import numpy as np
 
 from .model import relative_wind, wrap
 from .signals import moving_average, smooth
-from .vessel import Vessel
+from .vessel import Vessel, thrust_force
 from .windcoef import Blendermann, FourierWind, fourier_basis
 
 
@@ -182,13 +182,14 @@ def _ridge(X, y, dof, mean0, prior_var, sigma):
 
 def fit_wind(vessel: Vessel, t: np.ndarray, eta: np.ndarray, nu: np.ndarray, thrust: np.ndarray,
              wind_ne: np.ndarray, valid: np.ndarray, config: WindFitConfig = WindFitConfig(),
-             prior: WindPrior | None = None) -> WindFit:
+             prior: WindPrior | None = None, columns: np.ndarray | None = None) -> WindFit:
     """Fit on the given samples (already restricted to the fit span by the caller); SI arrays on one grid.
-    `prior` replaces the Blendermann prior, e.g. with the vessel's last good fit."""
+    `prior` replaces the Blendermann prior, e.g. with the vessel's last good fit; `columns` (n, 3, N) is the
+    per-sample thruster configuration where azimuth angles were logged."""
     dt = float(t[1] - t[0])
     nu_s = smooth(nu, dt, config.smooth_s)
     nu_dot = smooth(nu, dt, config.smooth_s, deriv=1)
-    tau_w = nu_dot @ vessel.M.T + nu_s @ vessel.D.T - thrust @ vessel.T.T
+    tau_w = nu_dot @ vessel.M.T + nu_s @ vessel.D.T - thrust_force(thrust, vessel.T, columns)
     speed, gamma = relative_wind(eta[:, 2], nu_s[:, 0], nu_s[:, 1], wind_ne[:, 0], wind_ne[:, 1])
     k = FourierWind.n_params(config.order)
     q = speed[:, None] ** 2 * vessel.wind_scale  # (n, 3)

@@ -12,6 +12,7 @@ import numpy as np
 
 from .model import Model, simulate
 from .residual import RESIDUALS
+from .vessel import thrust_force
 
 MAX_BATCH_ELEMENTS = 4_000_000  # trajectories x steps integrated at once; bounds memory
 
@@ -26,6 +27,11 @@ class Drive:
     wind_ne: np.ndarray  # (n, 2)
     T: np.ndarray  # (3, N)
     dt: float
+    columns: np.ndarray | None = None  # (n, 3, N) per-sample configuration where azimuth angles were logged
+
+    def force(self, effectiveness: np.ndarray | None = None) -> np.ndarray:
+        """Body force of the commands per sample (n, 3), each thruster's scaled by `effectiveness` (N,)."""
+        return thrust_force(self.thrust, self.T, self.columns, effectiveness)
 
 
 def valid_starts(valid: np.ndarray, length: int, step: int, lo: int = 0, hi: int | None = None) -> np.ndarray:
@@ -53,7 +59,10 @@ def predict(model: Model, drive: Drive, starts: np.ndarray, length: int, effecti
         st = starts[lo: lo + per]
         b = len(st)
         u = gather(drive.thrust, st, S)  # (b, S, N)
-        tau = np.einsum("bsn,mn,kn->bmsk", u, effectiveness, drive.T)
+        if drive.columns is None:
+            tau = np.einsum("bsn,mn,kn->bmsk", u, effectiveness, drive.T)
+        else:  # azimuths at their logged angles: the configuration of each sample
+            tau = np.einsum("bsn,mn,bskn->bmsk", u, effectiveness, gather(drive.columns, st, S))
         if bias is not None:
             tau = tau + bias[lo: lo + per, None, None, :]
         wind = np.broadcast_to(gather(drive.wind_ne, st, S)[:, None], (b, M, S, 2))

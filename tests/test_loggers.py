@@ -184,3 +184,37 @@ def test_nmea_checksums_fix_quality_and_units():
     assert hd["heading_deg"].to_list() == [274.07] and left == 1  # THS mode V: invalid
     wind, _rows, left = nmea.wind(s, "true")
     assert wind.rows() == [(30.0, 5.0)] and left == 1  # the relative one has a bad checksum (*1B)
+
+
+def test_an_azimuths_logged_angle_is_used(contract, tmp_path):
+    """The contract's optional `angle`: main_port declared an azimuth and logged pointing aft (pi) with its thrust
+    negated is the same force, so the verdict is the contract log's; the same log read with main_port fixed
+    (its angle ignored, as for any thruster not of kind azimuth) is another vessel and does not match."""
+    import json as _json
+    import math
+
+    from .conftest import ROOT
+    from .hostile import rewrite
+
+    text = (ROOT / "pipelines" / "vessels" / "osv83.toml").read_text()
+    blocks = text.split("[[thrusters]]")
+    blocks = [b.replace('kind = "main"', 'kind = "azimuth"') if 'name = "main_port"' in b else b for b in blocks]
+    azimuth = tmp_path / "osv83_azimuth.toml"
+    azimuth.write_text("[[thrusters]]".join(blocks))
+    assert 'kind = "azimuth"' in azimuth.read_text()
+
+    def turned(topic, _i, data):
+        if topic != "/thrusters/command":
+            return data
+        d = _json.loads(data)
+        d["thrust"][4] = -d["thrust"][4]
+        d["angle"] = [None, None, None, None, math.pi, None]
+        return _json.dumps(d).encode()
+
+    log = tmp_path / "stern1_turned.mcap"
+    rewrite(sample_path("stern1_total"), log, turned)
+    same = analyze_file(log, tmp_path / "az", vessel_path=azimuth, report=False, annotated=False).summary
+    assert _verdict(same) == _verdict(contract)
+    assert same["threshold"]["delta"] == pytest.approx(contract["threshold"]["delta"], rel=1e-6)  # the same forces
+    fixed = analyze_file(log, tmp_path / "fixed", report=False, annotated=False).summary  # the attached vessel file
+    assert abs(fixed["threshold"]["delta"] / contract["threshold"]["delta"] - 1.0) > 0.05  # main_port reversed

@@ -3,7 +3,7 @@ analysis needs, with their units. The contract's two styles are pipelines like a
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from ..errors import PipelineFileError
 from ..resources import data_dir
@@ -58,6 +58,9 @@ class ThrustMap:
     topic: str  # for per_thruster, contains "{name}"
     field: str
     unit: str  # N | kN | percent (of the rating) | percent_rpm | percent_pitch (thrust as n|n|)
+    angle: str = ""  # optional: the direction of thrust an azimuth thruster was commanded (an array beside the
+    # thrust array, or a field of each thruster's topic); taken where present, for thrusters of kind azimuth
+    angle_unit: str = "rad"  # rad | deg
     key: str = ""  # keyed: the field that says which thruster a message is about...
     keys: tuple[tuple[str, str], ...] = ()  # ...and its values (as text) against the vessel file's thruster names
 
@@ -112,6 +115,7 @@ _CHOICES = {("position", "frame"): ("ned", "enu", "geodetic"), ("heading", "unit
             ("wind", "frame"): ("ned", "enu", "frd", "flu"), ("wind", "blowing"): ("to", "from"),
             ("setpoint", "unit"): ("rad", "deg"),
             ("thrust", "layout"): ("array", "per_thruster", "keyed"), ("thrust", "unit"): THRUST_UNITS,
+            ("thrust", "angle_unit"): ("rad", "deg"),
             ("wind", "speed_unit"): ("mps", "kn"), ("wind", "angle_unit"): ("rad", "deg"),
             ("wind", "reference"): ("true", "relative")}
 
@@ -143,7 +147,7 @@ PIPELINE_KEYS = {
     "position": {"topic", "frame", "north", "east", "latitude", "longitude", "nmea"},
     "heading": {"topic", "field", "unit", "quaternion", "frame", "nmea"},
     "velocity": {"topic", "u", "v", "r", "frame"},
-    "thrust": {"layout", "topic", "field", "unit", "key", "keys"},
+    "thrust": {"layout", "topic", "field", "unit", "key", "keys", "angle", "angle_unit"},
     "wind": {"topic", "speed", "speed_unit", "angle", "angle_unit", "reference", "x", "y", "frame", "blowing",
              "nmea"},
     "setpoint": {"topic", "north", "east", "heading", "unit"},
@@ -178,7 +182,9 @@ def parse_pipeline(doc: dict, name: str) -> Pipeline:
                              _str(doc, "heading", "frame", name))
     else:
         heading = HeadingMap(*(_str(doc, "heading", k, name) for k in ("topic", "field", "unit")))
-    thrust = ThrustMap(*(_str(doc, "thrust", k, name) for k in ("layout", "topic", "field", "unit")))
+    thrust = ThrustMap(*(_str(doc, "thrust", k, name) for k in ("layout", "topic", "field", "unit")),
+                       *((_str(doc, "thrust", "angle", name), _str(doc, "thrust", "angle_unit", name))
+                         if "angle" in doc["thrust"] else ()))
     if thrust.layout == "per_thruster" and "{name}" not in thrust.topic:
         raise PipelineFileError(f"{name}: thrust.topic must contain {{name}} when thrust.layout is per_thruster")
     if thrust.layout == "keyed":
@@ -186,8 +192,8 @@ def parse_pipeline(doc: dict, name: str) -> Pipeline:
         if not isinstance(table, dict) or not table or not all(isinstance(v, str) and v for v in table.values()):
             raise PipelineFileError(f"{name}: thrust.keys must be a table of the log's thruster ids against the "
                                     "vessel file's thruster names, e.g. keys = {{ 1 = \"bow1\", 2 = \"bow2\" }}")
-        thrust = ThrustMap(thrust.layout, thrust.topic, thrust.field, thrust.unit, _str(doc, "thrust", "key", name),
-                           tuple((str(k), v) for k, v in table.items()))
+        thrust = replace(thrust, key=_str(doc, "thrust", "key", name),
+                         keys=tuple((str(k), v) for k, v in table.items()))
     elif "key" in doc["thrust"] or "keys" in doc["thrust"]:
         raise PipelineFileError(f"{name}: thrust.key and thrust.keys belong to thrust.layout = \"keyed\"")
     if "nmea" in doc.get("wind", {}):

@@ -31,6 +31,11 @@ def thrust_column(name: str) -> str:
     return f"thrust_{name}_n"
 
 
+def angle_column(name: str) -> str:
+    """The commanded direction of thrust of an azimuth thruster, where the log has one (NaN elsewhere)."""
+    return f"angle_{name}_rad"
+
+
 @dataclass(frozen=True)
 class Voyage:
     """One log on a uniform grid. `frame` columns: log_time_ns, t_s, the state columns, wind columns, one
@@ -69,6 +74,19 @@ class Voyage:
     @property
     def thrust(self) -> np.ndarray:
         return self.frame.select([thrust_column(n) for n in self.vessel.names]).to_numpy()
+
+    @property
+    def thrust_angles(self) -> np.ndarray:
+        """(n, N) logged direction of thrust (rad) of each azimuth thruster, NaN where the file's angle holds."""
+        n = self.frame.height
+        return np.column_stack([self.frame[angle_column(nm)].to_numpy() if angle_column(nm) in self.frame.columns
+                                else np.full(n, np.nan) for nm in self.vessel.names])
+
+    @property
+    def thrust_columns(self) -> np.ndarray | None:
+        """(n, 3, N) thruster configuration per sample where azimuth angles were logged, else None (the file's T)."""
+        angles = self.thrust_angles
+        return self.vessel.columns_at(angles) if np.isfinite(angles).any() else None
 
     @property
     def wind_ne(self) -> np.ndarray:
@@ -193,6 +211,7 @@ def build_voyage(raw: RawLog, vessel: Vessel, pipeline: Pipeline | None = None) 
             t_s, cols["x_m"], cols["y_m"], cols["psi_rad"], pose_ok, 1.0 / pipeline.rate_hz)
 
     names = vessel.names
+    angles: dict[str, tuple[np.ndarray, np.ndarray]] = {}  # azimuth thruster -> (log times, logged angles)
     if th.layout == "array":
         td = _topic(raw, th.topic, [th.field], pipeline)
         if not isinstance(td.frame[th.field].dtype, pl.List):
@@ -213,6 +232,11 @@ def build_voyage(raw: RawLog, vessel: Vessel, pipeline: Pipeline | None = None) 
         masks.append(ok)
         for j, f in enumerate(fields):
             cols[f] = command_to_newton(v[f], th.unit, vessel.thrusters[j].max_thrust_n)
+        if th.angle and th.angle in td.frame.columns and isinstance(td.frame[th.angle].dtype, pl.List):
+            for j, thr in enumerate(vessel.thrusters):
+                if thr.kind == "azimuth":
+                    a = td.frame[th.angle].list.get(j, null_on_oob=True).cast(pl.Float64, strict=False)
+                    angles[thr.name] = (td.log_time_ns, a.to_numpy())
     else:
         for thr in vessel.thrusters:
             topic = th.topic.format(name=thr.name)
@@ -220,6 +244,18 @@ def build_voyage(raw: RawLog, vessel: Vessel, pipeline: Pipeline | None = None) 
             v, ok = hold(grid, df, [th.field], gap_ns)
             masks.append(ok)
             cols[thrust_column(thr.name)] = command_to_newton(v[th.field], th.unit, thr.max_thrust_n)
+            td = raw.topics.get(topic)
+            if thr.kind == "azimuth" and th.angle and td is not None and th.angle in td.frame.columns:
+                angles[thr.name] = (td.log_time_ns, td.frame[th.angle].cast(pl.Float64, strict=False).to_numpy())
+
+    angle_cols: dict[str, np.ndarray] = {}  # not part of validity: where no angle holds, the file's angle does
+    for name, (t_ns, a) in angles.items():  # held like the commands
+        ok_a = np.isfinite(a)
+        if ok_a.any():
+            rad = np.deg2rad(a[ok_a]) if th.angle_unit == "deg" else a[ok_a]
+            held, _ok = hold(grid, pl.DataFrame({"log_time_ns": t_ns[ok_a], "a": rad}).sort("log_time_ns"), ["a"],
+                             gap_ns)
+            angle_cols[angle_column(name)] = held["a"]
 
     df = cleaned(wd.topic, [wd.speed, wd.angle])
     speed = df[wd.speed].to_numpy()
@@ -255,7 +291,9 @@ def build_voyage(raw: RawLog, vessel: Vessel, pipeline: Pipeline | None = None) 
                      "setpoint_psi_rad": deg_to_rad_wrapped(heading) if sm.unit == "deg" else wrap(heading)})
     frame = pl.DataFrame({"log_time_ns": grid, "t_s": t_s, **{k: cols[k] for k in STATE_COLUMNS},
                           **{k: cols[k] for k in WIND_COLUMNS},
-                          **{thrust_column(nm): cols[thrust_column(nm)] for nm in names}, "valid": valid,
+                          **{thrust_column(nm): cols[thrust_column(nm)] for nm in names},
+                          **angle_cols,
+                          "valid": valid,
                           **{k: cols[k] for k in SETPOINT_COLUMNS if k in cols}})
     warnings += quality_warnings(qualities)
     if not valid.any():
