@@ -34,6 +34,17 @@ class BatchJob:
     annotated: bool
     wind_store: Path | None
     command: str
+    vessels: Path | None = None  # a folder of vessel files, each log's picked by `vessels.vessel_for`
+    relative: str = ""  # the log's path below the batch's inputs (what a vessels.toml pattern matches)
+
+    def vessel_file(self) -> Path | None:
+        """The vessel file given for the batch, else the one `--vessels` resolves for this log (DpfdiError if
+        none), else None (the log's attachment, then the paper's vessel, as for `analyze`)."""
+        if self.vessel is not None or self.vessels is None:
+            return self.vessel
+        from .vessels import vessel_for
+
+        return vessel_for(self.log, self.vessels, self.relative)[0]
 
 
 @dataclass(frozen=True)
@@ -106,7 +117,8 @@ def plan(logs: list[Path], out: Path, **common) -> list[BatchJob]:
     """Outputs mirror the logs' folders below their common parent, so two logs with one name never collide."""
     parents = [str(p.resolve().parent) for p in logs]
     root = Path(os.path.commonpath(parents)) if parents else Path(".")
-    return [BatchJob(p, Path(out) / p.resolve().parent.relative_to(root), **common) for p in logs]
+    return [BatchJob(p, Path(out) / p.resolve().parent.relative_to(root), **common,
+                     relative=str(p.resolve().relative_to(root))) for p in logs]
 
 
 def _relative(path: Path, out: Path) -> str:
@@ -129,7 +141,7 @@ def up_to_date(job: BatchJob, out: Path) -> BatchItem | None:
     path = job.out_dir / f"{job.log.stem}.summary.json"
     try:
         summary = json.loads(path.read_text())
-        if summary.get("configuration_sha256") != configuration_sha256(job.method, job.pipeline, job.vessel,
+        if summary.get("configuration_sha256") != configuration_sha256(job.method, job.pipeline, job.vessel_file(),
                                                                        job.report, job.annotated):
             return None
         if not all((job.out_dir / name).is_file() for name in summary.get("outputs", [])):
@@ -151,7 +163,7 @@ def run_job(job: BatchJob, out: Path) -> BatchItem:
         return error_item(str(job.log), message, time.perf_counter() - t0)
 
     try:
-        res = analyze_file(job.log, job.out_dir, job.vessel, job.method, job.pipeline, job.report, job.annotated,
+        res = analyze_file(job.log, job.out_dir, job.vessel_file(), job.method, job.pipeline, job.report, job.annotated,
                            job.command, job.wind_store)
     except DpfdiError as err:
         return failed(str(err))

@@ -137,6 +137,9 @@ def batch(
     mcap: McapOpt = False,
     wind_store: WindStoreOpt = None,
     jobs: Annotated[int, typer.Option(help="Logs analysed in parallel (processes).", min=1)] = 1,
+    vessels: Annotated[Path | None, typer.Option(help="A folder of vessel files: each log's is picked by the "
+                                                 "vessels.toml patterns there, else the vessel the log names, else "
+                                                 "its folder's name (README); a log with none is an error.")] = None,
     scheduler: Annotated[str | None, typer.Option(help="Run the logs on Dask distributed: 'local' starts a "
                                                   "LocalCluster of --jobs processes, tcp://HOST:8786 uses a running "
                                                   "scheduler (logs and --out must be paths every worker sees). "
@@ -171,8 +174,12 @@ def batch(
         raise _fail(err) from err
     for path, why in skipped:
         typer.secho(for_terminal(f"warning: {path}: skipped, {why}"), fg=typer.colors.YELLOW, err=True)
+    if vessel is not None and vessels is not None:
+        raise _fail(DpfdiError("give --vessel (one file for every log) or --vessels (a folder), not both"))
+    if vessels is not None and not vessels.is_dir():
+        raise _fail(DpfdiError(f"{vessels}: --vessels is not a folder"))
     todo = plan(logs, out, vessel=vessel, method=method, pipeline=pipeline, report=report, annotated=mcap,
-                wind_store=wind_store, command=command)
+                wind_store=wind_store, command=command, vessels=vessels)
     with typer.progressbar(length=len(todo), label=f"analysing {len(todo)} logs") as bar:
         try:
             items = run_batch(todo, out, jobs, progress=lambda item: bar.update(1), force=force, scheduler=scheduler)

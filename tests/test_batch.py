@@ -129,3 +129,35 @@ def test_a_batch_on_a_dask_local_cluster_gives_the_process_pools_summaries(tmp_p
     assert json.loads((outs["pool"] / "a.summary.json").read_text())["episodes"][0]["group"] == "bow"
     index = json.loads((outs["dask"] / "batch.json").read_text())
     assert [it["status"] for it in index["items"]] == ["ok", "ok", "error"] and "c.mcap" in index["items"][2]["error"]
+
+
+def test_vessel_files_are_picked_per_log_and_an_unresolved_one_is_that_logs_error(tmp_path):
+    """--vessels DIR: the vessel a log names (its metadata, here the simulator's `vessel = osv83`), a
+    vessels.toml pattern before it, else the log's folder; a log none of these resolve is an error of its own."""
+    from .conftest import ROOT
+
+    fleet, vessels, out = tmp_path / "fleet", tmp_path / "vessels", tmp_path / "out"
+    (fleet / "psv-5").mkdir(parents=True)
+    (fleet / "unknown").mkdir()
+    vessels.mkdir()
+    shutil.copy(ROOT / "pipelines" / "vessels" / "osv83.toml", vessels / "osv83.toml")
+    named = fleet / "unknown" / "named.mcap"
+    shutil.copy(sample_path("bow1_total"), named)  # names osv83 in its metadata
+    orphan = fleet / "unknown" / "orphan.mcap"
+    orphan.write_bytes(b"\x89MCAP0\r\n" + b"\x00" * 64)  # names nothing, folder "unknown" has no file
+    mapped = fleet / "psv-5" / "mapped.mcap"
+    shutil.copy(sample_path("fault_free"), mapped)
+    shutil.copy(vessels / "osv83.toml", vessels / "by_pattern.toml")  # the pattern wins over the name in the log
+    (vessels / "vessels.toml").write_text('[logs]\n"psv-5/*.mcap" = "by_pattern.toml"\n')
+    result = CliRunner().invoke(app, ["batch", str(fleet), "--out", str(out), "--no-report", "--vessels",
+                                      str(vessels)])
+    assert result.exit_code == 1, result.output
+    items = {it["log"].split("/")[-1]: it for it in json.loads((out / "batch.json").read_text())["items"]}
+    for name, file in (("named.mcap", "osv83.toml"), ("mapped.mcap", "by_pattern.toml")):
+        summary = json.loads((out / items[name]["summary"]).read_text())
+        assert summary["vessel_source"] == f"file {vessels / file}" and summary["vessel"] == "OSV-83"
+    assert items["orphan.mcap"]["status"] == "error"
+    assert "no vessel file found" in items["orphan.mcap"]["error"] and "'unknown'" in items["orphan.mcap"]["error"]
+    both = CliRunner().invoke(app, ["batch", str(fleet), "--out", str(out), "--vessel", str(vessels / "osv83.toml"),
+                                    "--vessels", str(vessels)])
+    assert both.exit_code == 2 and "not both" in both.output
