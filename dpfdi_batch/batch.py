@@ -35,6 +35,7 @@ class BatchJob:
     wind_store: Path | None
     command: str
     vessels: Path | None = None  # a folder of vessel files, each log's picked by `vessels.vessel_for`
+    time_limit_s: float | None = None  # a log's analysis is stopped after this long and recorded as an error
     relative: str = ""  # the log's path below the batch's inputs (what a vessels.toml pattern matches)
 
     def vessel_file(self) -> Path | None:
@@ -153,11 +154,37 @@ def up_to_date(job: BatchJob, out: Path) -> BatchItem | None:
     return _item(job, summary, path, out, 0.0, True)
 
 
+class _TimeLimit(BaseException):  # not an Exception: no `except Exception` on the way may swallow it
+    """Raised in the worker when a log's analysis runs past its time limit."""
+
+
+def _over_time(_signum, _frame):
+    raise _TimeLimit
+
+
 def run_job(job: BatchJob, out: Path) -> BatchItem:
-    """Analyse one log; any error becomes the item's error message, never an exception."""
-    from .runner import analyze_file
+    """Analyse one log; any error becomes the item's error message, never an exception. With a time limit the
+    analysis is interrupted (SIGALRM, so in a process's main thread: serial runs and the process pool) and its
+    staged outputs are dropped."""
+    import signal
 
     t0 = time.perf_counter()
+    if not job.time_limit_s:
+        return _analyse(job, out, t0)
+    previous = signal.signal(signal.SIGALRM, _over_time)
+    signal.setitimer(signal.ITIMER_REAL, job.time_limit_s)
+    try:
+        return _analyse(job, out, t0)
+    except _TimeLimit:
+        return error_item(str(job.log), f"{job.log}: stopped after the time limit of {job.time_limit_s:g} s "
+                                        "(--time-limit); nothing of it was written", time.perf_counter() - t0)
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+
+
+def _analyse(job: BatchJob, out: Path, t0: float) -> BatchItem:
+    from .runner import analyze_file
 
     def failed(message: str) -> BatchItem:
         return error_item(str(job.log), message, time.perf_counter() - t0)
@@ -167,6 +194,8 @@ def run_job(job: BatchJob, out: Path) -> BatchItem:
                            job.command, job.wind_store)
     except DpfdiError as err:
         return failed(str(err))
+    except _TimeLimit:
+        raise
     except Exception as err:  # a bug must not stop the other logs; it is reported like bad input
         return failed(f"{job.log}: internal error ({type(err).__name__}: {err}); please report it")
     return _item(job, res.summary, res.summary_path, out, time.perf_counter() - t0, False)

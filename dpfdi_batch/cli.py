@@ -144,6 +144,9 @@ def batch(
                                                   "LocalCluster of --jobs processes, tcp://HOST:8786 uses a running "
                                                   "scheduler (logs and --out must be paths every worker sees). "
                                                   "Needs pip install 'dpfdi-batch[dask]'.")] = None,
+    time_limit: Annotated[float | None, typer.Option("--time-limit", min=0.001, help="Stop a log's analysis after "
+                                                      "this many seconds and record it as that log's error (not "
+                                                      "with --scheduler: Dask workers have their own).")] = None,
     force: Annotated[bool, typer.Option("--force", help="Analyse every log again, even one whose outputs are up "
                                         "to date (same input content, tool version and configuration).")] = False,
 ) -> None:
@@ -176,10 +179,12 @@ def batch(
         typer.secho(for_terminal(f"warning: {path}: skipped, {why}"), fg=typer.colors.YELLOW, err=True)
     if vessel is not None and vessels is not None:
         raise _fail(DpfdiError("give --vessel (one file for every log) or --vessels (a folder), not both"))
+    if time_limit is not None and scheduler is not None:
+        raise _fail(DpfdiError("--time-limit works with the local process pool, not with --scheduler"))
     if vessels is not None and not vessels.is_dir():
         raise _fail(DpfdiError(f"{vessels}: --vessels is not a folder"))
     todo = plan(logs, out, vessel=vessel, method=method, pipeline=pipeline, report=report, annotated=mcap,
-                wind_store=wind_store, command=command, vessels=vessels)
+                wind_store=wind_store, command=command, vessels=vessels, time_limit_s=time_limit)
     with typer.progressbar(length=len(todo), label=f"analysing {len(todo)} logs") as bar:
         try:
             items = run_batch(todo, out, jobs, progress=lambda item: bar.update(1), force=force, scheduler=scheduler)

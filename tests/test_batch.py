@@ -161,3 +161,18 @@ def test_vessel_files_are_picked_per_log_and_an_unresolved_one_is_that_logs_erro
     both = CliRunner().invoke(app, ["batch", str(fleet), "--out", str(out), "--vessel", str(vessels / "osv83.toml"),
                                     "--vessels", str(vessels)])
     assert both.exit_code == 2 and "not both" in both.output
+
+
+def test_a_log_over_its_time_limit_is_stopped_and_recorded(tmp_path):
+    logs, out = tmp_path / "fleet", tmp_path / "out"
+    logs.mkdir()
+    shutil.copy(sample_path("bow1_total"), logs / "slow.mcap")
+    shutil.copy(sample_path("fault_free"), logs / "slower.mcap")
+    for jobs in ("1", "2"):  # in this process, and in the pool's workers
+        out = tmp_path / f"out{jobs}"
+        result = CliRunner().invoke(app, ["batch", str(logs), "--out", str(out), "--time-limit", "0.05",
+                                          "--jobs", jobs])
+        assert result.exit_code == 2, result.output
+        items = json.loads((out / "batch.json").read_text())["items"]
+        assert all(it["status"] == "error" and "time limit of 0.05 s" in it["error"] for it in items), items
+        assert sorted(p.name for p in out.iterdir()) == ["batch.html", "batch.json", "fleet.csv", "fleet.parquet"]
