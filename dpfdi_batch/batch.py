@@ -294,21 +294,60 @@ def _episode_text(e: dict) -> str:
     return f"{who} from {e['detected_at_s']:.0f} s {end}"
 
 
+def worst_first(items: list[BatchItem]) -> list[BatchItem]:
+    """Logs with a failure first (most episodes, then the lowest effectiveness), then those that could not be
+    analysed, then degraded ones, then the rest; by path within each."""
+    def key(it: BatchItem):
+        effs = [x["effectiveness"] for x in it.episodes if x.get("effectiveness") is not None]
+        rank = 0 if it.episodes else 1 if it.status == "error" else 2 if it.status == "degraded" else 3
+        return rank, -len(it.episodes), min(effs, default=1.0), it.log
+    return sorted(items, key=key)
+
+
+def thrusters_in_trouble(items: list[BatchItem]) -> dict[str, dict[str, dict]]:
+    """Per vessel, per thruster (or group, where the thruster was not decided): episodes, logs, lowest
+    effectiveness seen in this batch."""
+    out: dict[str, dict[str, dict]] = {}
+    for it in items:
+        for x in it.episodes:
+            who = x["thruster"] or f"{x['group']} group"
+            row = out.setdefault(it.vessel or "unknown vessel", {}).setdefault(who, {"episodes": 0, "logs": [],
+                                                                                    "lowest": None})
+            row["episodes"] += 1
+            if it.log not in row["logs"]:
+                row["logs"].append(it.log)
+            if x.get("effectiveness") is not None:
+                row["lowest"] = x["effectiveness"] if row["lowest"] is None else min(row["lowest"], x["effectiveness"])
+    return out
+
+
 def index_html(items: list[BatchItem], command: str, started: str) -> str:
-    """One self-contained page listing every log of the batch; everything read from a log is escaped."""
+    """One self-contained page: the thrusters in trouble per vessel, then every log, worst first, linking its
+    report and summary; everything read from a log is escaped."""
     e = for_html
     n_fail = sum(1 for it in items if it.episodes)
     n_err = sum(1 for it in items if it.status == "error")
+    trouble = []
+    for vessel, thrusters in sorted(thrusters_in_trouble(items).items()):
+        for who, row in sorted(thrusters.items(), key=lambda kv: (-kv[1]["episodes"], kv[0])):
+            low = "" if row["lowest"] is None else f"{row['lowest']:.0%}"
+            trouble.append(f"<tr><td>{e(vessel)}</td><td>{e(who)}</td><td>{row['episodes']}</td>"
+                           f"<td>{len(row['logs'])}</td><td>{low}</td></tr>")
     rows = []
-    for it in items:
+    for it in worst_first(items):
         name = e(Path(it.log).name)
         link = f"<a href='{e(it.report)}'>{name}</a>" if it.report else name
+        if it.summary:
+            link += f" <small>(<a href='{e(it.summary)}'>summary</a>)</small>"
         eps = "<br>".join(e(_episode_text(x)) for x in it.episodes) or ("-" if it.status != "error" else "")
         note = e(it.error) if it.error else "<br>".join(e(w) for w in it.warnings)
         cls = "err" if it.status == "error" else ("fail" if it.episodes else "")
         dur = "" if it.duration_s is None else f"{it.duration_s / 3600:.2f}"
         rows.append(f"<tr class='{cls}'><td>{link}<br><small>{e(it.log)}</small></td><td>{e(it.vessel or '')}</td>"
                     f"<td>{dur}</td><td>{e(it.status)}</td><td>{eps}</td><td><small>{note}</small></td></tr>")
+    trouble_html = ("<h2>Thrusters in trouble</h2><table><tr><th>vessel</th><th>thruster</th><th>episodes</th>"
+                    "<th>logs</th><th>lowest effectiveness</th></tr>" + "".join(trouble) + "</table>"
+                    if trouble else "<h2>Thrusters in trouble</h2><p>None: no log of this batch shows a failure.</p>")
     return ("<!doctype html><html><head><meta charset='utf-8'><title>dpfdi-batch: batch index</title><style>"
             "body{font-family:system-ui,sans-serif;margin:2em auto;max-width:1200px;color:#222}"
             "table{border-collapse:collapse;width:100%}td,th{border:1px solid #ccc;padding:.3em .5em;"
@@ -316,6 +355,7 @@ def index_html(items: list[BatchItem], command: str, started: str) -> str:
             "</style></head><body><h1>Batch index</h1>"
             f"<p>{len(items)} logs: {n_fail} with a thruster failure, {n_err} could not be analysed. "
             f"Started {e(started)}; dpfdi-batch {e(__version__)}; command <code>{e(command)}</code>.</p>"
+            + trouble_html + "<h2>Logs, worst first</h2>"
             "<table><tr><th>log</th><th>vessel</th><th>duration [h]</th><th>status</th><th>episodes</th>"
             "<th>warnings / error</th></tr>" + "".join(rows) + "</table></body></html>\n")
 

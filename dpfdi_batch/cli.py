@@ -154,9 +154,10 @@ def batch(
 
     Writes each log's outputs as `analyze` does, then OUT/batch.json and OUT/batch.html, an index of every log
     with its status, episodes and warnings or error, linking to each report, and OUT/fleet.parquet and
-    OUT/fleet.csv, one row per log. A log whose outputs are up to date (same input sha256, tool version and
-    configuration) is not analysed again unless --force: a run stopped half way finishes the rest when run
-    again. With --jobs 1 the logs are analysed in name order, so with --wind-store each voyage can start from
+    OUT/fleet.csv, one row per log; OUT/batch.log gets a line per log as it finishes (and so does the terminal
+    when it is not one: a progress bar otherwise). A log whose outputs are up to date (same input sha256, tool
+    version and configuration) is not analysed again unless --force: a run stopped half way finishes the rest
+    when run again. With --jobs 1 the logs are analysed in name order, so with --wind-store each voyage can start from
     the fits of the ones before it.
 
     Exit status: 1 a failure found in some log, else 2 some log could not be analysed, else 0.
@@ -185,11 +186,34 @@ def batch(
         raise _fail(DpfdiError(f"{vessels}: --vessels is not a folder"))
     todo = plan(logs, out, vessel=vessel, method=method, pipeline=pipeline, report=report, annotated=mcap,
                 wind_store=wind_store, command=command, vessels=vessels, time_limit_s=time_limit)
-    with typer.progressbar(length=len(todo), label=f"analysing {len(todo)} logs") as bar:
+    import contextlib
+    import sys
+
+    tty = sys.stdout.isatty()
+    with open(out / "batch.log", "a", encoding="utf-8") as run_log, (
+            typer.progressbar(length=len(todo), label=f"analysing {len(todo)} logs") if tty
+            else contextlib.nullcontext()) as bar:
+        run_log.write(f"{time.strftime('%Y-%m-%dT%H:%M:%S')} start: {len(todo)} logs; {command}\n")
+        count = [0]
+
+        def progress(item) -> None:
+            """A bar on a terminal, else one line per log; and a line of the run log either way."""
+            count[0] += 1
+            what = item.error or (f"{len(item.episodes)} episode(s)" if item.episodes else "no failure")
+            line = for_terminal(f"[{count[0]}/{len(todo)}] {item.status}{' (up to date)' if item.skipped else ''}"
+                                f" {item.log}: {what} ({item.seconds:.1f} s)")
+            run_log.write(f"{time.strftime('%Y-%m-%dT%H:%M:%S')} {line}\n")
+            run_log.flush()
+            if bar is not None:
+                bar.update(1)
+            else:
+                typer.echo(line)
+
         try:
-            items = run_batch(todo, out, jobs, progress=lambda item: bar.update(1), force=force, scheduler=scheduler)
+            items = run_batch(todo, out, jobs, progress=progress, force=force, scheduler=scheduler)
         except DpfdiError as err:
             raise _fail(err) from err
+        run_log.write(f"{time.strftime('%Y-%m-%dT%H:%M:%S')} done: exit status {exit_status(items)}\n")
     items += [error_item(path, f"{path}: skipped, {why}") for path, why in skipped]
     index, page = write_index(out, items, command, started)
     for it in items:

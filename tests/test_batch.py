@@ -40,9 +40,18 @@ def test_a_batch_survives_bad_logs_and_indexes_every_one(tmp_path):
     assert broken["status"] == "error" and "broken.mcap" in broken["error"] and broken["summary"] is None
     assert not list(out.rglob("broken.*"))  # nothing half-written for the bad log
 
+    assert sum(line.startswith("[") for line in result.output.splitlines()) == 4  # not a terminal: a line a log
+    run_log = (out / "batch.log").read_text().splitlines()
+    assert "start: 4 logs" in run_log[0] and "done: exit status 1" in run_log[-1] and len(run_log) == 6
     page = (out / "batch.html").read_text()
     assert "a&amp;&lt;b&gt;.mcap" in page and "<b>" not in page
     assert "4 logs: 1 with a thruster failure, 1 could not be analysed" in page
+    logs_part = page.split("Logs, worst first")[1]
+    order = [logs_part.index(x) for x in ("day1/voyage.mcap", "broken.mcap", "day2/voyage.mcap")]
+    assert order == sorted(order)  # the failure, then the log that could not be read, then the clean ones
+    trouble = page.split("Thrusters in trouble")[1].split("Logs, worst first")[0]
+    assert "<td>OSV-83</td><td>bow group</td><td>1</td><td>1</td>" in trouble
+    assert "(<a href='day1/voyage.summary.json'>summary</a>)" in page
 
 
 def test_exit_status_puts_a_found_failure_first():
@@ -175,4 +184,5 @@ def test_a_log_over_its_time_limit_is_stopped_and_recorded(tmp_path):
         assert result.exit_code == 2, result.output
         items = json.loads((out / "batch.json").read_text())["items"]
         assert all(it["status"] == "error" and "time limit of 0.05 s" in it["error"] for it in items), items
-        assert sorted(p.name for p in out.iterdir()) == ["batch.html", "batch.json", "fleet.csv", "fleet.parquet"]
+        assert sorted(p.name for p in out.iterdir()) == ["batch.html", "batch.json", "batch.log", "fleet.csv",
+                                                         "fleet.parquet"]
