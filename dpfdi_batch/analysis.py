@@ -141,6 +141,7 @@ def calibrate_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind
     valid = voyage.valid
     usable = valid & ~excluded
     t, eta, nu, thrust, wind = voyage.t_s, voyage.eta, voyage.nu, voyage.thrust, voyage.wind_ne
+    columns = voyage.thrust_columns  # per-sample configuration where azimuth angles were logged, else None
     if whole and (n < 3 * S or valid.mean() < MIN_USABLE_SHARE):
         raise AnalysisError(f"{voyage.path}: needs at least {3 * config.window_s:.0f} s of log, at least "
                             f"{MIN_USABLE_SHARE:.0%} of it usable; the log has {voyage.duration_s:.0f} s "
@@ -153,9 +154,8 @@ def calibrate_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind
     curve_source = "given by the caller"
     if wind_curve is None and config.wind_model == "fitted":
         sl = slice(0, fit_end)
-        cols = voyage.thrust_columns
         fit = fit_wind(vessel, t[sl], eta[sl], nu[sl], np.nan_to_num(thrust[sl]), np.nan_to_num(wind[sl]),
-                       usable[sl], config.wind, wind_prior, None if cols is None else np.nan_to_num(cols[sl]))
+                       usable[sl], config.wind, wind_prior, None if columns is None else np.nan_to_num(columns[sl]))
         wind_curve, curve_source = fit.curve_, "the voyage's fit (its prior outside the covered angles)"
         if fit.flags_ and config.untrusted_fit == "prior":
             wind_curve = fit.curve_.prior
@@ -165,7 +165,6 @@ def calibrate_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind
     elif wind_curve is None:
         raise AnalysisError(f"wind model {config.wind_model!r} needs the caller to pass its curves")
     model = Model.of(vessel, wind_curve)
-    columns = voyage.thrust_columns
     drive = make_drive(t, eta, nu, thrust, wind, vessel.T, dt, config.init, columns)
     L = vessel.length_pp_m
     memory = int(round(config.bias_memory_s / dt))

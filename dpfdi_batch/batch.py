@@ -137,7 +137,8 @@ def _item(job: BatchJob, summary: dict, summary_path: Path, out: Path, seconds: 
 def up_to_date(job: BatchJob, out: Path) -> BatchItem | None:
     """The index entry of a log whose outputs an earlier run left whole, for the same input content (sha256) and
     the same configuration (`runner.configuration_sha256`); None when it must be analysed."""
-    from .runner import configuration_sha256, file_sha256
+    from .logio.reader import file_sha256
+    from .runner import configuration_sha256
 
     path = job.out_dir / f"{job.log.stem}.summary.json"
     try:
@@ -270,15 +271,15 @@ def _run(jobs: list[BatchJob], todo: list[int], out: Path, workers: int,
     # spawn, not fork: polars' thread pool does not survive a fork
     with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
         futures = {pool.submit(run_job, jobs[i], out): i for i in todo}
-        done = items
         for fut in as_completed(futures):
+            i = futures[fut]
             try:
-                done[futures[fut]] = fut.result()
+                items[i] = fut.result()
             except Exception as err:  # a worker that died (killed, out of memory): that log's error, not the batch's
-                done[futures[fut]] = _died(jobs[futures[fut]], err)
+                items[i] = _died(jobs[i], err)
             if progress:
-                progress(done[futures[fut]])
-    return done
+                progress(items[i])
+    return items
 
 
 def exit_status(items: list[BatchItem]) -> int:

@@ -84,15 +84,6 @@ def _read_voyage(log: Path, vessel_path: Path | None, pipeline: Path | str | Non
     return build_voyage(raw, vessel, pipe), source, FileFacts(raw.sha256, raw.intact)
 
 
-def file_sha256(path: Path) -> str:
-    """The file's sha256, read in blocks (the batch's check that a log has not changed since its summary)."""
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
-
-
 def _file_or_name(path: Path | str | None) -> str:
     """A file given by path stands for its content; a built-in name (or nothing) for itself."""
     if path is None:

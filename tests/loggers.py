@@ -10,52 +10,29 @@ from pathlib import Path
 from mcap.reader import make_reader
 from mcap.writer import Writer
 
-ROS2_POSE = """std_msgs/Header header
-geometry_msgs/Pose pose
-================================================================================
-MSG: std_msgs/Header
-builtin_interfaces/Time stamp
-string frame_id
-================================================================================
-MSG: builtin_interfaces/Time
-int32 sec
-uint32 nanosec
-================================================================================
-MSG: geometry_msgs/Pose
-Point position
-Quaternion orientation
-================================================================================
-MSG: geometry_msgs/Point
-float64 x
-float64 y
-float64 z
-================================================================================
-MSG: geometry_msgs/Quaternion
-float64 x 0
-float64 y 0
-float64 z 0
-float64 w 1
-"""
-ROS2_TWIST = """std_msgs/Header header
-geometry_msgs/Twist twist
-================================================================================
-MSG: std_msgs/Header
-builtin_interfaces/Time stamp
-string frame_id
-================================================================================
-MSG: builtin_interfaces/Time
-int32 sec
-uint32 nanosec
-================================================================================
-MSG: geometry_msgs/Twist
-Vector3 linear
-Vector3 angular
-================================================================================
-MSG: geometry_msgs/Vector3
-float64 x
-float64 y
-float64 z
-"""
+_SEP = "=" * 80 + "\n"
+
+
+def _msgdef(fields: str, *used: str) -> str:
+    """A ros2msg schema as a bag stores it: the message's own fields, then each message type it uses."""
+    return fields + "".join(_SEP + f"MSG: {name}\n" + ROS2_TYPES[name] for name in used)
+
+
+ROS2_TYPES = {
+    "std_msgs/Header": "builtin_interfaces/Time stamp\nstring frame_id\n",
+    "builtin_interfaces/Time": "int32 sec\nuint32 nanosec\n",
+    "geometry_msgs/Pose": "Point position\nQuaternion orientation\n",
+    "geometry_msgs/Point": "float64 x\nfloat64 y\nfloat64 z\n",
+    "geometry_msgs/Quaternion": "float64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n",
+    "geometry_msgs/Twist": "Vector3 linear\nVector3 angular\n",
+    "geometry_msgs/Vector3": "float64 x\nfloat64 y\nfloat64 z\n",
+}
+STAMPED = ("std_msgs/Header", "builtin_interfaces/Time")
+ROS2_POSE = _msgdef("std_msgs/Header header\ngeometry_msgs/Pose pose\n", *STAMPED, "geometry_msgs/Pose",
+                    "geometry_msgs/Point", "geometry_msgs/Quaternion")
+ROS2_TWIST = _msgdef("std_msgs/Header header\ngeometry_msgs/Twist twist\n", *STAMPED, "geometry_msgs/Twist",
+                     "geometry_msgs/Vector3")
+ROS2_VECTOR3 = _msgdef("std_msgs/Header header\ngeometry_msgs/Vector3 vector\n", *STAMPED, "geometry_msgs/Vector3")
 ROS2_FLOAT64 = "float64 data\n"
 ROS2_ARRAY = """std_msgs/MultiArrayLayout layout
 float64[] data
@@ -222,22 +199,6 @@ def protobuf_shape(src: Path, dst: Path) -> Path:
     return dst
 
 
-ROS2_VECTOR3 = """std_msgs/Header header
-geometry_msgs/Vector3 vector
-================================================================================
-MSG: std_msgs/Header
-builtin_interfaces/Time stamp
-string frame_id
-================================================================================
-MSG: builtin_interfaces/Time
-int32 sec
-uint32 nanosec
-================================================================================
-MSG: geometry_msgs/Vector3
-float64 x
-float64 y
-float64 z
-"""
 
 
 def ros2_standard_shape(src: Path, dst: Path) -> Path:

@@ -25,15 +25,17 @@ def quaternion_yaw(x: pl.Expr, y: pl.Expr, z: pl.Expr, w: pl.Expr) -> pl.Expr:
     return pl.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
-def _need(raw: RawLog, topic: str, fields: list[str], what: str) -> pl.DataFrame:
-    td = raw.topics.get(topic)
+def _usable(topics: dict[str, TopicData], path, topic: str, fields: list[str], what: str) -> TopicData | None:
+    """The topic where the log has messages on it (None: the caller reports it missing, with the log's topic list);
+    a field it lacks is an error naming the topic and its fields."""
+    td = topics.get(topic)
     if td is None or not td.count:
-        return pl.DataFrame()  # missing topics are reported by the caller, with the log's topic list
+        return None
     missing = [f for f in fields if f not in td.frame.columns]
     if missing:
-        raise LogReadError(f"{raw.path}: topic {topic} has no field {missing[0]!r} for the {what}; its fields are "
+        raise LogReadError(f"{path}: topic {topic} has no field {missing[0]!r} for the {what}; its fields are "
                            f"{td.frame.columns}")
-    return td.frame
+    return td
 
 
 def apply_conventions(raw: RawLog, pipe: Pipeline) -> tuple[RawLog, Pipeline]:
@@ -43,13 +45,10 @@ def apply_conventions(raw: RawLog, pipe: Pipeline) -> tuple[RawLog, Pipeline]:
 
     def sentences(topic: str, field: str, kind: str, parse) -> str:
         """A topic of the sentences' parsed columns (`topic#kind`), its times those of the sentences used."""
-        td = topics.get(topic)
+        td = _usable(topics, raw.path, topic, [field], "NMEA sentences")
+        if td is None:
+            return topic
         name = f"{topic}#{kind}"
-        if td is None or not td.count:
-            return topic  # missing: reported by the caller with the log's topic list
-        if field not in td.frame.columns:
-            raise LogReadError(f"{raw.path}: topic {topic} has no field {field!r} of NMEA sentences; its fields are "
-                               f"{td.frame.columns}")
         frame, rows, left_out = parse(td.frame[field])
         if left_out:
             warnings.append(f"topic {topic}: {left_out} {kind} sentences with a bad checksum or flagged invalid "
@@ -77,19 +76,19 @@ def apply_conventions(raw: RawLog, pipe: Pipeline) -> tuple[RawLog, Pipeline]:
     hd = pipe.heading
     if hd.quaternion:
         q = [f"{hd.quaternion}.{c}" for c in "xyzw"]
-        if _need(raw, hd.topic, q, "heading quaternion").width:
+        if _usable(topics, raw.path, hd.topic, q, "heading quaternion"):
             yaw = quaternion_yaw(*(pl.col(c).cast(pl.Float64) for c in q))
             add(hd.topic, [(np.pi / 2 - yaw if hd.frame == "enu" else yaw).alias(HEADING)])
         pipe = replace(pipe, heading=replace(hd, field=HEADING, unit="rad"))
     vm = pipe.velocity
     if vm is not None and vm.frame == "flu":
-        if _need(raw, vm.topic, [vm.v, vm.r], "velocity").width:
+        if _usable(topics, raw.path, vm.topic, [vm.v, vm.r], "velocity"):
             add(vm.topic, [(-pl.col(vm.v).cast(pl.Float64)).alias(V_STARBOARD),
                            (-pl.col(vm.r).cast(pl.Float64)).alias(R_DOWN)])
         pipe = replace(pipe, velocity=replace(vm, v=V_STARBOARD, r=R_DOWN, frame="frd"))
     wd = pipe.wind
     if wd.x:
-        if _need(raw, wd.topic, [wd.x, wd.y], "wind vector").width:
+        if _usable(topics, raw.path, wd.topic, [wd.x, wd.y], "wind vector"):
             sign = 1.0 if wd.blowing == "to" else -1.0
             cx, cy = (sign * pl.col(c).cast(pl.Float64) for c in (wd.x, wd.y))
             # where the air goes, as (north, east) on earth or (forward, starboard) on the hull
@@ -99,9 +98,9 @@ def apply_conventions(raw: RawLog, pipe: Pipeline) -> tuple[RawLog, Pipeline]:
                                           reference=vector_reference(wd.frame)))
     th = pipe.thrust
     if th.layout == "keyed":
-        td = topics.get(th.topic)
-        if td is not None and td.count:
-            per, left_out = split_by_key(td, th.key, th.field, dict(th.keys), raw)
+        td = _usable(topics, raw.path, th.topic, [th.key, th.field], "keyed thrust")
+        if td is not None:
+            per, left_out = split_by_key(td, th.key, th.field, dict(th.keys))
             topics.update(per)
             if left_out:
                 warnings.append(f"topic {th.topic}: messages for thruster ids {left_out[:5]} that thrust.keys does "
@@ -111,14 +110,9 @@ def apply_conventions(raw: RawLog, pipe: Pipeline) -> tuple[RawLog, Pipeline]:
     return replace(raw, topics=topics, warnings=tuple(warnings)), pipe
 
 
-def split_by_key(td: TopicData, key: str, field: str, names: dict[str, str], raw: RawLog
-                 ) -> tuple[dict[str, TopicData], list[str]]:
+def split_by_key(td: TopicData, key: str, field: str, names: dict[str, str]) -> tuple[dict[str, TopicData], list[str]]:
     """One topic that carries every thruster (a thruster-id field beside the value) as one topic per thruster
     name of the table (`topic[name]`), and the ids in the log that the table does not name."""
-    for f in (key, field):
-        if f not in td.frame.columns:
-            raise LogReadError(f"{raw.path}: topic {td.topic} has no field {f!r} for the keyed thrust; its fields are "
-                               f"{td.frame.columns}")
     col = td.frame[key]
     if col.dtype.is_float():  # 3.0 and "3" name the same thruster
         col = col.cast(pl.Int64, strict=False)

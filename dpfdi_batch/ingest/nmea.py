@@ -20,7 +20,6 @@ class Parsed:
     frame: pl.DataFrame
     rows: np.ndarray  # bool (n,) of the input
     bad_checksum: int
-    invalid: int
 
 
 def checksum_ok(sentences: pl.Series) -> np.ndarray:
@@ -57,7 +56,7 @@ def parse(sentences: pl.Series, kinds: tuple[str, ...]) -> Parsed:
     width = int(parts.list.len().max() or 0) if len(parts) else 0
     frame = pl.DataFrame({"kind": text.str.slice(3, 3),
                           **{f"f{i}": parts.list.get(i, null_on_oob=True) for i in range(1, width)}})
-    return Parsed(frame, rows, bad, 0)
+    return Parsed(frame, rows, bad)
 
 
 def _num(frame: pl.DataFrame, col: str) -> pl.Expr:
@@ -73,6 +72,20 @@ def _degrees(value: pl.Expr, hemisphere: pl.Expr, negative: str) -> pl.Expr:
     return pl.when(hemisphere == negative).then(-out).otherwise(out)
 
 
+def _kept(p: Parsed, out: pl.DataFrame, wanted: np.ndarray | None = None
+          ) -> tuple[pl.DataFrame, np.ndarray, int]:
+    """The parsed sentences flagged `_ok` with every value present (and `wanted`), the input rows they came from,
+    and how many were left out: bad checksums and unusable ones (a sentence not wanted is not an error)."""
+    values = [c for c in out.columns if c != "_ok"]
+    usable = out["_ok"].fill_null(False).to_numpy() & np.logical_and.reduce(
+        [out[c].is_not_null().to_numpy() for c in values])
+    wanted = np.ones(out.height, dtype=bool) if wanted is None else wanted
+    keep = usable & wanted
+    rows = p.rows.copy()
+    rows[np.flatnonzero(p.rows)[~keep]] = False
+    return out.filter(pl.Series(keep)).drop("_ok"), rows, p.bad_checksum + int((~usable & wanted).sum())
+
+
 def position(sentences: pl.Series) -> tuple[pl.DataFrame, np.ndarray, int]:
     """GGA and GNS: `lat_deg`, `lon_deg` per usable sentence, the input rows used, the rows left out."""
     p = parse(sentences, ("GGA", "GNS"))
@@ -83,13 +96,8 @@ def position(sentences: pl.Series) -> tuple[pl.DataFrame, np.ndarray, int]:
     quality = pl.col("f6") if "f6" in f.columns else pl.lit("")
     fixed = (pl.when(pl.col("kind") == "GGA").then(quality.cast(pl.String) != "0")
              .otherwise(~quality.cast(pl.String).str.contains(r"^N*$")))
-    out = f.select(_degrees(_num(f, "f2"), pl.col("f3"), "S").alias("lat_deg"),
-                   _degrees(_num(f, "f4"), pl.col("f5"), "W").alias("lon_deg"), fixed.alias("_fixed"))
-    keep = out["_fixed"].fill_null(False).to_numpy() & out["lat_deg"].is_not_null().to_numpy() & \
-        out["lon_deg"].is_not_null().to_numpy()
-    rows = p.rows.copy()
-    rows[np.flatnonzero(p.rows)[~keep]] = False
-    return out.filter(pl.Series(keep)).drop("_fixed"), rows, p.bad_checksum + int((~keep).sum())
+    return _kept(p, f.select(_degrees(_num(f, "f2"), pl.col("f3"), "S").alias("lat_deg"),
+                             _degrees(_num(f, "f4"), pl.col("f5"), "W").alias("lon_deg"), fixed.alias("_ok")))
 
 
 def heading(sentences: pl.Series) -> tuple[pl.DataFrame, np.ndarray, int]:
@@ -100,11 +108,7 @@ def heading(sentences: pl.Series) -> tuple[pl.DataFrame, np.ndarray, int]:
         return pl.DataFrame({"heading_deg": []}), p.rows, p.bad_checksum
     mode = pl.col("f2").cast(pl.String) if "f2" in f.columns else pl.lit("")
     valid = pl.when(pl.col("kind") == "THS").then(mode != "V").otherwise(True)
-    out = f.select(_num(f, "f1").alias("heading_deg"), valid.alias("_ok"))
-    keep = out["_ok"].fill_null(False).to_numpy() & out["heading_deg"].is_not_null().to_numpy()
-    rows = p.rows.copy()
-    rows[np.flatnonzero(p.rows)[~keep]] = False
-    return out.filter(pl.Series(keep)).drop("_ok"), rows, p.bad_checksum + int((~keep).sum())
+    return _kept(p, f.select(_num(f, "f1").alias("heading_deg"), valid.alias("_ok")))
 
 
 def wind(sentences: pl.Series, reference: str) -> tuple[pl.DataFrame, np.ndarray, int]:
@@ -118,12 +122,7 @@ def wind(sentences: pl.Series, reference: str) -> tuple[pl.DataFrame, np.ndarray
     factor = pl.col("f4").replace_strict(SPEED_UNITS, default=None, return_dtype=pl.Float64) \
         if "f4" in f.columns else pl.lit(None, dtype=pl.Float64)
     status = pl.col("f5").cast(pl.String) if "f5" in f.columns else pl.lit("A")
-    other = (f["f2"] != ref).fill_null(True).to_numpy() if "f2" in f.columns else np.ones(f.height, dtype=bool)
+    mine = (f["f2"] == ref).fill_null(False).to_numpy() if "f2" in f.columns else np.zeros(f.height, dtype=bool)
     out = f.select(_num(f, "f1").alias("angle_deg"), (_num(f, "f3") * factor).alias("speed_mps"),
                    (status != "V").alias("_ok"))
-    usable = out["_ok"].fill_null(False).to_numpy() & out["angle_deg"].is_not_null().to_numpy() & \
-        out["speed_mps"].is_not_null().to_numpy()
-    keep = usable & ~other  # the other reference is not an error: a wind sensor may send both
-    rows = p.rows.copy()
-    rows[np.flatnonzero(p.rows)[~keep]] = False
-    return out.filter(pl.Series(keep)).drop("_ok"), rows, p.bad_checksum + int((~usable & ~other).sum())
+    return _kept(p, out, mine)  # the other reference is not an error: a wind sensor may send both

@@ -164,29 +164,17 @@ def _copy_verbatim(source: Path, fin: BinaryIO, fh: BinaryIO, plan: CopyPlan) ->
 def _repack(fin: BinaryIO, fh: BinaryIO) -> RecordWriter:
     """Walk the input's records and write what is readable; its own summary and indexes are not used."""
     w = RecordWriter(fh)
-    schemas: set[int] = set()
-    channels: set[int] = set()
+    seen: dict[int, set[int]] = {OP_SCHEMA: set(), OP_CHANNEL: set()}  # ids declared, by record kind
     loose: list[tuple[int, int, int, int, bytes]] = []  # messages outside chunks, re-packed at the end
     w.raw(MAGIC)
     header = False
 
     def declare(op: int, rec: bytes) -> None:
-        if op == OP_SCHEMA:
-            s = Schema.read(_stream(rec[9:]))
-            if s.id not in schemas:
-                schemas.add(s.id)
-                w.raw(rec)
-                w.summary[OP_SCHEMA].append(rec)
-                w.stats.schema_count += 1
-                w.next_schema = max(w.next_schema, s.id + 1)
-        else:
-            c = Channel.read(_stream(rec[9:]))
-            if c.id not in channels:
-                channels.add(c.id)
-                w.raw(rec)
-                w.summary[OP_CHANNEL].append(rec)
-                w.stats.channel_count += 1
-                w.next_channel = max(w.next_channel, c.id + 1)
+        """A schema or channel the first time its id is met; a later declaration of the id is left out."""
+        rid = (Schema if op == OP_SCHEMA else Channel).read(_stream(rec[9:])).id
+        if rid not in seen[op]:
+            seen[op].add(rid)
+            w.declare(op, rec, rid)
 
     size = fin.seek(0, io.SEEK_END)
     fin.seek(len(MAGIC))
@@ -209,7 +197,7 @@ def _repack(fin: BinaryIO, fh: BinaryIO) -> RecordWriter:
                 _copy_chunk(w, rec, declare)
             elif op == OP_MESSAGE:
                 ch, seq, log_time, pub = struct.unpack_from("<HIQQ", body)
-                if ch in channels:
+                if ch in seen[OP_CHANNEL]:
                     loose.append((ch, seq, log_time, pub, body[22:]))
             elif op == OP_ATTACHMENT:
                 a = Attachment.read(_stream(body))

@@ -234,6 +234,12 @@ class _Hashing:
         return self.hash.hexdigest()
 
 
+def file_sha256(path: Path) -> str:
+    """The file's sha256 without decoding it (the batch's check that a log has not changed since its summary)."""
+    with open(path, "rb") as fh:
+        return _Hashing(fh).finish()
+
+
 def read_log(path: Path | str, topics: Iterable[str] | None = None) -> RawLog:
     """Read a log, optionally only some topics. Raises LogReadError when nothing usable can be read."""
     path = Path(path)

@@ -139,23 +139,27 @@ class RecordWriter:
         self.raw(MAGIC)
         self.raw(record_bytes(Header(profile=profile, library=library)))
 
+    def declare(self, op: int, rec: bytes, record_id: int) -> None:
+        """A framed Schema or Channel record (`op`) into the data section and the summary, counted; the ids this
+        writer hands out next come after `record_id`."""
+        self.raw(rec)
+        self.summary[op].append(rec)
+        if op == OP_SCHEMA:
+            self.stats.schema_count += 1
+            self.next_schema = max(self.next_schema, record_id + 1)
+        else:
+            self.stats.channel_count += 1
+            self.next_channel = max(self.next_channel, record_id + 1)
+
     def add_schema(self, name: str, encoding: str, data: bytes) -> int:
         sid = self.next_schema
-        self.next_schema += 1
-        rec = record_bytes(Schema(id=sid, name=name, encoding=encoding, data=data))
-        self.raw(rec)
-        self.summary[OP_SCHEMA].append(rec)
-        self.stats.schema_count += 1
+        self.declare(OP_SCHEMA, record_bytes(Schema(id=sid, name=name, encoding=encoding, data=data)), sid)
         return sid
 
     def add_channel(self, topic: str, message_encoding: str, schema_id: int, metadata: dict[str, str]) -> int:
         cid = self.next_channel
-        self.next_channel += 1
-        rec = record_bytes(Channel(id=cid, topic=topic, message_encoding=message_encoding, schema_id=schema_id,
-                                   metadata=dict(metadata)))
-        self.raw(rec)
-        self.summary[OP_CHANNEL].append(rec)
-        self.stats.channel_count += 1
+        self.declare(OP_CHANNEL, record_bytes(Channel(id=cid, topic=topic, message_encoding=message_encoding,
+                                                      schema_id=schema_id, metadata=dict(metadata))), cid)
         return cid
 
     def add_messages(self, channel: np.ndarray, sequence: np.ndarray, log_time: np.ndarray,
@@ -169,10 +173,11 @@ class RecordWriter:
         ends = np.cumsum(31 + payloads.lengths)
         cuts = np.searchsorted(ends, np.arange(chunk_bytes, int(ends[-1]), chunk_bytes))
         bounds = np.unique(np.concatenate([[0], cuts, [n]]))
+        zstd = zstandard.ZstdCompressor()
         for a, b in zip(bounds[:-1].tolist(), bounds[1:].tolist(), strict=True):
             take = np.arange(a, b)
             records, offsets = pack_messages(channel, sequence, log_time, publish_time, payloads, take)
-            packed = zstandard.ZstdCompressor().compress(records)
+            packed = zstd.compress(records)
             t = log_time[take]
             body = struct.pack("<QQQII", int(t.min()), int(t.max()), len(records), zlib.crc32(records), 4) + \
                 b"zstd" + struct.pack("<Q", len(packed))
