@@ -5,7 +5,7 @@ Pure: takes a Voyage and a MethodConfig, returns an Analysis; no files, no print
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -23,6 +23,7 @@ from .detection import (
     window_residuals,
 )
 from .errors import AnalysisError
+from .health import ThrusterHealth, thruster_health
 from .ingest.voyage import Voyage
 from .isolation import Isolation, paper_isolation, posterior_isolation
 from .methods import MethodConfig, check_config
@@ -92,6 +93,7 @@ class Analysis:
     drive: Drive
     wind_curve_source: str = ""
     calibration: Calibration | None = None
+    health: ThrusterHealth | None = None
 
 
 def _validate(model, drive, valid, lo, hi, S, bias_fn) -> Validation | None:
@@ -227,8 +229,9 @@ def analyze_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind_p
         warnings.append(f"calibration looked contaminated: {cal.trimmed} of {cal.windows + cal.trimmed} calibration "
                         "windows exceeded the threshold set on the others and were left out of it")
     episodes = tuple(_episode(span, iso, config, voyage, v.starts) for span, iso in found)
-    return Analysis(voyage, config, cal.fit, cal.validation, cal.threshold, v, S, step, episodes, cal.end_s,
-                    tuple(warnings), cal.model, cal.drive, cal.curve_source, cal)
+    analysis = Analysis(voyage, config, cal.fit, cal.validation, cal.threshold, v, S, step, episodes, cal.end_s,
+                        tuple(warnings), cal.model, cal.drive, cal.curve_source, cal)
+    return replace(analysis, health=thruster_health(analysis))
 
 
 def fit_warnings(fit: WindFit, voyage: Voyage) -> list[str]:

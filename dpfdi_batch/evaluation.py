@@ -60,6 +60,7 @@ class CaseResult:
     repeats: int = 0  # episodes that reported a failure already matched, while it lasted
     fault_free_hours: float | None = None  # time outside every failure; None: the whole log if it has none
     error: str | None = None  # the analysis failed: counted as such, never as "no episodes"
+    health: dict | None = None  # per thruster: {"estimate", "truth", "load"} of its mean effectiveness over the log
 
 
 def match(episodes: Sequence[dict], failures: Sequence[TrueFailure]) -> tuple[list[dict | None], int, int]:

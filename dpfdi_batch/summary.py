@@ -10,6 +10,7 @@ import numpy as np
 from . import __version__
 from .analysis import Analysis
 from .fitstore import STORE_PRIOR
+from .health import BASIS as HEALTH_BASIS
 
 FORMAT = "dpfdi.summary/1"
 
@@ -71,6 +72,9 @@ def build_summary(analysis: Analysis, input_name: str, vessel_source: str) -> di
         "windows": {"count": len(analysis.verdicts.starts), "alarms": int(analysis.verdicts.alarm.sum())},
         "wind_curves_used": analysis.wind_curve_source,
     }
+    if analysis.health is not None:
+        doc["thruster_health"] = analysis.health.as_dict()
+        doc["thruster_health_basis"] = HEALTH_BASIS
     if fit is not None:
         doc["wind_fit"] = {
             "form": fit.form_,

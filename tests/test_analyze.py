@@ -40,7 +40,8 @@ def outdir(tmp_path_factory):
 # check it fails; every other check still runs on these logs, and nothing of another group may be reported.
 KNOWN_MISSES = {
     "stern2_total": "the stern pair carries little of its rating, so the vessel hardly moves",
-    "bow1_degraded_from_start": "no onset in the log: per-thruster health over the voyage is not built yet",
+    "bow1_degraded_from_start": "no onset in the log, and a thruster degraded before it starts cannot be told from "
+                                "the wind and current in steady DP (benchmarks/health/identifiability.py)",
 }
 KNOWN_EFFECTIVENESS_ERRORS = {
     "bow2_early": "on a hull 6 % heavier and 7 % less damped than its vessel file the loss is put at 0.53, not 0",

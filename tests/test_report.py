@@ -93,14 +93,16 @@ def test_every_figure_is_a_png_and_embedded_in_the_report(two):
     assert {"bow_two_episodes.residual.png", "bow_two_episodes.zooms.png", "bow_two_episodes.probabilities.png",
             "bow_two_episodes.modes1.png",
             "bow_two_episodes.modes2.png", "bow_two_episodes.windfit.png", "bow_two_episodes.track.png",
-            "bow_two_episodes.thrust.png", "bow_two_episodes.validation.png"} <= set(pngs)
+            "bow_two_episodes.thrust.png", "bow_two_episodes.validation.png",
+            "bow_two_episodes.health.png"} <= set(pngs)
     for p in out.glob("*.png"):
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     page = (out / "bow_two_episodes.report.html").read_text()
     assert page.count("<img ") == len(pngs) and page.count("data:image/png;base64,") == len(pngs)
     assert "http://" not in page and "https://" not in page  # nothing to fetch: opens from a USB stick
     assert summary["outputs"] == ["bow_two_episodes.windfit.json", *(f"bow_two_episodes.{k}.png" for k in
-                                    ("residual", "zooms", "track", "thrust", "windfit", "validation", "probabilities",
+                                    ("residual", "zooms", "track", "thrust", "health", "windfit", "validation",
+                                     "probabilities",
                                      "modes1", "modes2")),
                                   "bow_two_episodes.report.html", "bow_two_episodes.annotated.mcap"]
 

@@ -54,6 +54,11 @@ def section(report: dict, tune: dict | None) -> str:
         rows = t["by_condition"].get(key, [])
         if rows:
             lines += ["", f"By {title}:", "", *_table(rows, (key, *COLUMNS[:8]))]
+    if t.get("health"):
+        lines += ["", "Thruster health (`thruster_health`, mean effectiveness over the log, relative to the healthy "
+                  "thrust) against the truth, thrusters carrying 15 % of their rating or more; `within_0.1`: share "
+                  "within 0.1 of the truth:", "", *_table(t["health"], ("method", "thrusters", "n", "mae",
+                                                                         "within_0.1"))]
     lines += ["", "Calibration of the stated probabilities, within the true group (p_i / p_group of its members):",
               "", *_reliability(t, "reliability_within_group"), "", "and across groups (each group's probability):",
               "", *_reliability(t, "reliability_across_groups")]

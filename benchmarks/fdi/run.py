@@ -166,6 +166,24 @@ def true_failures(case: Case, vessel, sc, voyage) -> tuple[TrueFailure, ...]:
     return tuple(out)
 
 
+def true_health(case: Case, names, t: np.ndarray) -> np.ndarray:
+    """Each thruster's share of its command delivered, averaged over the log, relative to its healthy thrust (the
+    hull's own thrust factor left out: no log can tell it from the vessel file's rating)."""
+    eff = np.ones((len(t), len(names)))
+    for f in case.doc["failures"]:
+        on = (t >= f["onset_s"]) & (t < f.get("end_s", np.inf))
+        eff[on, names.index(f["thruster"])] = f.get("effectiveness", 0.0)
+    return eff.mean(axis=0)
+
+
+def _health(summary: dict, truth: np.ndarray, names) -> dict | None:
+    got = summary.get("thruster_health")
+    if not got:
+        return None
+    return {nm: {"estimate": got[nm]["effectiveness"], "truth": round(float(truth[j]), 4), "load": got[nm]["load"]}
+            for j, nm in enumerate(names)}
+
+
 def run_case(case: Case, data_dir: Path, methods: dict) -> list[dict]:
     path = case_log(case, data_dir)
     vessel, _ = resolve_vessel(case.vessel)
@@ -184,19 +202,21 @@ def run_case(case: Case, data_dir: Path, methods: dict) -> list[dict]:
     hours = voyage.duration_s / 3600.0
     ff_hours = fault_free_seconds(failures, voyage.duration_s) / 3600.0
     out = []
+    health_truth = true_health(case, list(vessel.names), voyage.t_s)
     truth_curve = sc.wind_curve(vessel.frontal_area_m2, vessel.lateral_area_m2)
     for name, cfg in methods.items():
-        error = None
+        error, health = None, None
         try:
             curve = truth_curve if cfg.wind_model == "true" else None
             summary = build_summary(analyze_voyage(voyage, cfg, curve), path.name, "benchmark")
             episodes = [{**e, "groups": groups} for e in summary["episodes"]]
+            health = _health(summary, health_truth, vessel.names)
         except DpfdiError as err:
             print(f"{case.name} {name}: {err}", file=sys.stderr)
             episodes, error = [], str(err)
         matched, false, repeats = match(episodes, failures)
         out.append(asdict(CaseResult(case.name, name, condition, hours, failures, tuple(matched), false, exc,
-                                     repeats, ff_hours, error)))
+                                     repeats, ff_hours, error, health)))
     matched, false, repeats = match(excursion_episodes(voyage.t_s, voyage.eta, setpoint), failures)
     out.append(asdict(CaseResult(case.name, "dp warning 3 m/3 deg", condition, hours, failures,
                                  tuple(matched), false, exc, repeats, ff_hours)))
@@ -206,7 +226,8 @@ def run_case(case: Case, data_dir: Path, methods: dict) -> list[dict]:
 def _result(d: dict) -> CaseResult:
     return CaseResult(d["case"], d["method"], d["condition"], d["hours"],
                       tuple(TrueFailure(**f) for f in d["failures"]), tuple(d["matched"]), d["false_alarms"],
-                      tuple(d["excursion_s"]), d["repeats"], d.get("fault_free_hours"), d.get("error"))
+                      tuple(d["excursion_s"]), d["repeats"], d.get("fault_free_hours"), d.get("error"),
+                      d.get("health"))
 
 
 def replace_failures(r: CaseResult, keep: list[int]) -> CaseResult:
@@ -246,6 +267,7 @@ def aggregate(results: list[dict]) -> dict:
                                           **{k: row[k] for k in ("detection_rate", "delay_median_s", "delay_p95_s",
                                                                  "group_accuracy", "named_right",
                                                                  "effectiveness_mae")}})
+    tables["health"] = health_table(rs, methods)
     for key in ("severity", "load", "lost force", "wind", "sea", "vessel", "kind", "thruster"):
         rows = []
         values = sorted({str(r.condition.get(key)) for r in rs if r.failures and key in r.condition})
@@ -259,6 +281,33 @@ def aggregate(results: list[dict]) -> dict:
                     rows.append({key: val, **agg.row()})
         tables["by_condition"][key] = rows
     return tables
+
+
+HEALTH_LOAD = 0.15  # thrusters carrying at least this share of their rating are scored
+
+
+def health_table(rs: list[CaseResult], methods: list[str]) -> list[dict]:
+    """Thruster health against the truth, for thrusters carrying HEALTH_LOAD or more: the failed thruster of logs
+    whose failure starts in the log, the failed thruster of logs degraded from the start, every other thruster."""
+    rows = []
+    for m in methods:
+        groups: dict[str, list[float]] = {"failed in the log": [], "degraded from the start": [], "healthy": []}
+        for r in rs:
+            if r.method != m or not r.health:
+                continue
+            failed = {f.thruster: f.from_start for f in r.failures}
+            for nm, h in r.health.items():
+                if h["load"] is None or h["load"] < HEALTH_LOAD:
+                    continue
+                key = "healthy" if nm not in failed else ("degraded from the start" if failed[nm] else
+                                                          "failed in the log")
+                groups[key].append(abs(h["estimate"] - h["truth"]))
+        for key, err in groups.items():
+            if err:
+                e = np.asarray(err)
+                rows.append({"method": m, "thrusters": key, "n": len(e), "mae": float(e.mean()),
+                             "within_0.1": float(np.mean(e <= 0.1))})
+    return rows
 
 
 def _fmt(v) -> str:
@@ -290,6 +339,11 @@ def markdown(tables: dict, subset: str, cases: int, seconds: float, command: str
         lines += ["", "## Failures of thrusters carrying 15 % of their rating or more", "",
                   "| " + " | ".join(tc) + " |", "|" + "---|" * len(tc)]
         lines += ["| " + " | ".join(_fmt(r.get(c)) for c in tc) + " |" for r in tables["targets"]]
+    if tables.get("health"):
+        hc = ["method", "thrusters", "n", "mae", "within_0.1"]
+        lines += ["", "## Thruster health over the log (thrusters carrying 15 % of their rating or more)", "",
+                  "| " + " | ".join(hc) + " |", "|" + "---|" * len(hc)]
+        lines += ["| " + " | ".join(_fmt(r.get(c)) for c in hc) + " |" for r in tables["health"]]
     for key, title in (("reliability", "every thruster of every detected episode"),
                        ("reliability_within_group", "within the true group: p_i / p_group of its members"),
                        ("reliability_across_groups", "each group's probability")):

@@ -334,10 +334,49 @@ def thrust_figure(analysis: Analysis) -> bytes:
     return _png(fig)
 
 
+def health_figure(analysis: Analysis) -> bytes:
+    """Each thruster's effectiveness over the log (mean with its standard error, the band of losses detection
+    could have missed) beside the load it carried, and its expected effectiveness through the log."""
+    plt = _plt()
+    h, vessel = analysis.health, analysis.voyage.vessel
+    colour = _group_colours(vessel.groups)
+    cols = [colour[g] for g in vessel.groups]
+    N = len(h.names)
+    fig, (ax, axt) = plt.subplots(1, 2, figsize=(12, 0.45 * N + 2.2), gridspec_kw={"width_ratios": [1, 1.6]})
+    y = np.arange(N)[::-1]
+    ax.barh(y, 1.0 - h.detectable_loss, left=h.detectable_loss, height=0.7, color="0.9",
+            label="loss detection could miss")
+    ax.errorbar(h.effectiveness, y, xerr=h.stderr, fmt="o", color="k", ms=4, capsize=3, lw=1,
+                label="mean over the log, 1 standard error")
+    ax.scatter(h.effectiveness, y, c=cols, s=30, zorder=3)
+    for yi, ld in zip(y, h.load, strict=True):
+        ax.text(1.52, yi, f"{ld:.0%}", va="center", ha="right", fontsize=8)
+    ax.text(1.52, N - 0.4, "load", ha="right", fontsize=8, weight="bold")
+    ax.set_yticks(y, h.names, fontsize=8)
+    ax.set_xlim(-0.05, 1.55)
+    ax.set_xlabel("share of command delivered [-] (relative to the calibration)")
+    ax.set_title("Thruster health over the log", fontsize=10)
+    ax.grid(axis="x", alpha=0.3)
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=2)
+    t, e = minmax(analysis.voyage.t_s, h.timeline)
+    for j, nm in enumerate(h.names):
+        axt.plot(t, e[:, j], color=cols[j], lw=1.2, ls="-" if j % 2 == 0 else "--", label=nm)
+    _shade_episodes(axt, analysis, analysis.voyage.duration_s)
+    axt.set_ylim(-0.05, 1.1)
+    axt.set_xlabel("time since start of log [s]")
+    axt.set_ylabel("expected share of command delivered [-]")
+    axt.set_title("Through the log (episodes shaded)", fontsize=10)
+    axt.grid(alpha=0.3)
+    axt.legend(fontsize=7, ncol=3, loc="lower left")
+    return _png(fig)
+
+
 def all_figures(analysis: Analysis, ev: Evidence) -> dict[str, bytes]:
     """Every figure of the report by file suffix."""
     figs = {"residual": residual_figure(analysis, ev), "zooms": zoom_figure(analysis, ev),
             "track": track_figure(analysis, ev), "thrust": thrust_figure(analysis)}
+    if analysis.health is not None:
+        figs["health"] = health_figure(analysis)
     if analysis.fit is not None:
         figs["windfit"] = wind_fit_figure(analysis)
     if analysis.validation is not None:

@@ -15,6 +15,9 @@ FIGURE_CAPTIONS = {
     "zooms": "Zooms around each episode's detection and around the worst stretch outside the episodes: residual "
              "against threshold, position off the setpoint, heading, thruster commands.",
     "probabilities": "Isolation probabilities per episode; colours are thruster groups.",
+    "health": "Thruster health: each thruster's share of its command delivered, relative to the log's calibration "
+              "(mean over the log with one standard error; grey: losses detection could have missed at the load "
+              "it carried), and its expected value through the log.",
     "thrust": "Commanded thrust of every thruster; isolated thrusters thick.",
     "track": "Measured track and heading, with the model's heading per window.",
     "windfit": "Wind coefficient curves used by the model: fit with 2-sigma band inside the covered angles, "
@@ -79,6 +82,7 @@ def render(summary: dict, verdict: str, figures: dict[str, bytes], command: str,
                 f"<td>{_e(e['group'])} ({e.get('group_probability') or 0:.2f})</td><td>{_e(eff)}</td>"
                 f"<td>{_e(', '.join(f'{n} {p:.2f}' for n, p in top))}</td></tr>")
         parts.append("</table>")
+    parts += _health_table(summary)
     parts.append("<h2>Evidence</h2>")
     for key, png in figures.items():
         caption = FIGURE_CAPTIONS.get(key) or f"Episode {key[5:]}: residual of each single-thruster failure mode."
@@ -123,6 +127,23 @@ def render(summary: dict, verdict: str, figures: dict[str, bytes], command: str,
         "</body></html>",
     ]
     return "\n".join(parts)
+
+
+def _health_table(summary: dict) -> list[str]:
+    """Thruster health as a table: effectiveness, its standard error, load and the loss detection could miss."""
+    health = summary.get("thruster_health")
+    if not health:
+        return []
+    rows = ["<h2>Thruster health</h2>", f"<p>{_e(summary.get('thruster_health_basis', ''))}.</p>",
+            "<table><tr><th>thruster</th><th>effectiveness</th><th>standard error</th><th>load</th>"
+            "<th>smallest loss detection would see</th></tr>"]
+    for name, h in health.items():
+        d = h.get("detectable_loss")
+        seen = "-" if d is None else ("not even a total loss" if d >= 1.0 else f"{d:.0%} of its command")
+        rows.append(f"<tr><td>{_e(name)}</td><td>{h['effectiveness']:.0%}</td><td>{h['stderr']:.0%}</td>"
+                    f"<td>{h['load']:.0%}</td><td>{_e(seen)}</td></tr>")
+    rows.append("</table>")
+    return rows
 
 
 def _calibration_text(summary: dict) -> str:
