@@ -59,6 +59,19 @@ def section(report: dict, tune: dict | None) -> str:
                   "thrust) against the truth, thrusters carrying 15 % of their rating or more; `within_0.1`: share "
                   "within 0.1 of the truth:", "", *_table(t["health"], ("method", "thrusters", "n", "mae",
                                                                          "within_0.1"))]
+        ident = RESULTS / "health-identifiability.json"
+        if ident.exists():
+            d = json.loads(ident.read_text())
+            fb, oe = d["summary"]["force balance"], d["summary"]["windowed output error"]
+            lines += ["", "A thruster degraded before the log starts reads as healthy: one log in steady DP cannot "
+                      "tell its missing force from wind coefficients and current. Measured by "
+                      f"`{d['meta']['command']}` (`benchmarks/results/health-identifiability.json`, "
+                      f"{d['meta']['cases']} tuning-seed logs): a force-balance regression puts the degraded groups at "
+                      f"{fb['degraded_groups_mean_estimate']:.2f} and the healthy ones at "
+                      f"{fb['healthy_groups_mean_estimate']:.2f}, a windowed output-error fit at "
+                      f"{oe['degraded_groups_mean_estimate']:.2f} and {oe['healthy_groups_mean_estimate']:.2f} (true "
+                      f"mean of the degraded groups {d['degraded_groups_mean_truth']:.2f}, of the healthy about 1): "
+                      "healthy groups come out lower than degraded ones."]
     lines += ["", "Calibration of the stated probabilities, within the true group (p_i / p_group of its members):",
               "", *_reliability(t, "reliability_within_group"), "", "and across groups (each group's probability):",
               "", *_reliability(t, "reliability_across_groups")]
