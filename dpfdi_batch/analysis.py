@@ -94,6 +94,7 @@ class Analysis:
     wind_curve_source: str = ""
     calibration: Calibration | None = None
     health: ThrusterHealth | None = None
+    detect_between: tuple[float, float] | None = None  # s since the log's start: the window detection looked at
 
 
 def _validate(model, drive, valid, lo, hi, S, bias_fn) -> Validation | None:
@@ -208,11 +209,13 @@ def episode_mask(n: int, spans, starts: np.ndarray) -> np.ndarray:
     return out
 
 
-def analyze_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind_prior: WindPrior | None = None
-                   ) -> Analysis:
+def analyze_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind_prior: WindPrior | None = None,
+                   detect_between: tuple[float, float] | None = None) -> Analysis:
     """Run the configured method on a voyage. `wind_curve` overrides the fit (ablations: true curves);
     `wind_prior` replaces the fit's Blendermann prior (the vessel's last good fit). With a whole-log calibration,
-    each pass after the first calibrates again without the episodes the pass before found."""
+    each pass after the first calibrates again without the episodes the pass before found. `detect_between`
+    (s since the log's start): only the episodes that overlap it are reported; the whole voyage given is analysed,
+    so that a failure just before the window is left out of the calibration and the bias there as for a whole log."""
     check_config(config)
     n = voyage.frame.height
     cal = calibrate_voyage(voyage, config, wind_curve, wind_prior)
@@ -229,8 +232,11 @@ def analyze_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind_p
         warnings.append(f"calibration looked contaminated: {cal.trimmed} of {cal.windows + cal.trimmed} calibration "
                         "windows exceeded the threshold set on the others and were left out of it")
     episodes = tuple(_episode(span, iso, config, voyage, v.starts) for span, iso in found)
+    if detect_between is not None:
+        lo, hi = detect_between
+        episodes = tuple(e for e in episodes if e.detected_at_s <= hi and (e.ended_at_s is None or e.ended_at_s > lo))
     analysis = Analysis(voyage, config, cal.fit, cal.validation, cal.threshold, v, S, step, episodes, cal.end_s,
-                        tuple(warnings), cal.model, cal.drive, cal.curve_source, cal)
+                        tuple(warnings), cal.model, cal.drive, cal.curve_source, cal, detect_between=detect_between)
     return replace(analysis, health=thruster_health(analysis))
 
 

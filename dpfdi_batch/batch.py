@@ -37,6 +37,7 @@ class BatchJob:
     vessels: Path | None = None  # a folder of vessel files, each log's picked by `vessels.vessel_for`
     time_limit_s: float | None = None  # a log's analysis is stopped after this long and recorded as an error
     relative: str = ""  # the log's path below the batch's inputs (what a vessels.toml pattern matches)
+    processing: str | None = None  # the processing pipeline (name or file); None: the one of `method`
 
     def vessel_file(self) -> Path | None:
         """The vessel file given for the batch, else the one `--vessels` resolves for this log (DpfdiError if
@@ -115,7 +116,16 @@ def error_item(log: str, message: str, seconds: float = 0.0) -> BatchItem:
 
 
 def plan(logs: list[Path], out: Path, **common) -> list[BatchJob]:
-    """Outputs mirror the logs' folders below their common parent, so two logs with one name never collide."""
+    """Outputs mirror the logs' folders below their common parent, so two logs with one name never collide. The
+    processing pipeline is read here, once (a bad one stops the batch before any log): `report` None takes its
+    choice, `annotated` None is no (a nightly batch does not copy every log unless asked)."""
+    from .runner import resolve_processing
+
+    proc = resolve_processing(common.get("method", "default"), common.get("processing"))
+    if common.get("report") is None:
+        common["report"] = proc.outputs.report
+    if common.get("annotated") is None:
+        common["annotated"] = False
     parents = [str(p.resolve().parent) for p in logs]
     root = Path(os.path.commonpath(parents)) if parents else Path(".")
     return [BatchJob(p, Path(out) / p.resolve().parent.relative_to(root), **common,
@@ -138,12 +148,13 @@ def up_to_date(job: BatchJob, out: Path) -> BatchItem | None:
     """The index entry of a log whose outputs an earlier run left whole, for the same input content (sha256) and
     the same configuration (`runner.configuration_sha256`); None when it must be analysed."""
     from .logio.reader import file_sha256
-    from .runner import configuration_sha256
+    from .runner import configuration_sha256, resolve_processing
 
     path = job.out_dir / f"{job.log.stem}.summary.json"
     try:
         summary = json.loads(path.read_text())
-        if summary.get("configuration_sha256") != configuration_sha256(job.method, job.pipeline, job.vessel_file(),
+        proc = resolve_processing(job.method, job.processing)
+        if summary.get("configuration_sha256") != configuration_sha256(proc, job.pipeline, job.vessel_file(),
                                                                        job.report, job.annotated):
             return None
         if not all((job.out_dir / name).is_file() for name in summary.get("outputs", [])):
@@ -192,7 +203,7 @@ def _analyse(job: BatchJob, out: Path, t0: float) -> BatchItem:
 
     try:
         res = analyze_file(job.log, job.out_dir, job.vessel_file(), job.method, job.pipeline, job.report, job.annotated,
-                           job.command, job.wind_store)
+                           job.command, job.wind_store, job.processing)
     except DpfdiError as err:
         return failed(str(err))
     except _TimeLimit:

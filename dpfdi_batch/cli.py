@@ -82,14 +82,32 @@ def _run(label: str, fn):
         raise _fail(RuntimeError(f"{label}: internal error ({type(err).__name__}: {err}); please report it")) from None
 
 
+def _pipelines(pipeline: str | None, logger: str | None) -> tuple[str | None, str | None]:
+    """(processing pipeline, logger mapping) from --pipeline and --logger."""
+    from .runner import split_pipeline
+
+    processing, mapping = split_pipeline(pipeline)
+    if mapping is not None and logger is not None:
+        raise _fail(DpfdiError(f"--pipeline {pipeline} is a logger mapping and so is --logger {logger}: give one"))
+    return processing, mapping or logger
+
+
 LogArg = Annotated[Path, typer.Argument(help="MCAP log to read (never modified).")]
 VesselOpt = Annotated[Path | None, typer.Option("--vessel", help="Vessel TOML file (contract section 2). "
                       "Default: the vessel attached to the log, else the paper's OSV-83.")]
 PipelineOpt = Annotated[str | None, typer.Option("--pipeline", help="Pipeline TOML mapping the log's topics, or "
                         "osc / vessel. Default: recognised from the topics.")]
+ProcessingOpt = Annotated[str | None, typer.Option("--pipeline", help="Processing pipeline: nightly (the default), "
+                          "incident or paper, or your own TOML (docs/PIPELINES.md); a logger mapping TOML (or osc / "
+                          "vessel) given here maps the log's topics instead, as --logger does.")]
+LoggerOpt = Annotated[str | None, typer.Option("--logger", help="Logger mapping TOML for the log's topics, or osc / "
+                      "vessel. Default: recognised from the topics.")]
 MethodOpt = Annotated[str, typer.Option(help="default (this project's method) or paper (the paper's, exactly).")]
-ReportOpt = Annotated[bool, typer.Option(help="Write the PNG figures and the HTML report (of each log).")]
-McapOpt = Annotated[bool, typer.Option(help="Write the annotated MCAP copy (of each log).")]
+ReportOpt = Annotated[bool | None, typer.Option(help="Write the PNG figures and the HTML report (of each log). "
+                      "Default: as the processing pipeline says (yes for the shipped ones).", show_default=False)]
+McapOpt = Annotated[bool | None, typer.Option(help="Write the annotated MCAP copy (of each log). Default for "
+                    "analyze: as the processing pipeline says (yes for the shipped ones); for batch: no.",
+                    show_default=False)]
 WindStoreOpt = Annotated[Path | None, typer.Option("--wind-store", help="Folder of saved wind fits, one subfolder "
                          "per vessel: the vessel's last good fit there is the prior of a voyage's fit, and the "
                          "voyage's fit is added if good. For nightly runs.")]
@@ -101,10 +119,17 @@ def analyze(
     vessel: VesselOpt = None,
     out: Annotated[Path, typer.Option("--out", "-o", help="Folder for the summary and reports.")] = Path("dpfdi-out"),
     method: MethodOpt = "default",
-    pipeline: PipelineOpt = None,
-    report: ReportOpt = True,
-    mcap: McapOpt = True,
+    pipeline: ProcessingOpt = None,
+    logger: LoggerOpt = None,
+    report: ReportOpt = None,
+    mcap: McapOpt = None,
     wind_store: WindStoreOpt = None,
+    from_: Annotated[str | None, typer.Option("--from", help="Judge only from this time: seconds since the log's "
+                     "start or a UTC time (2026-12-14T03:12:00Z). The log around the window is calibrated on.")] = None,
+    to: Annotated[str | None, typer.Option("--to", help="Judge only up to this time (as --from).")] = None,
+    evidence: Annotated[Path | None, typer.Option("--evidence", help="Folder for the evidence bundle: the "
+                        "resampled frame, per-window residuals, each episode's replayed trajectories (Parquet and "
+                        "CSV), the wind fit and a README of columns and units.")] = None,
 ) -> None:
     """Detect and isolate thruster failures in one log.
 
@@ -118,8 +143,9 @@ def analyze(
     from .summary import verdict_text
 
     command = _command_line()
-    result = _run(str(log), lambda: analyze_file(log, out, vessel, method, pipeline, report, mcap, command,
-                                                                   wind_store))
+    processing, mapping = _pipelines(pipeline, logger)
+    result = _run(str(log), lambda: analyze_file(log, out, vessel, method, mapping, report, mcap, command,
+                                                 wind_store, processing, (from_, to), evidence))
     typer.echo(for_terminal(verdict_text(result.summary)))
     typer.echo(for_terminal(f"summary: {result.summary_path}"))
     raise typer.Exit(EXIT_FAILURE_FOUND if result.summary["episodes"] else EXIT_OK)
@@ -132,9 +158,10 @@ def batch(
                                       "in the log's own folder structure.")] = Path("dpfdi-out"),
     vessel: VesselOpt = None,
     method: MethodOpt = "default",
-    pipeline: PipelineOpt = None,
-    report: ReportOpt = True,
-    mcap: McapOpt = False,
+    pipeline: ProcessingOpt = None,
+    logger: LoggerOpt = None,
+    report: ReportOpt = None,
+    mcap: McapOpt = None,
     wind_store: WindStoreOpt = None,
     jobs: Annotated[int, typer.Option(help="Logs analysed in parallel (processes).", min=1)] = 1,
     vessels: Annotated[Path | None, typer.Option(help="A folder of vessel files: each log's is picked by the "
@@ -184,8 +211,13 @@ def batch(
         raise _fail(DpfdiError("--time-limit works with the local process pool, not with --scheduler"))
     if vessels is not None and not vessels.is_dir():
         raise _fail(DpfdiError(f"{vessels}: --vessels is not a folder"))
-    todo = plan(logs, out, vessel=vessel, method=method, pipeline=pipeline, report=report, annotated=mcap,
-                wind_store=wind_store, command=command, vessels=vessels, time_limit_s=time_limit)
+    processing, mapping = _pipelines(pipeline, logger)
+    try:
+        todo = plan(logs, out, vessel=vessel, method=method, pipeline=mapping, report=report, annotated=mcap,
+                    wind_store=wind_store, command=command, vessels=vessels, time_limit_s=time_limit,
+                    processing=processing)
+    except DpfdiError as err:
+        raise _fail(err) from err
     import contextlib
     import sys
 

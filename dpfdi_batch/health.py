@@ -55,6 +55,9 @@ def thruster_health(analysis) -> ThrusterHealth:
     detectable = detectable_loss(analysis)
     mean, var = episode_timeline(analysis, n, N)
     usable = voyage.valid
+    if analysis.detect_between is not None:  # a time window: its health, not the calibration margin's
+        lo, hi = analysis.detect_between
+        usable = usable & (voyage.t_s >= lo) & (voyage.t_s <= hi)
     w = usable if usable.any() else np.ones(n, dtype=bool)
     eff = mean[w].mean(axis=0)
     outside = ~np.any(var[w] > 0, axis=1)  # samples no episode covers

@@ -18,12 +18,14 @@ from .ingest import Voyage, build_voyage, load_pipeline
 from .logio.reader import RawLog, read_log
 from .logio.writer import write_bytes_atomic
 from .methods import METHODS
+from .processing import PROCESSING, Processing, is_processing_file, load_processing
 from .resources import default_vessel_path
 from .summary import build_summary, verdict_text
 from .vessel import Vessel, load_vessel, vessel_from_text
 from .windfit import WindPrior
 
 DEFAULT_OUT = Path("dpfdi-out")
+MIN_WINDOW_CALIBRATION_S = 1800.0  # a time window is calibrated on at least this much log around it
 EMBEDDED_VESSEL = "vessel.toml"
 DEFAULT_VESSEL_SOURCE = "default paper vessel (OSV-83)"
 
@@ -76,12 +78,41 @@ class FileFacts:
     intact: bool
 
 
-def _read_voyage(log: Path, vessel_path: Path | None, pipeline: Path | str | None) -> tuple[Voyage, str, FileFacts]:
-    """The voyage, where its vessel came from, and the file's facts; the decoded log is dropped here."""
+def _read_voyage(log: Path, vessel_path: Path | None, pipeline: Path | str | None,
+                 processing: Processing | None = None) -> tuple[Voyage, str, FileFacts]:
+    """The voyage, where its vessel came from, and the file's facts; the decoded log is dropped here. A processing
+    pipeline's resampling (rate, longest gap) overrides the logger mapping's."""
     raw = read_log(log)
     vessel, source = resolve_vessel(raw, vessel_path)
     pipe = load_pipeline(pipeline) if pipeline else None
-    return build_voyage(raw, vessel, pipe), source, FileFacts(raw.sha256, raw.intact)
+    grid = {} if processing is None else {"rate_hz": processing.rate_hz, "max_gap_s": processing.max_gap_s}
+    return build_voyage(raw, vessel, pipe, **grid), source, FileFacts(raw.sha256, raw.intact)
+
+
+METHOD_PIPELINES = {"default": "nightly", "paper": "paper"}  # --method NAME runs the shipped pipeline of that method
+
+
+def resolve_processing(method: str = "default", processing: Path | str | None = None) -> Processing:
+    """The processing pipeline of a run: the one given (a shipped name or a file), else the shipped pipeline of
+    `method`; both a non-default method and a pipeline is a contradiction."""
+    if method not in METHODS:
+        raise DpfdiError(f"unknown method {method!r}; choose one of {sorted(METHODS)}")
+    if processing is None:
+        return load_processing(METHOD_PIPELINES[method])
+    if method != "default":
+        raise DpfdiError(f"--method {method} and the processing pipeline {processing} both choose the method; "
+                         "give one")
+    return load_processing(processing)
+
+
+def split_pipeline(spec: str | None) -> tuple[str | None, str | None]:
+    """--pipeline names a processing pipeline (nightly, incident, paper or such a file) or, as before, a logger
+    mapping (osc, vessel or a mapping file): (processing, mapping), one of them None."""
+    if spec is None:
+        return None, None
+    if spec in PROCESSING or (Path(spec).is_file() and is_processing_file(Path(spec))):
+        return spec, None
+    return None, spec
 
 
 def _file_or_name(path: Path | str | None) -> str:
@@ -94,13 +125,15 @@ def _file_or_name(path: Path | str | None) -> str:
     return str(path)
 
 
-def configuration_sha256(method: str, pipeline: Path | str | None, vessel_path: Path | None, report: bool,
+def configuration_sha256(processing: Processing, pipeline: Path | str | None, vessel_path: Path | None, report: bool,
                          annotated: bool) -> str:
-    """What besides the input decides a run's outputs: the tool version, the method's every parameter, the
-    pipeline and vessel files' contents, the outputs asked for. A batch skips a log whose summary holds the
-    same hash and the same input hash (a wind store's contents are not in it: `--force` after editing one)."""
-    doc = {"tool_version": __version__, "method": asdict(METHODS[method]), "pipeline": _file_or_name(pipeline),
-           "vessel": _file_or_name(vessel_path), "report": report, "annotated": annotated}
+    """What besides the input decides a run's outputs: the tool version, the processing pipeline (its file and
+    the method's every parameter), the logger mapping and vessel files' contents, the outputs asked for. A batch
+    skips a log whose summary holds the same hash and the same input hash (a wind store's contents are not in it:
+    `--force` after editing one)."""
+    doc = {"tool_version": __version__, "method": asdict(processing.method), "processing": processing.sha256,
+           "pipeline": _file_or_name(pipeline), "vessel": _file_or_name(vessel_path), "report": report,
+           "annotated": annotated}
     return hashlib.sha256(json.dumps(doc, sort_keys=True, default=str).encode()).hexdigest()
 
 
@@ -120,21 +153,40 @@ def _degrade(summary: dict, warnings: list[str]) -> None:
 
 
 def analyze_file(log: Path, out_dir: Path = DEFAULT_OUT, vessel_path: Path | None = None, method: str = "default",
-                 pipeline: Path | str | None = None, report: bool = True, annotated: bool = True,
-                 command: str = "", wind_store: Path | None = None) -> RunResult:
+                 pipeline: Path | str | None = None, report: bool | None = None, annotated: bool | None = None,
+                 command: str = "", wind_store: Path | None = None, processing: Path | str | None = None,
+                 window: tuple[str | None, str | None] | None = None, evidence_dir: Path | None = None
+                 ) -> RunResult:
     """Analyse one log; write into `out_dir` the wind fit, the PNG figures and HTML report, the annotated MCAP
     and, last, `<stem>.summary.json`. Every file appears whole under its final name or not at all. With a
-    `wind_store`, the vessel's last good fit there is the wind fit's prior, and a good fit is added to it."""
-    if method not in METHODS:
-        raise DpfdiError(f"unknown method {method!r}; choose one of {sorted(METHODS)}")
+    `wind_store`, the vessel's last good fit there is the wind fit's prior, and a good fit is added to it.
+    `pipeline` is the logger mapping, `processing` the processing pipeline (default: the one of `method`);
+    `report` and `annotated` left None take the processing pipeline's outputs. `window` (from, to) as seconds
+    since the log's start or UTC times: only that window is judged, calibrated on the log around it.
+    `evidence_dir`: a folder for the evidence bundle (report.bundle), written after the rest of the set."""
+    proc = resolve_processing(method, processing)
+    report = proc.outputs.report if report is None else report
+    annotated = proc.outputs.annotated_mcap if annotated is None else annotated
     log, out_dir = Path(log), Path(out_dir)
     check_out_dir(out_dir)
-    voyage, source, facts = _read_voyage(log, vessel_path, pipeline)
-    prior, input_warnings = _wind_prior(voyage, METHODS[method], log, wind_store)
-    analysis = analyze_voyage(voyage, METHODS[method], wind_prior=prior)
+    if evidence_dir is not None:
+        check_out_dir(Path(evidence_dir))
+    voyage, source, facts = _read_voyage(log, vessel_path, pipeline, proc)
+    span = None
+    if window is not None and window != (None, None):
+        from .timewindow import restrict
+
+        voyage, span = restrict(voyage, window[0], window[1], proc.calibration_margin_s,
+                                MIN_WINDOW_CALIBRATION_S)
+    prior, input_warnings = _wind_prior(voyage, proc.method, log, wind_store)
+    analysis = analyze_voyage(voyage, proc.method, wind_prior=prior,
+                              detect_between=None if span is None else (span.from_s, span.to_s))
     summary = build_summary(analysis, log.name, source)
+    summary["processing"] = proc.record()
+    if span is not None:
+        summary["window"] = span.record()
     summary["input_sha256"] = facts.sha256
-    summary["configuration_sha256"] = configuration_sha256(method, pipeline, vessel_path, report, annotated)
+    summary["configuration_sha256"] = configuration_sha256(proc, pipeline, vessel_path, report, annotated)
     stem = log.stem
     outputs: list[str] = []
     input_warnings = [*voyage.vessel.warnings, *input_warnings]
@@ -157,6 +209,11 @@ def analyze_file(log: Path, out_dir: Path = DEFAULT_OUT, vessel_path: Path | Non
             summary["wind_fit"].update({"good": fit_doc["good"], "good_reason": fit_doc["good_reason"],
                                         "stored_as": None if stored is None else str(stored)})
         html_text = ""
+        reps = None
+        if evidence_dir is not None or (report and "replay" in proc.outputs.figures):
+            from .replay import replays
+
+            reps = replays(analysis, proc.outputs.replay_s)
         if report or annotated:
             from .evidence import evidence
 
@@ -166,7 +223,7 @@ def analyze_file(log: Path, out_dir: Path = DEFAULT_OUT, vessel_path: Path | Non
             if report:
                 from .report.figures import all_figures
 
-                figures = all_figures(analysis, ev)
+                figures = all_figures(analysis, ev, proc.outputs.figures, reps)
                 for key, png in figures.items():
                     write_bytes_atomic(stage / f"{stem}.{key}.png", png)
                     outputs.append(f"{stem}.{key}.png")
@@ -204,6 +261,11 @@ def analyze_file(log: Path, out_dir: Path = DEFAULT_OUT, vessel_path: Path | Non
                     if report:  # the report says what was written
                         html_text = _write_report(stage, stem, summary, figures, command, sha)
         summary["outputs"] = list(outputs)
+        if evidence_dir is not None:  # its own set, in its own folder, with the summary as it will stand
+            from .report.bundle import write_evidence
+
+            summary["evidence"] = str(evidence_dir)
+            write_evidence(evidence_dir, analysis, summary, fit_doc, reps, command)
         if stored is not None:  # into the store only once the rest of the set is whole
             save_fit(stored, fit_doc)
         path = out_dir / f"{stem}.summary.json"

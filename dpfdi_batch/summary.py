@@ -32,8 +32,10 @@ def build_summary(analysis: Analysis, input_name: str, vessel_source: str) -> di
     voyage = analysis.voyage
     warnings = list(analysis.warnings)
     th = analysis.threshold
+    from .explain import caveats
+
     episodes = []
-    for e in analysis.episodes:
+    for k, e in enumerate(analysis.episodes):
         episodes.append({
             "detected_at_s": _num(e.detected_at_s, 3),
             "ended_at_s": _num(e.ended_at_s, 3),
@@ -46,6 +48,7 @@ def build_summary(analysis: Analysis, input_name: str, vessel_source: str) -> di
             "group_probability": _num(e.group_probability),
             "score": {k: _num(v) for k, v in zip(voyage.vessel.names, e.isolation.score, strict=True)},
             "healthy_score": _num(e.isolation.healthy_score),
+            "caveats": caveats(analysis, k),  # what else could explain it, measured on the episode
         })
     fit = analysis.fit
     doc = {
@@ -99,7 +102,9 @@ def build_summary(analysis: Analysis, input_name: str, vessel_source: str) -> di
 def verdict_text(doc: dict) -> str:
     """One paragraph for the terminal: what failed, when, how sure."""
     eps = doc["episodes"]
-    head = f"{doc['input']} ({doc['vessel']}, {doc['duration_s']:.0f} s, method {doc['method']}): "
+    win = doc.get("window")
+    within = "" if not win else f", judged from {win['from_s']:.0f} s to {win['to_s']:.0f} s"
+    head = f"{doc['input']} ({doc['vessel']}, {doc['duration_s']:.0f} s, method {doc['method']}{within}): "
     if not eps:
         text = head + "no thruster failure found."
     else:

@@ -10,6 +10,7 @@ from dpfdi_batch.ingest import build_voyage, load_pipeline
 from dpfdi_batch.ingest.pipeline import parse_pipeline
 from dpfdi_batch.logio import read_log
 from dpfdi_batch.logio.writer import McapContent, TopicSeries, json_payloads, write_mcap
+from dpfdi_batch.processing import PROCESSING
 from dpfdi_batch.resources import data_dir
 from dpfdi_batch.vessel import load_vessel
 
@@ -149,9 +150,9 @@ def test_a_log_that_is_all_gap(tmp_path, vessel):
         build_voyage(read_log(p), vessel)
 
 
-def test_every_pipeline_file_loads():
+def test_every_logger_mapping_loads():
     root = data_dir("pipelines")
-    files = [f for f in root.iterdir() if f.name.endswith(".toml")]
+    files = [f for f in root.iterdir() if f.name.endswith(".toml") and f.name[:-5] not in PROCESSING]
     files += [f for f in (root / "loggers").iterdir() if f.name.endswith(".toml")]
     assert len(files) >= 3
     for f in files:

@@ -4,7 +4,7 @@ here, through `units`, and nowhere else."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -145,14 +145,17 @@ def _derive_velocity(t: np.ndarray, x, y, psi, valid, dt: float):
     return np.stack([c * xd + s * yd, -s * xd + c * yd, rd])
 
 
-def build_voyage(raw: RawLog, vessel: Vessel, pipeline: Pipeline | None = None) -> Voyage:
-    """Resample a raw log onto the pipeline's grid and convert it to SI; raises LogReadError when the log
-    cannot be analysed at all."""
+def build_voyage(raw: RawLog, vessel: Vessel, pipeline: Pipeline | None = None, rate_hz: float | None = None,
+                 max_gap_s: float | None = None) -> Voyage:
+    """Resample a raw log onto the pipeline's grid (`rate_hz`, `max_gap_s` given: a processing pipeline's, instead
+    of the mapping's) and convert it to SI; raises LogReadError when the log cannot be analysed at all."""
     pipeline = pipeline or detect_pipeline(set(raw.topics))
     if pipeline is None:
         raise LogReadError(f"{raw.path}: cannot tell the log style: it has neither /vessel/pose (osc) nor "
                            f"/gnss/fix with /gyro/heading (vessel); pass --pipeline FILE to map its topics. "
                            f"Topics: {', '.join(sorted(raw.topics)) or 'none'}")
+    if rate_hz is not None or max_gap_s is not None:
+        pipeline = replace(pipeline, rate_hz=rate_hz or pipeline.rate_hz, max_gap_s=max_gap_s or pipeline.max_gap_s)
     unusable = {t: raw.undecodable.get(t, "missing") for t in pipeline.required_topics(vessel.names)
                 if t in raw.undecodable or t not in raw.topics or not raw.topics[t].count}
     if len(unusable) > 1:  # name them all at once; one alone gets its own message below

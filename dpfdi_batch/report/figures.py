@@ -371,18 +371,69 @@ def health_figure(analysis: Analysis) -> bytes:
     return _png(fig)
 
 
-def all_figures(analysis: Analysis, ev: Evidence) -> dict[str, bytes]:
-    """Every figure of the report by file suffix."""
-    figs = {"residual": residual_figure(analysis, ev), "zooms": zoom_figure(analysis, ev),
-            "track": track_figure(analysis, ev), "thrust": thrust_figure(analysis)}
-    if analysis.health is not None:
+def replay_figure(rep) -> bytes:
+    """Counterfactual replay of one episode: track (m from the position at the onset), heading (deg) and residual
+    (m) over time, measured against the healthy vessel and each candidate failure run from the onset."""
+    plt = _plt()
+    fig, (ax, axh, axr) = plt.subplots(1, 3, figsize=(14, 4.4), gridspec_kw={"width_ratios": [1.1, 1, 1]})
+    t = rep.t_s - rep.t_s[0]
+    x0, y0 = rep.measured[0, 0], rep.measured[0, 1]
+    ax.plot(rep.measured[:, 1] - y0, rep.measured[:, 0] - x0, color="k", lw=2.2, label="measured")
+    axh.plot(t, np.rad2deg(np.unwrap(rep.measured[:, 2])), color="k", lw=2.2, label="measured")
+    styles = ("--", "-", "-.", ":")
+    for m, label in enumerate(rep.labels):
+        p = rep.probability[m]
+        tag = f"{label}: residual {rep.residual_index[m]:.2f} m" + ("" if np.isnan(p) else f", p = {p:.2f}")
+        ls = styles[m % len(styles)]
+        ax.plot(rep.predicted[m, :, 1] - y0, rep.predicted[m, :, 0] - x0, ls=ls, lw=1.3, label=tag)
+        axh.plot(t, np.rad2deg(np.unwrap(rep.predicted[m, :, 2])), ls=ls, lw=1.3)
+        axr.plot(t, rep.residual[m], ls=ls, lw=1.3, label=label)
+    ax.plot([0], [0], "ko", ms=5)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("east of the position at onset [m]")
+    ax.set_ylabel("north of the position at onset [m]")
+    ax.set_title(f"Episode {rep.episode}: track from the onset at {rep.t_s[0]:.0f} s", fontsize=10)
+    axh.set_xlabel("time since onset [s]")
+    axh.set_ylabel("heading [deg]")
+    axh.set_title("Heading", fontsize=10)
+    axr.set_xlabel("time since onset [s]")
+    axr.set_ylabel("residual against the measurement [m]")
+    axr.set_title("How far each replay is from what happened", fontsize=10)
+    for a in (ax, axh, axr):
+        a.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=1)
+    return _png(fig)
+
+
+def all_figures(analysis: Analysis, ev: Evidence, wanted=None, replays=None) -> dict[str, bytes]:
+    """The figures of the report by file suffix: those of `wanted` (processing.FIGURES names; None: every one)
+    that this analysis has something to draw in; `replays` (replay.Replay per episode) computed if not given."""
+    def want(name: str) -> bool:
+        return wanted is None or name in wanted
+
+    figs = {}
+    for name, draw in (("residual", lambda: residual_figure(analysis, ev)),
+                       ("zooms", lambda: zoom_figure(analysis, ev)), ("track", lambda: track_figure(analysis, ev)),
+                       ("thrust", lambda: thrust_figure(analysis))):
+        if want(name):
+            figs[name] = draw()
+    if want("health") and analysis.health is not None:
         figs["health"] = health_figure(analysis)
-    if analysis.fit is not None:
+    if want("windfit") and analysis.fit is not None:
         figs["windfit"] = wind_fit_figure(analysis)
-    if analysis.validation is not None:
+    if want("validation") and analysis.validation is not None:
         figs["validation"] = validation_figure(analysis)
     if analysis.episodes:
-        figs["probabilities"] = probability_figure(analysis)
+        if want("probabilities"):
+            figs["probabilities"] = probability_figure(analysis)
         for k in range(len(analysis.episodes)):
-            figs[f"modes{k + 1}"] = mode_residual_figure(analysis, k)
+            if want("modes"):
+                figs[f"modes{k + 1}"] = mode_residual_figure(analysis, k)
+        if want("replay"):
+            if replays is None:
+                from ..replay import replays as replay_all
+
+                replays = replay_all(analysis)
+            for rep in replays:
+                figs[f"replay{rep.episode}"] = replay_figure(rep)
     return figs

@@ -60,7 +60,11 @@ def render(summary: dict, verdict: str, figures: dict[str, bytes], command: str,
         f"<h1>Thruster failure analysis of <code>{_e(summary['input'])}</code></h1>",
         f"<p>Vessel <b>{_e(summary['vessel'])}</b> ({_e(summary['vessel_source'])}); log starts "
         f"{_e(_utc(summary['start_ns'], 0.0))}, {summary['duration_s']:.0f} s long; method "
-        f"<b>{_e(summary['method'])}</b>.</p>",
+        f"<b>{_e(summary['method'])}</b>"
+        + (f" (processing pipeline {_e(summary['processing']['name'])})" if summary.get("processing") else "")
+        + (f"; judged only from {summary['window']['from_s']:.0f} s to {summary['window']['to_s']:.0f} s, "
+           f"calibrated on {summary['window']['calibrated_on_s'][0]:.0f} to "
+           f"{summary['window']['calibrated_on_s'][1]:.0f} s" if summary.get("window") else "") + ".</p>",
         f"<div id='verdict' class='verdict {klass}'>{_e(verdict)}</div>",
     ]
     if summary["status"] == "degraded":
@@ -69,23 +73,33 @@ def render(summary: dict, verdict: str, figures: dict[str, bytes], command: str,
     if not eps:
         parts.append("<p>No episode: the healthy model explained every window.</p>")
     else:
-        parts.append("<table><tr><th>#</th><th>detected</th><th>ended</th><th>thruster</th><th>group (p)</th>"
-                     "<th>effectiveness</th><th>most likely</th></tr>")
+        parts.append("<table><tr><th>#</th><th>onset (interval)</th><th>detected</th><th>ended</th><th>thruster</th>"
+                     "<th>group (p)</th><th>effectiveness</th><th>most likely</th></tr>")
         for k, e in enumerate(eps, 1):
             top = sorted(e["probabilities"].items(), key=lambda kv: -kv[1])[:3]
             eff = "-" if e["effectiveness"] is None else f"{e['effectiveness']:.0%}"
             ended = "ongoing at end of log" if e["ended_at_s"] is None else f"{e['ended_at_s']:.1f} s"
+            onset = "-" if e.get("onset_s") is None else (
+                f"{e['onset_s']:.0f} s ({e['onset_interval_s'][0]:.0f} to {e['onset_interval_s'][1]:.0f} s)")
             parts.append(
-                f"<tr><td>{k}</td><td>{e['detected_at_s']:.1f} s<br>"
+                f"<tr><td>{k}</td><td>{_e(onset)}</td><td>{e['detected_at_s']:.1f} s<br>"
                 f"<small>{_e(_utc(summary['start_ns'], e['detected_at_s']))}</small></td><td>{_e(ended)}</td>"
                 f"<td>{_e(e['thruster'] or 'undecided')}</td>"
                 f"<td>{_e(e['group'])} ({e.get('group_probability') or 0:.2f})</td><td>{_e(eff)}</td>"
                 f"<td>{_e(', '.join(f'{n} {p:.2f}' for n, p in top))}</td></tr>")
         parts.append("</table>")
+        for k, e in enumerate(eps, 1):
+            if e.get("caveats"):
+                parts.append(f"<p><b>What else could explain episode {k}:</b></p><ul>"
+                             + "".join(f"<li>{_e(c)}</li>" for c in e["caveats"]) + "</ul>")
     parts += _health_table(summary)
     parts.append("<h2>Evidence</h2>")
     for key, png in figures.items():
-        caption = FIGURE_CAPTIONS.get(key) or f"Episode {key[5:]}: residual of each single-thruster failure mode."
+        caption = FIGURE_CAPTIONS.get(key) or (
+            f"Episode {key[6:]}: counterfactual replay from the estimated onset: the measured track and heading "
+            "beside the model run without re-initialising for the healthy vessel and each candidate failure (the "
+            "position-space view of the paper's Fig. 6); residual index = mean residual over the replay."
+            if key.startswith("replay") else f"Episode {key[5:]}: residual of each single-thruster failure mode.")
         data = base64.b64encode(png).decode()
         parts.append(f"<figure id='fig-{_e(key)}'><img alt='{_e(caption)}' src='data:image/png;base64,{data}'>"
                      f"<figcaption>{_e(caption)}</figcaption></figure>")

@@ -1,0 +1,147 @@
+"""What else could explain an episode: the plain statements an investigator needs before trusting its verdict.
+
+Each check is measured on the episode itself: a close pair the evidence cannot split, a thruster that carried
+little, saturated thrusters, wind angles the fit did not cover, gaps, a change of wind at the onset, and whether a
+wind-load error or a change of current (a steady extra force) would explain the excursion as well as the failure.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from .model import relative_wind, wrap
+from .windows import mode_residuals
+
+LOW_LOAD = 0.05  # a thruster carrying less than this share of its rating has little to lose
+SATURATED = 0.98  # share of the rating at which a command counts as saturated
+SATURATED_SHARE = 0.1  # ...for at least this share of the episode's first minutes
+LOOK_S = 300.0  # the part of the episode looked at
+WIND_CHANGE_MPS, WIND_CHANGE_DEG = 2.0, 20.0  # a change of mean wind at the onset worth saying
+WIND_LOAD_ERROR = 0.25  # wind-load error tried as an explanation (the fit's coefficients are rarely better)
+AS_WELL = 1.0  # an alternative explains "as well" when its misfit is at most this multiple of the failure's
+
+
+def caveats(analysis, k: int) -> list[str]:
+    """Statements for episode k (0-based); empty when nothing else could explain it."""
+    ep = analysis.episodes[k]
+    voyage, iso = analysis.voyage, ep.isolation
+    vessel, t = voyage.vessel, voyage.t_s
+    names, groups = vessel.names, vessel.groups
+    onset = ep.onset_s if ep.onset_s is not None else ep.detected_at_s
+    end = min(float(t[-1]) if ep.ended_at_s is None else ep.ended_at_s, onset + LOOK_S)
+    during = (t >= onset) & (t <= max(end, ep.detected_at_s))
+    before = (t >= onset - LOOK_S) & (t < onset)
+    p = iso.probabilities
+    best = int(np.argmax(p))
+    out = []
+    partners = [i for i, g in enumerate(groups) if g == groups[best] and i != best and p[i] >= 0.2]
+    if partners and p[best] < analysis.method.decide_probability:
+        who = " and ".join(names[i] for i in [best, *partners])
+        out.append(f"{who} sit close together and push the same way: the evidence cannot tell them apart "
+                   f"(p = {' / '.join(f'{p[i]:.2f}' for i in [best, *partners])}); the group is certain "
+                   f"(p = {ep.group_probability:.2f})")
+    rating = vessel.max_thrust_n
+    cmd = np.abs(voyage.thrust)
+    ref = before if before.any() else during
+    load = np.nanmean(cmd[ref, best]) / rating[best] if ref.any() else np.nan
+    if np.isfinite(load) and load < LOW_LOAD:
+        out.append(f"{names[best]} carried only {load:.0%} of its rating before the episode: losing it moves the "
+                   "vessel little, so the isolation rests on weak evidence")
+    if during.any():
+        sat = np.mean(cmd[during] >= SATURATED * rating, axis=0)
+        hot = [names[i] for i in np.flatnonzero(sat >= SATURATED_SHARE)]
+        if hot:
+            out.append(f"{', '.join(hot)} ran at {SATURATED:.0%} of their rating or more for part of the episode: "
+                       "the DP could not make up for the loss, and a saturated thruster's share cannot be told")
+        gaps = float(np.sum(~voyage.valid[during]) * voyage.dt)
+        if gaps > 0:
+            out.append(f"{gaps:.0f} s of the episode's first minutes were unusable (gaps or bad values)")
+    out += _wind_coverage(analysis, during)
+    out += _wind_change(voyage, before, during)
+    out += _alternatives(analysis, ep)
+    return out
+
+
+def _wind_coverage(analysis, during: np.ndarray) -> list[str]:
+    fit = analysis.fit
+    if fit is None or not during.any():
+        return []
+    voyage = analysis.voyage
+    eta, nu, w = voyage.eta[during], voyage.nu[during], voyage.wind_ne[during]
+    gamma = relative_wind(eta[:, 2], nu[:, 0], nu[:, 1], w[:, 0], w[:, 1])[1]
+    ok = np.isfinite(gamma)
+    if not ok.any():
+        return []
+    share = float(np.mean(fit.curve_.weight(gamma[ok]) < 0.5))
+    if share < 0.5:
+        return []
+    lo, hi = fit.gamma_range_deg_
+    g = np.rad2deg(gamma[ok])
+    return [f"during the episode the relative wind came from {np.min(g):.0f} to {np.max(g):.0f} deg, where the wind "
+            f"fit (which covered {lo:.0f} to {hi:.0f} deg) runs on its prior"]
+
+
+def _wind_change(voyage, before: np.ndarray, during: np.ndarray) -> list[str]:
+    if not before.any() or not during.any():
+        return []
+    f = voyage.frame
+    speed, came = f["wind_speed_mps"].to_numpy(), f["wind_from_rad"].to_numpy()
+    s0, s1 = np.nanmean(speed[before]), np.nanmean(speed[during])
+    d0 = np.angle(np.nanmean(np.exp(1j * came[before])))
+    d1 = np.angle(np.nanmean(np.exp(1j * came[during])))
+    turn = float(np.rad2deg(abs(wrap(d1 - d0))))
+    if abs(s1 - s0) < WIND_CHANGE_MPS and turn < WIND_CHANGE_DEG:
+        return []
+    return [f"the wind changed at the onset: {s0:.1f} to {s1:.1f} m/s, from {np.rad2deg(d0) % 360:.0f} to "
+            f"{np.rad2deg(d1) % 360:.0f} deg (the model is driven by the measured wind, so this matters only as far "
+            "as the wind model is wrong: see the next statement)"]
+
+
+def _alternatives(analysis, ep) -> list[str]:
+    """Healthy-model misfit on the episode's isolation windows with the wind load off by +-WIND_LOAD_ERROR, and
+    with a steady extra force (a change of current) fitted to them, against the isolated failure's misfit."""
+    iso, v = ep.isolation, analysis.verdicts
+    span = ep.span
+    if analysis.method.isolation != "posterior":  # the paper's scores are mean residuals, not misfits
+        return []
+    per = max(1, int(round((analysis.window_samples - 1) / analysis.window_step)))
+    idx = np.arange(span.first, span.last + 1, per)[: analysis.method.isolation_windows]
+    if not len(idx):
+        return []
+    starts = v.starts[idx]
+    S, L = analysis.window_samples, analysis.voyage.vessel.length_pp_m
+    N = len(analysis.voyage.vessel.names)
+    healthy = np.ones((1, N)) if iso.base is None else np.asarray(iso.base, dtype=float)[None]
+    bias = v.bias[idx] if analysis.method.bias else np.zeros((len(idx), 3))
+    failure = float(iso.score.min())
+    out = []
+    wind_best = np.inf
+    for scale in (1.0 - WIND_LOAD_ERROR, 1.0 + WIND_LOAD_ERROR):
+        model = replace(analysis.model, wind_scale=analysis.model.wind_scale * scale)
+        r = mode_residuals(model, analysis.drive, starts, S, healthy, bias, analysis.method.residual, L)[1][:, 0]
+        wind_best = min(wind_best, float((r**2).mean()))
+    if wind_best <= AS_WELL * failure:
+        out.append(f"a wind load {WIND_LOAD_ERROR:.0%} off the model's would explain the excursion as well as the "
+                   f"failure (misfit {wind_best:.2f} against {failure:.2f} m^2): the wind may be to blame")
+    else:
+        out.append(f"a wind load {WIND_LOAD_ERROR:.0%} off the model's does not explain it (misfit {wind_best:.2f} "
+                   f"against the failure's {failure:.2f} and the healthy model's {iso.healthy_score:.2f} m^2)")
+    if analysis.calibration is not None and analysis.calibration.err is not None:
+        err = analysis.calibration.err
+        rows = (starts[:, None] + np.arange(S)).ravel()
+        steady = np.nanmean(err[rows], axis=0)  # the one force that best closes the balance over these windows
+        r = mode_residuals(analysis.model, analysis.drive, starts, S, healthy, np.broadcast_to(steady, (len(idx), 3)),
+                           analysis.method.residual, L)[1][:, 0]
+        current = float((r**2).mean())
+        extra = float(np.hypot(*(steady[:2] - bias.mean(axis=0)[:2])) / 1e3)
+        if current <= AS_WELL * failure:
+            out.append(f"a change of current (a steady extra force of {extra:.0f} kN from the onset) would "
+                       f"explain it as well (misfit {current:.2f} against {failure:.2f} m^2, with three free numbers "
+                       "against the failure's one): once the DP has made up for it, a lost thruster at a steady "
+                       "command looks like a steady force; its timing with the thruster's command is the evidence")
+        else:
+            out.append(f"a change of current (a steady extra force of {extra:.0f} kN) does not explain it (misfit "
+                       f"{current:.2f} against the failure's {failure:.2f} m^2)")
+    return out

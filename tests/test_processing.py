@@ -1,0 +1,94 @@
+"""Processing pipelines (nightly, incident, paper, a user's own): they load, they are checked, nightly is the
+default method exactly, and the CLI takes a processing pipeline and a logger mapping together."""
+
+import json
+
+import pytest
+from typer.testing import CliRunner
+
+from dpfdi_batch.cli import app
+from dpfdi_batch.errors import PipelineFileError
+from dpfdi_batch.methods import DEFAULT, PAPER
+from dpfdi_batch.processing import PROCESSING, load_processing, processing_path
+from dpfdi_batch.runner import analyze_file
+
+from .conftest import ROOT, sample_path
+
+runner = CliRunner()
+
+
+def test_every_shipped_processing_pipeline_loads_and_names_its_file():
+    for name in PROCESSING:
+        proc = load_processing(name)
+        assert proc.name == name and len(proc.sha256) == 64 and proc.source == f"shipped {name}"
+        assert proc.outputs.figures and proc.method.window_s > 0
+    assert load_processing("nightly").method == DEFAULT  # the default method, every field
+    assert load_processing("paper").method == PAPER
+    incident = load_processing("incident")
+    assert incident.method == DEFAULT.__class__(**{**DEFAULT.__dict__, "name": "incident"})  # detection as nightly
+    assert "replay" in incident.outputs.figures and incident.outputs.replay_s == 600.0
+
+
+def _copy_with(tmp_path, old: str, new: str):
+    text = processing_path("nightly").read_text()
+    assert old in text
+    path = tmp_path / "mine.toml"
+    path.write_text(text.replace(old, new))
+    return path
+
+
+@pytest.mark.parametrize("old, new, words", [
+    ("envelope_margin = 1.5", "envelope_margn = 1.5", "unknown key detection.envelope_margn"),
+    ("step_s = 10.0", "step_s = -10.0", "detection.step_s = -10.0 is out of range"),
+    ('threshold = "envelope"', 'threshold = "envelop"', "threshold = 'envelop' is not one of"),
+    ("bias_memory_s = 300.0", 'bias_memory_s = "long"', "bias_memory_s = 'long' should be a float"),
+    ("[outputs]", "[output]", "unknown section [output]"),
+    ('"modes"]', '"modes", "sankey"]', "unknown figure 'sankey'"),
+])
+def test_a_bad_key_in_a_copy_is_an_error_naming_file_and_key(tmp_path, old, new, words):
+    path = _copy_with(tmp_path, old, new)
+    with pytest.raises(PipelineFileError) as err:
+        load_processing(str(path))
+    assert str(path) in str(err.value) and words in str(err.value)
+
+
+def test_the_nightly_pipeline_reproduces_the_default_results_exactly(tmp_path):
+    a = analyze_file(sample_path("bow1_total"), tmp_path / "a", report=False, annotated=False).summary
+    b = analyze_file(sample_path("bow1_total"), tmp_path / "b", report=False, annotated=False,
+                     processing="nightly").summary
+    c = analyze_file(sample_path("bow1_total"), tmp_path / "c", report=False, annotated=False,
+                     processing=str(processing_path("nightly"))).summary
+    for key in ("episodes", "threshold", "parameters", "thruster_health", "method"):
+        assert a[key] == b[key] == c[key], key
+    assert a["processing"]["name"] == "nightly" and c["processing"]["file"].endswith("nightly.toml")
+    assert a["processing"]["sha256"] == c["processing"]["sha256"]
+
+
+def test_a_users_pipeline_changes_the_run_and_is_recorded(tmp_path):
+    path = _copy_with(tmp_path, "envelope_margin = 1.5", "envelope_margin = 3.0")
+    base = analyze_file(sample_path("bow1_total"), tmp_path / "a", report=False, annotated=False).summary
+    mine = analyze_file(sample_path("bow1_total"), tmp_path / "b", report=False, annotated=False,
+                        processing=str(path)).summary
+    assert mine["parameters"]["envelope_margin"] == 3.0
+    assert mine["threshold"]["delta"] > 1.6 * base["threshold"]["delta"]  # margin x 2, the 0.5 m floor kept
+    assert mine["processing"]["file"] == str(path) and mine["configuration_sha256"] != base["configuration_sha256"]
+
+
+def test_cli_takes_a_processing_pipeline_with_the_style_recognised_or_a_mapping(tmp_path):
+    out = tmp_path / "out"
+    res = runner.invoke(app, ["analyze", str(sample_path("vessel_style_main_port")), "--pipeline", "incident",
+                              "--out", str(out), "--no-report", "--no-mcap"])
+    assert res.exit_code == 1, res.output
+    doc = json.loads((out / "vessel_style_main_port.summary.json").read_text())
+    assert doc["pipeline"] == "vessel" and doc["processing"]["name"] == "incident" and doc["method"] == "incident"
+    assert doc["episodes"] and doc["episodes"][0]["group"] == "main"
+    # a logger mapping given to --pipeline (as before) maps the topics, the processing stays nightly
+    res = runner.invoke(app, ["analyze", str(sample_path("vessel_style_main_port")), "--pipeline", "vessel",
+                              "--logger", str(ROOT / "pipelines" / "vessel.toml"), "--out", str(out)])
+    assert res.exit_code == 2 and "give one" in res.output
+    res = runner.invoke(app, ["analyze", str(sample_path("vessel_style_main_port")), "--pipeline", "incident",
+                              "--logger", "vessel", "--out", str(out), "--no-report", "--no-mcap"])
+    assert res.exit_code == 1, res.output
+    res = runner.invoke(app, ["analyze", str(sample_path("fault_free")), "--pipeline", "incident", "--method",
+                              "paper", "--out", str(out)])
+    assert res.exit_code == 2 and "give one" in res.output
