@@ -66,6 +66,7 @@ class BatchItem:
     start_ns: int | None = None
     tool_version: str | None = None
     skipped: bool = False  # up to date from an earlier run: not analysed again
+    health: dict | None = None  # the summary's thruster_health
 
 
 def _not_a_log(p: Path) -> str | None:
@@ -141,7 +142,7 @@ def _item(job: BatchJob, summary: dict, summary_path: Path, out: Path, seconds: 
     return BatchItem(str(job.log), summary["status"], _relative(summary_path, out),
                      _relative(report, out) if job.report else None, summary["vessel"], summary["duration_s"],
                      summary["episodes"], summary["warnings"], None, seconds, summary.get("start_ns"),
-                     summary.get("tool_version"), skipped)
+                     summary.get("tool_version"), skipped, summary.get("thruster_health"))
 
 
 def up_to_date(job: BatchJob, out: Path) -> BatchItem | None:
@@ -373,12 +374,13 @@ def index_html(items: list[BatchItem], command: str, started: str) -> str:
 
 
 FLEET_COLUMNS = ("log", "vessel", "start_utc", "duration_h", "status", "episodes", "thrusters", "probabilities",
-                 "effectiveness", "warnings", "error", "runtime_s", "tool_version", "skipped")
+                 "effectiveness", "health", "warnings", "error", "runtime_s", "tool_version", "skipped")
 
 
 def fleet_table(items: list[BatchItem]):
     """One row per log, for polars or a spreadsheet: the episodes' thrusters (the group where undecided), their
-    top probability and effectiveness, each joined by "; " in episode order."""
+    top probability and effectiveness, each joined by "; " in episode order; each thruster's health over the log
+    ("name effectiveness+-stderr", "; " between thrusters)."""
     import polars as pl
 
     def joined(values) -> str:
@@ -396,6 +398,8 @@ def fleet_table(items: list[BatchItem]):
             "thrusters": joined(e["thruster"] or f"{e['group']} group" for e in eps),
             "probabilities": joined(f"{max(e['probabilities'].values()):.2f}" for e in eps),
             "effectiveness": joined("" if e.get("effectiveness") is None else f"{e['effectiveness']:.2f}" for e in eps),
+            "health": joined(f"{nm} {h['effectiveness']:.2f}+-{h.get('stderr') or 0:.2f}"
+                             for nm, h in (it.health or {}).items()),
             "warnings": joined(it.warnings), "error": it.error or "", "runtime_s": round(it.seconds, 3),
             "tool_version": it.tool_version or __version__, "skipped": it.skipped})
     schema = {c: pl.String for c in FLEET_COLUMNS} | {"duration_h": pl.Float64, "episodes": pl.Int64,

@@ -4,6 +4,7 @@ import json
 import os
 import shutil
 
+import pytest
 from typer.testing import CliRunner
 
 from dpfdi_batch.batch import BatchItem, exit_status, find_logs
@@ -109,6 +110,11 @@ def test_a_second_run_skips_what_is_up_to_date_and_force_redoes_it(tmp_path):
     table = pl.read_csv(out / "fleet.csv")
     assert table.columns == list(FLEET_COLUMNS) and table.height == 2
     assert table.filter(pl.col("log").str.ends_with("a.mcap"))["thrusters"].to_list() == ["bow group"]
+    health = dict(part.split(" ") for part in table.filter(pl.col("log").str.ends_with("a.mcap"))["health"][0]
+                  .split("; "))  # "bow1 0.77+-0.38" per thruster, from a's summary
+    summary_a = json.loads((out / "a.summary.json").read_text())["thruster_health"]
+    assert {k: float(v.split("+-")[0]) for k, v in health.items()} == pytest.approx(
+        {k: v["effectiveness"] for k, v in summary_a.items()}, abs=0.006)
     assert table["skipped"].to_list() == [True, True] and table["start_utc"].str.starts_with("2025").all()
     assert pl.read_parquet(out / "fleet.parquet").equals(table)
 

@@ -92,3 +92,15 @@ def test_cli_takes_a_processing_pipeline_with_the_style_recognised_or_a_mapping(
     res = runner.invoke(app, ["analyze", str(sample_path("fault_free")), "--pipeline", "incident", "--method",
                               "paper", "--out", str(out)])
     assert res.exit_code == 2 and "give one" in res.output
+
+
+def test_batch_runs_a_processing_pipeline_and_inspect_says_it_is_not_a_mapping(tmp_path):
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    (logs / "a.mcap").write_bytes(sample_path("bow1_total").read_bytes())
+    res = runner.invoke(app, ["batch", str(logs), "--pipeline", "paper", "--out", str(tmp_path / "out"),
+                              "--no-report"])
+    assert res.exit_code in (0, 1), res.output
+    assert json.loads((tmp_path / "out" / "a.summary.json").read_text())["method"] == "paper"
+    res = runner.invoke(app, ["inspect", str(sample_path("bow1_total")), "--pipeline", "incident"])
+    assert res.exit_code == 2 and "a processing pipeline, not a logger mapping" in res.output

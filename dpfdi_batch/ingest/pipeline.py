@@ -224,7 +224,15 @@ def load_pipeline(path) -> Pipeline:
     """Read a pipeline TOML from a path, or a built-in one by name ("osc", "vessel")."""
     if isinstance(path, str) and path in BUILTIN:
         path = data_dir("pipelines") / f"{path}.toml"
+    from ..processing import PROCESSING
+
+    not_a_mapping = (f"{path}: a processing pipeline, not a logger mapping: analyze and batch take it with "
+                     "--pipeline; a logger mapping is osc, vessel or a file with a [position] table")
+    if isinstance(path, str) and path in PROCESSING:
+        raise PipelineFileError(not_a_mapping)
     doc, _text = read_toml(path, PipelineFileError, "pipeline")
+    if "steps" in doc.get("pipeline", {}) and "position" not in doc:
+        raise PipelineFileError(not_a_mapping)
     return parse_pipeline(doc, str(path))
 
 
