@@ -201,6 +201,70 @@ def protobuf_shape(src: Path, dst: Path) -> Path:
 
 
 
+def _dp_types():
+    """This project's example thrust and wind messages (Foxglove has no schema for either), as protobuf classes."""
+    from google.protobuf import descriptor_pb2, descriptor_pool
+    from google.protobuf.message_factory import GetMessageClass
+
+    fd = descriptor_pb2.FileDescriptorProto(name="dp.proto", package="dp", syntax="proto3")
+    D = descriptor_pb2.FieldDescriptorProto
+    messages = (("ThrustCommand", [("thrust_n", True)]), ("Wind", [("speed_mps", False), ("from_deg", False)]))
+    for name, fields in messages:
+        m = fd.message_type.add(name=name)
+        for number, (field, repeated) in enumerate(fields, 1):
+            m.field.add(name=field, number=number, type=D.TYPE_DOUBLE,
+                        label=D.LABEL_REPEATED if repeated else D.LABEL_OPTIONAL)
+    pool = descriptor_pool.DescriptorPool()
+    pool.Add(fd)
+    return {n: GetMessageClass(pool.FindMessageTypeByName(f"dp.{n}")) for n in ("ThrustCommand", "Wind")}
+
+
+FOXGLOVE_ORIGIN = (60.0, 5.0)  # latitude and longitude (deg) of the osc log's north/east origin
+
+
+def foxglove_shape(src: Path, dst: Path) -> Path:
+    """`src` (osc style) in Foxglove's protobuf schemas: foxglove.LocationFix (WGS-84 degrees), foxglove.PoseInFrame
+    (an ENU map-frame quaternion) and foxglove.Odometry (FLU body velocities), with this project's example thrust
+    and wind messages: what `pipelines/loggers/foxglove_protobuf.toml` maps."""
+    import math
+
+    from foxglove_schemas_protobuf.LocationFix_pb2 import LocationFix
+    from foxglove_schemas_protobuf.Odometry_pb2 import Odometry
+    from foxglove_schemas_protobuf.PoseInFrame_pb2 import PoseInFrame
+    from mcap_protobuf.writer import Writer as ProtobufWriter
+
+    from dpfdi_batch.units import ned_to_geodetic
+
+    dp = _dp_types()
+    with open(dst, "wb") as fh:
+        w = ProtobufWriter(fh)
+        for topic, t, d in _contract_messages(src):
+            if topic == "/vessel/pose":
+                lat, lon = ned_to_geodetic(d["x"], d["y"], *FOXGLOVE_ORIGIN)
+                fix = LocationFix(frame_id="gnss", latitude=float(lat), longitude=float(lon))
+                fix.timestamp.FromNanoseconds(t)
+                w.write_message("/gnss/location", fix, log_time=t, publish_time=t)
+                yaw = math.pi / 2 - d["psi"]  # ENU yaw: from east, counter-clockwise
+                pose = PoseInFrame(frame_id="map")
+                pose.timestamp.FromNanoseconds(t)
+                pose.pose.position.x, pose.pose.position.y = d["y"], d["x"]
+                pose.pose.orientation.z, pose.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
+                w.write_message("/vessel/pose_in_map", pose, log_time=t, publish_time=t)
+            elif topic == "/vessel/velocity":
+                odo = Odometry(frame_id="map", body_frame_id="base_link")
+                odo.timestamp.FromNanoseconds(t)
+                odo.linear_velocity.x, odo.linear_velocity.y, odo.angular_velocity.z = d["u"], -d["v"], -d["r"]
+                w.write_message("/vessel/odometry", odo, log_time=t, publish_time=t)
+            elif topic == "/thrusters/command":
+                w.write_message("/dp/thrust_command", dp["ThrustCommand"](thrust_n=d["thrust"]), log_time=t,
+                                publish_time=t)
+            else:
+                w.write_message("/dp/wind", dp["Wind"](speed_mps=d["speed"], from_deg=math.degrees(
+                    d["direction_from"])), log_time=t, publish_time=t)
+        w.finish()
+    return dst
+
+
 def ros2_standard_shape(src: Path, dst: Path) -> Path:
     """`src` (osc style) as ROS 2 standard messages in REP-103 frames: PoseStamped in an ENU map frame with a
     quaternion, TwistStamped in the body's FLU axes, Float64MultiArray thrust (N), and the true wind as a
@@ -337,5 +401,76 @@ def nmea_shape(src: Path, dst: Path) -> Path:
             else:
                 speed, angle = relative_wind(d, psi, vel)
                 put("/nmea", t, {"sentence": _nmea(f"WIMWV,{angle:.3f},R,{speed:.3f},M,A")})
+        w.finish()
+    return dst
+
+
+ARRAY_PIPELINE = """[pipeline]
+name = "arrays"
+rate_hz = 2.0
+max_gap_s = 5.0
+
+[position]
+topic = "/nav/state"
+frame = "ned"
+north = "xyz[0]"
+east = "xyz[1]"
+
+[heading]
+topic = "/nav/state"
+field = "rpy[2]"
+unit = "rad"
+
+[velocity]
+topic = "/nav/rates"
+u = "uvr[0]"
+v = "uvr[1]"
+r = "uvr[2]"
+
+[thrust]
+layout = "array"
+topic = "/dp/thrust"
+field = "thrust"
+unit = "N"
+
+[wind]
+topic = "/env/wind"
+speed = "speed"
+speed_unit = "mps"
+angle = "from"
+angle_unit = "rad"
+reference = "true"
+"""
+
+
+def arrays_shape(src: Path, dst: Path) -> Path:
+    """`src` (osc style) as JSON whose pose and rates are arrays ([x, y, z], [roll, pitch, yaw], [u, v, r]): what
+    ARRAY_PIPELINE maps by element paths."""
+    def schema(props: dict) -> bytes:
+        return json.dumps({"type": "object", "properties": props}).encode()
+
+    arr = {"type": "array", "items": {"type": "number"}}
+    with open(dst, "wb") as fh:
+        w = Writer(fh)
+        w.start(profile="", library="dpfdi-batch tests")
+        ch = {}
+        for topic, props in (("/nav/state", {"xyz": arr, "rpy": arr}), ("/nav/rates", {"uvr": arr}),
+                             ("/dp/thrust", {"thrust": arr}),
+                             ("/env/wind", {"speed": {"type": "number"}, "from": {"type": "number"}})):
+            sid = w.register_schema(topic.strip("/").replace("/", "."), "jsonschema", schema(props))
+            ch[topic] = w.register_channel(topic, "json", sid)
+
+        def put(topic, t, obj):
+            w.add_message(ch[topic], log_time=t, data=json.dumps(obj).encode(), publish_time=t)
+
+        for topic, t, d in _contract_messages(src):
+            if topic == "/vessel/pose":
+                put("/nav/state", t, {"xyz": [d["x"], d["y"], 0.0], "rpy": [0.0, 0.0, d["psi"]]})
+            elif topic == "/vessel/velocity":
+                put("/nav/rates", t, {"uvr": [d["u"], d["v"], d["r"]]})
+            elif topic == "/thrusters/command":
+                put("/dp/thrust", t, {"thrust": d["thrust"]})
+            else:
+                put("/env/wind", t, {"speed": d["speed"], "from": d["direction_from"]})
         w.finish()
     return dst

@@ -5,11 +5,12 @@ from dataclasses import replace
 
 import pytest
 
+from dpfdi_batch.errors import DpfdiError
 from dpfdi_batch.logio import read_log
 from dpfdi_batch.logio.decoders import DECODERS, DecodeError
 from dpfdi_batch.runner import analyze_file
 
-from .conftest import sample_path
+from .conftest import ROOT, sample_path
 from .loggers import PIPELINE, protobuf_shape, ros2_shape
 
 SHAPES = {"ros2": ros2_shape, "protobuf": protobuf_shape}
@@ -24,6 +25,24 @@ def _verdict(summary: dict) -> list[tuple]:
 def contract(tmp_path_factory):
     out = tmp_path_factory.mktemp("contract")
     return analyze_file(sample_path("stern1_total"), out, report=False, annotated=False).summary
+
+
+def test_foxglove_protobuf_schemas_get_the_verdict_of_the_contract_log(contract, tmp_path):
+    from .loggers import foxglove_shape
+
+    log = foxglove_shape(sample_path("stern1_total"), tmp_path / "foxglove.mcap")
+    raw = read_log(log)
+    assert {raw.topics[t].schema_name for t in ("/gnss/location", "/vessel/pose_in_map", "/vessel/odometry")} == {
+        "foxglove.LocationFix", "foxglove.PoseInFrame", "foxglove.Odometry"}
+    mapping = ROOT / "pipelines" / "loggers" / "foxglove_protobuf.toml"
+    summary = analyze_file(log, tmp_path / "out", pipeline=mapping, report=False, annotated=False).summary
+    ours, theirs = summary["episodes"], contract["episodes"]
+    assert [(e["group"], e["thruster"]) for e in ours] == [(e["group"], e["thruster"]) for e in theirs]
+    # positions went through degrees and back (WGS-84): the same verdict, to within a sample and a grid step
+    for a, b in zip(ours, theirs, strict=True):
+        assert abs(a["detected_at_s"] - b["detected_at_s"]) <= 1.0
+        assert abs(a["effectiveness"] - b["effectiveness"]) < 0.05
+    assert summary["threshold"]["delta"] == pytest.approx(contract["threshold"]["delta"], rel=0.02)
 
 
 @pytest.mark.parametrize("shape", sorted(SHAPES))
@@ -218,3 +237,37 @@ def test_an_azimuths_logged_angle_is_used(contract, tmp_path):
     assert same["threshold"]["delta"] == pytest.approx(contract["threshold"]["delta"], rel=1e-6)  # the same forces
     fixed = analyze_file(log, tmp_path / "fixed", report=False, annotated=False).summary  # the attached vessel file
     assert abs(fixed["threshold"]["delta"] / contract["threshold"]["delta"] - 1.0) > 0.05  # main_port reversed
+
+
+@pytest.fixture(scope="module")
+def arrays_log(tmp_path_factory):
+    from .loggers import arrays_shape
+
+    return arrays_shape(sample_path("stern1_total"), tmp_path_factory.mktemp("arrays") / "arrays.mcap")
+
+
+def test_array_elements_mapped_by_index_get_the_same_verdict(arrays_log, contract, tmp_path):
+    from .loggers import ARRAY_PIPELINE
+
+    mapping = tmp_path / "arrays.toml"
+    mapping.write_text(ARRAY_PIPELINE)
+    summary = analyze_file(arrays_log, tmp_path / "out", pipeline=mapping, report=False, annotated=False).summary
+    assert contract["episodes"] and _verdict(summary) == _verdict(contract)
+    # the grid starts at each log's first message, which the copy does not share with the original
+    assert summary["threshold"]["delta"] == pytest.approx(contract["threshold"]["delta"], rel=0.01)
+
+
+@pytest.mark.parametrize("old, new, words", [
+    ('field = "rpy[2]"', 'field = "rpy"', "is an array (List(Float64)), where one number is meant: map one element"),
+    ('north = "xyz[0]"', 'north = "xyz[7]"', "has at most 3 entries, so it has no element [7]"),
+    ('speed = "speed"', 'speed = "speed[0]"', "field 'speed' is Float64, not an array: map it as 'speed'"),
+    ('field = "thrust"', 'field = "thrust[0]"', "not an array of thrusts"),
+])
+def test_a_scalar_mapped_as_an_array_or_the_reverse_says_how_to_map_it(arrays_log, tmp_path, old, new, words):
+    from .loggers import ARRAY_PIPELINE
+
+    mapping = tmp_path / "arrays.toml"
+    mapping.write_text(ARRAY_PIPELINE.replace(old, new))
+    with pytest.raises(DpfdiError) as err:
+        analyze_file(arrays_log, tmp_path / "out", pipeline=mapping, report=False, annotated=False)
+    assert words in str(err.value) and str(arrays_log) in str(err.value)

@@ -4,6 +4,7 @@ here, through `units`, and nowhere else."""
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -106,7 +107,31 @@ class Voyage:
         return self.frame.select(SETPOINT_COLUMNS).to_numpy()
 
 
-def _topic(raw: RawLog, topic: str, fields: list[str], pipeline: Pipeline) -> TopicData:
+ELEMENT = re.compile(r"^(?P<base>.+)\[(?P<index>\d+)\]$")  # `ranges[3]`: one element of an array field
+
+
+def _elements(raw: RawLog, td: TopicData, fields: list[str]) -> TopicData:
+    """`td` with a column for each `field[i]` of `fields` that names an element of an array field."""
+    extra = []
+    for f in fields:
+        m = ELEMENT.match(f)
+        if f in td.frame.columns or m is None or m["base"] not in td.frame.columns:
+            continue
+        base, i = td.frame[m["base"]], int(m["index"])
+        if not isinstance(base.dtype, pl.List):
+            raise LogReadError(f"{raw.path}: topic {td.topic} field {m['base']!r} is {base.dtype}, not an array: "
+                               f"map it as {m['base']!r}, without [{i}]")
+        longest = base.list.len().max()
+        if longest is None or i >= longest:
+            raise LogReadError(f"{raw.path}: topic {td.topic} field {m['base']!r} has at most {longest or 0} "
+                               f"entries, so it has no element [{i}] (elements count from 0)")
+        extra.append(base.list.get(i, null_on_oob=True).alias(f))
+    return replace(td, frame=td.frame.with_columns(extra)) if extra else td
+
+
+def _topic(raw: RawLog, topic: str, fields: list[str], pipeline: Pipeline, array: bool = False) -> TopicData:
+    """The topic's data with `fields` checked: present, numbers (`array`: arrays of numbers, as a thrust array);
+    an array where a number is meant, or the reverse, is an error that says how to map it."""
     if topic in raw.undecodable:
         raise LogReadError(f"{raw.path}: topic {topic} (needed by pipeline {pipeline.name}) could not be decoded: "
                            f"{raw.undecodable[topic]}")
@@ -114,15 +139,21 @@ def _topic(raw: RawLog, topic: str, fields: list[str], pipeline: Pipeline) -> To
         have = ", ".join(sorted(raw.topics)) or "none"
         raise LogReadError(f"{raw.path}: missing topic {topic} (needed by pipeline {pipeline.name}); "
                            f"the log has: {have}")
-    td = raw.topics[topic]
+    td = _elements(raw, raw.topics[topic], fields)
     for f in fields:
         if f not in td.frame.columns:
             raise LogReadError(f"{raw.path}: topic {topic} (schema {td.schema_name or 'unnamed'}) has no field "
                                f"{f!r}; its fields are {td.frame.columns}")
-    bad = [f for f in fields if td.frame[f].dtype not in (pl.Float64, pl.Float32, pl.Int64, pl.Int32)
-           and not isinstance(td.frame[f].dtype, pl.List)]
-    if bad:
-        raise LogReadError(f"{raw.path}: topic {topic} field {bad[0]!r} is {td.frame[bad[0]].dtype}, not a number")
+    for f in fields:
+        dtype = td.frame[f].dtype
+        if array and not isinstance(dtype, pl.List):
+            raise LogReadError(f"{raw.path}: topic {topic} field {f!r} is {dtype}, not an array of thrusts (one "
+                               "entry per thruster); a topic per thruster is layout = \"per_thruster\"")
+        if not array and isinstance(dtype, pl.List):
+            raise LogReadError(f"{raw.path}: topic {topic} field {f!r} is an array ({dtype}), where one number is "
+                               f"meant: map one element of it as \"{f}[i]\" (from 0)")
+        if not array and dtype not in (pl.Float64, pl.Float32, pl.Int64, pl.Int32):
+            raise LogReadError(f"{raw.path}: topic {topic} field {f!r} is {dtype}, not a number")
     return td
 
 
@@ -216,10 +247,7 @@ def build_voyage(raw: RawLog, vessel: Vessel, pipeline: Pipeline | None = None, 
     names = vessel.names
     angles: dict[str, tuple[np.ndarray, np.ndarray]] = {}  # azimuth thruster -> (log times, logged angles)
     if th.layout == "array":
-        td = _topic(raw, th.topic, [th.field], pipeline)
-        if not isinstance(td.frame[th.field].dtype, pl.List):
-            raise LogReadError(f"{raw.path}: topic {th.topic} field {th.field!r} is {td.frame[th.field].dtype}, not "
-                               "an array of thrusts")
+        td = _topic(raw, th.topic, [th.field], pipeline, array=True)
         lengths = td.frame[th.field].list.len()
         wrong = lengths.filter(lengths != len(names))
         if len(wrong):
