@@ -112,3 +112,44 @@ def test_sample_logs_regenerate_byte_for_byte(tmp_path):
         out = tmp_path / f"{stem}.mcap"
         write_simulated_log(sc, text, vessel, vessel_text, out, s.style)
         assert out.read_bytes() == sample_path(stem).read_bytes()
+
+
+def test_turning_azimuths_are_simulated_logged_and_read(tmp_path):
+    """[dp] azimuths = "turning": the allocation turns PSV-5's forward azimuth, the log carries its angle (rad, null
+    for the fixed thrusters, declared in the schema) and in the vessel style its angle_deg, and the analysis reads
+    it sample by sample."""
+    import json as _json
+
+    from mcap.reader import make_reader
+
+    from dpfdi_batch.runner import load_voyage
+    from dpfdi_batch.simulator import parse_scenario, resolve_vessel, simulate_run, write_simulated_log
+
+    doc = {"scenario": {"name": "azi", "duration_s": 600.0, "seed": 11, "vessel": "psv5", "warmup_s": 300.0},
+           "wind": {"speed_mps": 12.0, "from_deg": 270.0}, "dp": {"azimuths": "turning"}}
+    sc = parse_scenario(doc, "azi")
+    vessel, text = resolve_vessel("psv5")
+    j = vessel.names.index("azi_fwd")
+    file_angle = vessel.thrusters[j].angle_rad
+    sim = simulate_run(sc, vessel)
+    assert np.max(np.abs(sim.angle_rad[:, j] - file_angle)) > np.deg2rad(20.0)  # it turned
+    fixed = [i for i, t in enumerate(vessel.thrusters) if t.kind != "azimuth"]
+    assert np.all(sim.angle_rad[:, fixed] == [vessel.thrusters[i].angle_rad for i in fixed])
+    path = tmp_path / "azi.mcap"
+    write_simulated_log(sc, _json.dumps(doc), vessel, text, path)
+    with open(path, "rb") as fh:
+        reader = make_reader(fh)
+        msgs = [(s, _json.loads(m.data)) for s, _c, m in reader.iter_messages(topics=["/thrusters/command"])]
+    schema, first = msgs[0]
+    assert "angle" in _json.loads(schema.data)["properties"]
+    assert first["angle"][j] is not None and all(first["angle"][i] is None for i in fixed)
+    voyage, _ = load_voyage(path)
+    logged = voyage.thrust_angles[:, j]
+    assert np.isfinite(logged).mean() > 0.99 and abs(np.nanmean(logged) - file_angle) > np.deg2rad(20.0)
+    assert voyage.thrust_columns is not None
+    np.testing.assert_allclose(voyage.thrust_columns[:, 0, j], np.cos(np.nan_to_num(logged, nan=file_angle)))
+    vstyle = tmp_path / "azi_vessel.mcap"
+    write_simulated_log(sc, _json.dumps(doc), vessel, text, vstyle, style="vessel")
+    with open(vstyle, "rb") as fh:
+        cmd = make_reader(fh).iter_messages(topics=["/thrusters/azi_fwd/command"])
+        assert "angle_deg" in _json.loads(next(cmd)[2].data)

@@ -131,6 +131,8 @@ def anywhere_cases(thrusters, seeds, winds, seas, severities, vessel="osv83", du
         doc = _doc(name, int(rng.integers(1, 2**31)), duration, wind, direction, sea, vessel, [fail])
         doc["scenario"]["warmup_s"] = WARMUP_S  # the log starts with DP settled, as a logger would
         doc["truth"] = truth_mismatch(rng, len(PSV if vessel == "psv5" else OSV))
+        if vessel == "psv5":  # its forward azimuth turns where the allocation wants it, and the log says where
+            doc["dp"] = {"azimuths": "turning"}
         out.append(Case(name, vessel, doc, {"thruster": th, "severity": sev, "wind": wind, "sea": sea,
                                             "vessel": vessel, "kind": "anywhere"}))
     return out

@@ -1,4 +1,5 @@
-"""The simulated DP controller: PID with wind feed-forward and a grouped pseudo-inverse allocation."""
+"""The simulated DP controller: PID with wind feed-forward and a grouped pseudo-inverse allocation (azimuth
+thrusters at their vessel-file angle, or turned to where the allocation wants their force)."""
 
 from __future__ import annotations
 
@@ -38,3 +39,43 @@ def allocation_matrix(vessel: Vessel) -> np.ndarray:
     cap = G.T @ vessel.max_thrust_n
     Winv = np.diag(cap**2)
     return G @ Winv @ Bg.T @ np.linalg.pinv(Bg @ Winv @ Bg.T)
+
+
+@dataclass(frozen=True)
+class TurningAllocation:
+    """Allocation with each azimuth thruster as two virtual thrusters (its force along x and along y), so that it
+    can be turned: `A` (K x 3) from a body force demand to the virtual forces; `fixed` the virtual index of each
+    other thruster, `azimuths` the thruster index of each azimuth and `ax`, `ay` their two virtual indices."""
+
+    A: np.ndarray
+    fixed: np.ndarray  # (N,) virtual index per thruster (-1 for azimuths)
+    azimuths: np.ndarray
+    ax: np.ndarray
+    ay: np.ndarray
+
+
+def turning_allocation(vessel: Vessel) -> TurningAllocation:
+    """The grouped, capacity-weighted pseudo-inverse of `allocation_matrix` over virtual thrusters."""
+    cols, groups, caps, fixed, azi, ax, ay = [], [], [], [], [], [], []
+    for j, th in enumerate(vessel.thrusters):
+        if th.kind == "azimuth":
+            azi.append(j)
+            ax.append(len(cols))
+            ay.append(len(cols) + 1)
+            cols += [[1.0, 0.0, -th.y_m], [0.0, 1.0, th.x_m]]
+            groups += [f"{th.name}.x", f"{th.name}.y"]
+            caps += [th.max_thrust_n, th.max_thrust_n]
+            fixed.append(-1)
+        else:
+            fixed.append(len(cols))
+            cols.append(list(th.column))
+            groups.append(th.group or th.name)
+            caps.append(th.max_thrust_n)
+    B = np.array(cols).T
+    names = list(dict.fromkeys(groups))
+    G = np.array([[1.0 if g == n else 0.0 for n in names] for g in groups])
+    Bg = B @ G
+    Winv = np.diag((G.T @ np.asarray(caps)) ** 2)
+    A = G @ Winv @ Bg.T @ np.linalg.pinv(Bg @ Winv @ Bg.T)
+    return TurningAllocation(A, np.array(fixed), np.array(azi, dtype=int), np.array(ax, dtype=int),
+                             np.array(ay, dtype=int))

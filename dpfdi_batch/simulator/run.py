@@ -14,12 +14,13 @@ import numpy as np
 from ..model import wrap
 from ..vessel import Vessel
 from ..windcoef import Blendermann
-from .control import allocation_matrix, pole_placement
+from .control import allocation_matrix, pole_placement, turning_allocation
 from .environment import gauss_markov, wind_series
 from .scenario import Scenario
 
 THRUSTER_TIME_CONSTANT_S = 1.5
 THRUSTER_RATE_FRACTION_PER_S = 0.2  # of max thrust per second
+AZIMUTH_RATE_DEG_S = 10.0  # how fast a turning azimuth thruster turns
 
 
 @dataclass(frozen=True)
@@ -35,6 +36,7 @@ class SimResult:
     wind_speed: np.ndarray  # (n,) true wind speed, m/s
     wind_from: np.ndarray  # (n,) direction the wind comes from, rad
     setpoint: np.ndarray  # (n, 3)
+    angle_rad: np.ndarray | None = None  # (n, N) commanded direction of thrust where azimuths turn, else None
 
 
 def effectiveness_history(scenario: Scenario, vessel: Vessel, t: np.ndarray) -> np.ndarray:
@@ -89,6 +91,7 @@ def simulate_run(scenario: Scenario, vessel: Vessel, curve: Blendermann | None =
     # The controller is designed from the vessel file; the hull it drives is the scenario's truth.
     gains = pole_placement(vessel)
     A = allocation_matrix(vessel)
+    turning = turning_allocation(vessel) if scenario.azimuths == "turning" else None
     T = vessel.T
     umax = vessel.max_thrust_n
     thrust_factor = scenario.thrust_factor_array(len(umax))
@@ -109,11 +112,19 @@ def simulate_run(scenario: Scenario, vessel: Vessel, curve: Blendermann | None =
     cmd = np.zeros((n, len(umax)))
     f = np.zeros(len(umax))
     delivered = np.zeros((n, len(umax)))
+    file_angles = np.array([th.angle_rad for th in vessel.thrusters])
+    angle = file_angles.copy()  # commanded direction of each thruster (azimuths turn when `turning`)
+    angles = np.tile(file_angles, (n, 1)) if turning is not None else None
+    turn = np.deg2rad(AZIMUTH_RATE_DEG_S) * dt
+    Tk = T.copy()
     x = sp[0].copy()
     v = np.zeros(3)
     integ = np.zeros(3)
     kp, kd, ki = gains.kp, gains.kd, gains.ki
     integ_max = 0.5 * (np.abs(T) @ umax) / np.maximum(ki, 1e-9)  # anti-windup: half the capacity per DOF
+    if turning is not None:
+        azi_x = np.array([vessel.thrusters[j].x_m for j in turning.azimuths])
+        azi_y = np.array([vessel.thrusters[j].y_m for j in turning.azimuths])
     lag = dt / THRUSTER_TIME_CONSTANT_S
     rate = THRUSTER_RATE_FRACTION_PER_S * umax * dt
     for k in range(n):
@@ -123,7 +134,20 @@ def simulate_run(scenario: Scenario, vessel: Vessel, curve: Blendermann | None =
         e_b = np.array([c * en + s * ee, -s * en + c * ee, ep])
         integ = np.clip(integ + e_b * dt, -integ_max, integ_max)
         tau_c = -kp * e_b - kd * v - ki * integ + tau_ff[k]
-        u = np.clip(A @ tau_c, -umax, umax)
+        if turning is None:
+            u = np.clip(A @ tau_c, -umax, umax)
+        else:  # azimuths turn towards the direction of their allocated force and push along where they point
+            virtual = turning.A @ tau_c
+            u = np.where(turning.fixed >= 0, virtual[np.maximum(turning.fixed, 0)], 0.0)
+            fx, fy = virtual[turning.ax], virtual[turning.ay]
+            a = angle[turning.azimuths]
+            a = wrap(a + np.clip(wrap(np.arctan2(fy, fx) - a), -turn, turn))
+            angle[turning.azimuths] = a
+            u[turning.azimuths] = np.maximum(fx * np.cos(a) + fy * np.sin(a), 0.0)
+            u = np.clip(u, -umax, umax)
+            angles[k] = angle
+            xa, ya = azi_x, azi_y
+            Tk[:, turning.azimuths] = np.array([np.cos(a), np.sin(a), xa * np.sin(a) - ya * np.cos(a)])
         cmd[k] = u
         f = f + np.clip((u - f) * lag, -rate, rate)
         delivered[k] = d_k = eff[k] * thrust_factor * f
@@ -133,11 +157,11 @@ def simulate_run(scenario: Scenario, vessel: Vessel, curve: Blendermann | None =
         g = -np.arctan2(vrw, urw)
         tau_w = (urw * urw + vrw * vrw) * ws_scale * table[int(round((g + np.pi) * per_rad))]
         vr = v - np.array([c * vc_n + s * vc_e, -s * vc_n + c * vc_e, 0.0])
-        force = T @ d_k + tau_w + drift[k] - D @ vr - Dq @ (np.abs(vr) * vr)
+        force = Tk @ d_k + tau_w + drift[k] - D @ vr - Dq @ (np.abs(vr) * vr)
         v = v + dt * (Minv @ force)
         x = x + dt * np.array([c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]])
         x[2] = wrap(x[2])
     keep = slice(warm, None)
     return SimResult(t=t_all[keep], eta=eta[keep], nu=nu[keep], command_n=cmd[keep], delivered_n=delivered[keep],
                      effectiveness=(eff * thrust_factor)[keep], wind_speed=ws[keep], wind_from=wf[keep],
-                     setpoint=sp[keep])
+                     setpoint=sp[keep], angle_rad=None if angles is None else angles[keep])

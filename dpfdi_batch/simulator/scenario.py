@@ -64,6 +64,8 @@ class Scenario:
     wind_area_factor: float = 1.0
     thrust_factors: tuple[float, ...] = ()
     feedforward: str = "truth"
+    azimuths: str = "fixed"  # fixed: azimuth thrusters stay at their vessel-file angle | turning: the allocation
+    # turns them to where it wants their force (at AZIMUTH_RATE_DEG_S), and the log carries their angle
     current_speed_mps: float = 0.0
     current_to_deg: float = 0.0
     drift_force_std_n: tuple[float, float, float] = (4.0e3, 8.0e3, 1.5e5)
@@ -120,6 +122,7 @@ _SECTIONS = {
               "wind_area_factor": "wind_area_factor", "thrust_factors": "thrust_factors",
               "feedforward": "feedforward"},
     "current": {"speed_mps": "current_speed_mps", "to_deg": "current_to_deg"},
+    "dp": {"azimuths": "azimuths"},
     "waves": {"drift_force_std_n": "drift_force_std_n", "drift_time_constant_s": "drift_time_constant_s",
               "amplitude_m": "wave_amplitude_m", "period_s": "wave_period_s",
               "yaw_amplitude_deg": "wave_yaw_amplitude_deg"},
@@ -172,6 +175,8 @@ def parse_scenario(doc: dict, name: str, **overrides) -> Scenario:
             raise PipelineFileError(f"{name}: missing key scenario.{key}")
     if kw["duration_s"] <= 0:
         raise PipelineFileError(f"{name}: scenario.duration_s must be positive")
+    if kw.get("azimuths", "fixed") not in ("fixed", "turning"):
+        raise PipelineFileError(f"{name}: dp.azimuths must be one of ['fixed', 'turning']")
     if kw.get("feedforward", "truth") not in FEEDFORWARD:
         raise PipelineFileError(f"{name}: truth.feedforward must be one of {list(FEEDFORWARD)}")
     for key in ("mass_factor", "damping_factor", "wind_area_factor"):

@@ -8,6 +8,7 @@ import json
 import numpy as np
 
 from ..logio.writer import TopicSeries, json_payloads
+from ..resources import schema_text
 from ..units import mps_to_knots, ned_to_geodetic, rad_to_deg_360
 from ..vessel import Vessel
 from .environment import gauss_markov, wave_motion
@@ -92,8 +93,17 @@ def osc_series(scenario: Scenario, vessel: Vessel, sim: SimResult) -> list[Topic
         t = m.times(scenario.command_rate_hz)
         idx = np.minimum(np.searchsorted(sim.t, t, side="right") - 1, len(sim.t) - 1)
         rows = values[idx]
-        out.append(TopicSeries(topic, "dpfdi.ThrusterCommand", _ns(scenario, t),
-                               [json.dumps({"thrust": [round(x, 1) for x in r]}).encode() for r in rows.tolist()]))
+        if sim.angle_rad is None:
+            payloads = [json.dumps({"thrust": [round(x, 1) for x in r]}).encode() for r in rows.tolist()]
+            out.append(TopicSeries(topic, "dpfdi.ThrusterCommand", _ns(scenario, t), payloads))
+            continue
+        # turning azimuths: the contract's optional angle (rad) of each azimuth thruster, null for the fixed ones
+        azi = [th.kind == "azimuth" for th in vessel.thrusters]
+        payloads = [json.dumps({"thrust": [round(x, 1) for x in r],
+                                "angle": [round(a, 5) if z else None for a, z in zip(g, azi, strict=True)]}).encode()
+                    for r, g in zip(rows.tolist(), sim.angle_rad[idx].tolist(), strict=True)]
+        out.append(TopicSeries(topic, "dpfdi.ThrusterCommand", _ns(scenario, t), payloads,
+                               _with_property("dpfdi.ThrusterCommand", "angle", ANGLE_PROPERTY)))
     t = m.times(scenario.wind_rate_hz)
     speed, direction = m.wind(t)
     out.append(TopicSeries("/environment/wind", "dpfdi.Wind", _ns(scenario, t),
@@ -107,6 +117,20 @@ def osc_series(scenario: Scenario, vessel: Vessel, sim: SimResult) -> list[Topic
     out.append(TopicSeries("/sim/truth", "dpfdi.SimTruth", _ns(scenario, t),
                            [json.dumps({"effectiveness": r}).encode() for r in eff.tolist()]))
     return out
+
+
+# The contract's optional azimuth angles (version 1.1). The shipped schemas leave them out, so that the logs without
+# angles (every sample log) stay byte for byte what they were; a log that carries angles carries them in its schema.
+ANGLE_PROPERTY = {"type": "array", "items": {"type": ["number", "null"]},
+                  "description": "commanded direction of thrust per thruster in vessel-file order, rad (null: fixed)"}
+ANGLE_DEG_PROPERTY = {"type": "number", "description": "commanded direction of thrust of an azimuth thruster, deg"}
+
+
+def _with_property(schema_name: str, name: str, prop: dict) -> bytes:
+    """The shipped schema with one more optional property."""
+    doc = json.loads(schema_text(schema_name))
+    doc["properties"][name] = prop
+    return json.dumps(doc, indent=2).encode()
 
 
 def vessel_series(scenario: Scenario, vessel: Vessel, sim: SimResult) -> list[TopicSeries]:
@@ -126,8 +150,14 @@ def vessel_series(scenario: Scenario, vessel: Vessel, sim: SimResult) -> list[To
         t = m.times(scenario.thruster_setpoint_rate_hz)
         idx = np.minimum(np.searchsorted(sim.t, t, side="right") - 1, len(sim.t) - 1)
         pct = sim.command_n[idx, j] / th.max_thrust_n * 100.0
-        out.append(TopicSeries(f"/thrusters/{th.name}/command", "dpfdi.ThrusterSetpoint", _ns(scenario, t),
-                               json_payloads('{"percent":%.3f}', pct)))
+        if sim.angle_rad is not None and th.kind == "azimuth":  # the contract's optional angle_deg
+            out.append(TopicSeries(f"/thrusters/{th.name}/command", "dpfdi.ThrusterSetpoint", _ns(scenario, t),
+                                   json_payloads('{"percent":%.3f,"angle_deg":%.3f}', pct,
+                                                 np.rad2deg(sim.angle_rad[idx, j])),
+                                   _with_property("dpfdi.ThrusterSetpoint", "angle_deg", ANGLE_DEG_PROPERTY)))
+        else:
+            out.append(TopicSeries(f"/thrusters/{th.name}/command", "dpfdi.ThrusterSetpoint", _ns(scenario, t),
+                                   json_payloads('{"percent":%.3f}', pct)))
     t = m.times(scenario.wind_rate_hz)
     speed, direction = m.wind(t)
     psi = np.interp(t, sim.t, np.unwrap(sim.eta[:, 2]))
