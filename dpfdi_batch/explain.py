@@ -36,12 +36,17 @@ def caveats(analysis, k: int) -> list[str]:
     p = iso.probabilities
     best = int(np.argmax(p))
     out = []
-    partners = [i for i, g in enumerate(groups) if g == groups[best] and i != best and p[i] >= 0.2]
-    if partners and p[best] < analysis.method.decide_probability:
-        who = " and ".join(names[i] for i in [best, *partners])
-        out.append(f"{who} sit close together and push the same way: the evidence cannot tell them apart "
-                   f"(p = {' / '.join(f'{p[i]:.2f}' for i in [best, *partners])}); the group is certain "
-                   f"(p = {ep.group_probability:.2f})")
+    rivals = [i for i in range(len(names)) if i != best and p[i] >= 0.2]
+    if rivals and p[best] < analysis.method.decide_probability:
+        who = " and ".join(names[i] for i in [best, *rivals])
+        odds = " / ".join(f"{p[i]:.2f}" for i in [best, *rivals])
+        if all(groups[i] == groups[best] for i in rivals):
+            out.append(f"{who} sit close together and push the same way: the evidence cannot tell them apart "
+                       f"(p = {odds}); the group is certain (p = {ep.group_probability:.2f})")
+        else:  # a turned azimuth beside a tunnel thruster, say: alike now, though the vessel file groups them apart
+            out.append(f"{who} pushed alike during the episode, though in different groups: the evidence cannot "
+                       f"tell them apart (p = {odds}), so the group named ({groups[best]}, p = "
+                       f"{ep.group_probability:.2f}) is as uncertain as the thruster")
     rating = vessel.max_thrust_n
     cmd = np.abs(voyage.thrust)
     ref = before if before.any() else during

@@ -2,10 +2,12 @@
 skip path of a second run (every log up to date).
 
     python -m benchmarks.fleet.run --logs 20
+    python -m benchmarks.fleet.run --logs 4 --source benchmarks/data/speed/voyage_24h.mcap \
+        --results benchmarks/results/fleet-night.json          # full-length nights: a day of log each
 
-The logs are the sample logs copied round-robin to `--logs` files (each 45 to 50 min of log); each run is the
-`dpfdi-batch batch` command in a fresh process, summaries only (`--no-report`), into its own output folder.
-Results: benchmarks/results/fleet.json.
+The logs are the sample logs (or the `--source` files) copied round-robin to `--logs` files (samples: 45 to 50
+min of log each); each run is the `dpfdi-batch batch` command in a fresh process, summaries only
+(`--no-report`), into its own output folder. Results: benchmarks/results/fleet.json.
 """
 
 from __future__ import annotations
@@ -35,8 +37,10 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--logs", type=int, default=20)
     ap.add_argument("--results", type=Path, default=ROOT / "benchmarks" / "results" / "fleet.json")
+    ap.add_argument("--source", type=Path, nargs="+", help="logs to copy round-robin instead of the sample logs "
+                                                          "(benchmarks/speed/run.py makes 1 h to 48 h ones)")
     args = ap.parse_args(argv)
-    samples = sorted((ROOT / "sample_logs").glob("*.mcap"))
+    samples = sorted(args.source) if args.source else sorted((ROOT / "sample_logs").glob("*.mcap"))
     with tempfile.TemporaryDirectory() as tmp:
         logs = Path(tmp) / "logs"
         logs.mkdir()
@@ -45,7 +49,8 @@ def main(argv=None) -> int:
         from dpfdi_batch.logio import read_log
 
         hours = sum((lambda r: (r.end_ns - r.start_ns) / 3.6e12)(read_log(p)) for p in logs.glob("*.mcap"))
-        row = {"logs": args.logs, "log_hours": hours}
+        row = {"logs": args.logs, "log_hours": hours, "date": time.strftime("%Y-%m-%d"),
+               "command": "python -m benchmarks.fleet.run " + " ".join(argv if argv is not None else sys.argv[1:])}
         for name, extra in (("jobs1", ["--jobs", "1"]), ("jobs2", ["--jobs", "2"]),
                             ("dask_local2", ["--jobs", "2", "--scheduler", "local"])):
             out = Path(tmp) / name

@@ -2,9 +2,9 @@
 
     python -m benchmarks.speed.docs
 
-Reads benchmarks/results/speed.json (and speed-48h.json, writers.json, encodings.json, fleet.json where present) and
-replaces what stands between the `<!-- speed:begin -->` and `<!-- speed:end -->` markers, so every figure
-there is backed by a file.
+Reads benchmarks/results/speed.json (and speed-48h.json, writers.json, encodings.json, fleet.json, fleet-night.json
+where present) and replaces what stands between the `<!-- speed:begin -->` and `<!-- speed:end -->` markers, so
+every figure there is backed by a file.
 """
 
 from __future__ import annotations
@@ -45,10 +45,11 @@ def encodings_table(rows: list[dict]) -> list[str]:
     return [*out, ""]
 
 
-def fleet_lines(f: dict) -> list[str]:
+def fleet_lines(f: dict, name: str = "fleet.json") -> list[str]:
     h = f["hours_per_minute"]
+    command = f.get("command", "python -m benchmarks.fleet.run --logs 20")
     return [f"Fleet batch, {f['logs']} logs ({f['log_hours']:.1f} h of log), summaries only "
-            "(`python -m benchmarks.fleet.run --logs 20`, `benchmarks/results/fleet.json`):", "",
+            f"(`{command}`, `benchmarks/results/{name}`):", "",
             "| run | seconds | hours of log per minute |", "|---|---|---|",
             f"| `--jobs 1` | {f['jobs1_s']:.1f} | {h['jobs1']:.0f} |",
             f"| `--jobs 2` | {f['jobs2_s']:.1f} | {h['jobs2']:.0f} |",
@@ -60,7 +61,7 @@ def fleet_lines(f: dict) -> list[str]:
 
 
 def section(rows: list[dict], writers: dict | None, encodings: list[dict] | None = None,
-            fleet: dict | None = None) -> str:
+            fleet: dict | None = None, night: dict | None = None) -> str:
     lines = ["| log | messages | bare read + decode | ingest (read, resample) | analyze, summary only | "
              "+ PNG/HTML report | + annotated MCAP | annotated copy alone (plain file copy) | episodes |",
              "|---|---|---|---|---|---|---|---|---|", *(_row(r) for r in rows), ""]
@@ -84,6 +85,8 @@ def section(rows: list[dict], writers: dict | None, encodings: list[dict] | None
         lines += encodings_table(encodings)
     if fleet:
         lines += fleet_lines(fleet)
+    if night:
+        lines += fleet_lines(night, "fleet-night.json")
     return "\n".join(lines).rstrip()
 
 
@@ -101,7 +104,7 @@ def main(argv=None) -> int:
 
     replace_block(ROOT / "docs" / "BENCHMARKS.md", "speed",
                   section(sorted(rows, key=lambda r: r["hours"]), optional("writers.json"), optional("encodings.json"),
-                          optional("fleet.json")))
+                          optional("fleet.json"), optional("fleet-night.json")))
     return 0
 
 
