@@ -50,13 +50,15 @@ def resolve_vessel(raw: RawLog, vessel_path: Path | None) -> tuple[Vessel, str]:
     return load_vessel(default_vessel_path()), DEFAULT_VESSEL_SOURCE
 
 
-def check_out_dir(out: Path) -> None:
+def check_out_dir(out: Path, option: str = "--out") -> None:
     """The output folder exists or can be made, is a folder, and takes a file: checked before any analysis."""
     out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise DpfdiError(f"{out}: {option} is not a folder")
     try:
         out.mkdir(parents=True, exist_ok=True)
         if not out.is_dir():
-            raise DpfdiError(f"{out}: --out is not a folder")
+            raise DpfdiError(f"{out}: {option} is not a folder")
         with tempfile.NamedTemporaryFile(dir=out, prefix=".dpfdi-probe-"):
             pass
     except OSError as err:
@@ -170,7 +172,7 @@ def analyze_file(log: Path, out_dir: Path = DEFAULT_OUT, vessel_path: Path | Non
     log, out_dir = Path(log), Path(out_dir)
     check_out_dir(out_dir)
     if evidence_dir is not None:
-        check_out_dir(Path(evidence_dir))
+        check_out_dir(Path(evidence_dir), "--evidence")
     voyage, source, facts = _read_voyage(log, vessel_path, pipeline, proc)
     span = None
     if window is not None and window != (None, None):

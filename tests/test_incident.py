@@ -88,3 +88,14 @@ def test_the_evidence_bundle_opens_in_other_tools_and_documents_every_column(inc
     mean = {m: sum(v) / len(v) for m, v in by_mode.items()}
     healthy = mean.pop("healthy vessel")
     assert min(mean.values()) < 0.5 * healthy, mean
+
+
+def test_bad_window_and_evidence_options_are_one_line_errors(tmp_path):
+    log = str(sample_path("fault_free"))
+    (tmp_path / "a_file").write_text("")
+    for extra, words in ((["--from", "abc"], "neither seconds from the log start nor a UTC time"),
+                         (["--from", "100", "--to", "50"], "is empty or outside the log"),
+                         (["--evidence", str(tmp_path / "a_file")], "--evidence is not a folder")):
+        res = runner.invoke(app, ["analyze", log, "--out", str(tmp_path / "out"), *extra])
+        assert res.exit_code == 2 and words in res.output, (extra, res.output)
+    assert not (tmp_path / "out" / "fault_free.summary.json").exists()
