@@ -154,6 +154,8 @@ def up_to_date(job: BatchJob, out: Path) -> BatchItem | None:
     path = job.out_dir / f"{job.log.stem}.summary.json"
     try:
         summary = json.loads(path.read_text())
+        if not isinstance(summary, dict):  # a summary damaged since: analyse the log again
+            return None
         proc = resolve_processing(job.method, job.processing)
         if summary.get("configuration_sha256") != configuration_sha256(proc, job.pipeline, job.vessel_file(),
                                                                        job.report, job.annotated):
@@ -162,9 +164,9 @@ def up_to_date(job: BatchJob, out: Path) -> BatchItem | None:
             return None
         if summary.get("input_sha256") != file_sha256(job.log):
             return None
-    except (OSError, ValueError, KeyError, TypeError, DpfdiError):
-        return None
-    return _item(job, summary, path, out, 0.0, True)
+        return _item(job, summary, path, out, 0.0, True)
+    except (OSError, ValueError, KeyError, TypeError, AttributeError, DpfdiError):
+        return None  # anything odd about the earlier outputs: analyse the log again rather than trust them
 
 
 class _TimeLimit(BaseException):  # not an Exception: no `except Exception` on the way may swallow it

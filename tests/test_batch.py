@@ -124,6 +124,10 @@ def test_a_second_run_skips_what_is_up_to_date_and_force_redoes_it(tmp_path):
     assert third["skipped_up_to_date"] == 0  # both changed: a has no summary, b another input
     _text, forced = run("--force")
     assert forced["skipped_up_to_date"] == 0 and not any(it["skipped"] for it in forced["items"])
+    for damaged in ("[]", '{"outputs": 3}', '{"configuration_sha256": null, "outputs": [null]}'):
+        (out / "a.summary.json").write_text(damaged)  # an earlier output damaged since: a is analysed again
+        _text, again = run()
+        assert again["skipped_up_to_date"] == 1 and json.loads((out / "a.summary.json").read_text())["episodes"]
 
 
 def test_a_batch_on_a_dask_local_cluster_gives_the_process_pools_summaries(tmp_path):
