@@ -144,8 +144,28 @@ def analyze(
 
     command = _command_line()
     processing, mapping = _pipelines(pipeline, logger)
-    result = _run(str(log), lambda: analyze_file(log, out, vessel, method, mapping, report, mcap, command,
-                                                 wind_store, processing, (from_, to), evidence))
+    import contextlib
+    import sys
+
+    from .runner import ANALYZE_STAGES
+
+    tty = sys.stderr.isatty()  # a bar of the stages on a terminal; nothing in a nightly job's log
+    with (typer.progressbar(length=ANALYZE_STAGES, label=for_terminal(log.name), file=sys.stderr,
+                            item_show_func=lambda stage: stage) if tty else contextlib.nullcontext()) as bar:
+        started: list[str] = []
+
+        def progress(stage: str) -> None:
+            """The stage that starts now; the one before it is done."""
+            if bar is not None:
+                bar.current_item = stage  # shown by item_show_func at the next render
+                bar.update(1 if started else 0)
+                started.append(stage)
+
+        result = _run(str(log), lambda: analyze_file(log, out, vessel, method, mapping, report, mcap, command,
+                                                     wind_store, processing, (from_, to), evidence, progress))
+        if bar is not None:
+            bar.current_item = "done"
+            bar.update(ANALYZE_STAGES - len(started) + 1)
     typer.echo(for_terminal(verdict_text(result.summary)))
     typer.echo(for_terminal(f"summary: {result.summary_path}"))
     raise typer.Exit(EXIT_FAILURE_FOUND if result.summary["episodes"] else EXIT_OK)

@@ -7,6 +7,7 @@ import json
 import os
 import shutil
 import tempfile
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -25,6 +26,7 @@ from .vessel import Vessel, load_vessel, vessel_from_text
 from .windfit import WindPrior
 
 DEFAULT_OUT = Path("dpfdi-out")
+ANALYZE_STAGES = 5  # reading, analysing, report, annotated copy, summary (the stages `progress` hears of)
 MIN_WINDOW_CALIBRATION_S = 1800.0  # a time window is calibrated on at least this much log around it
 EMBEDDED_VESSEL = "vessel.toml"
 DEFAULT_VESSEL_SOURCE = "default paper vessel (OSV-83)"
@@ -157,15 +159,17 @@ def _degrade(summary: dict, warnings: list[str]) -> None:
 def analyze_file(log: Path, out_dir: Path = DEFAULT_OUT, vessel_path: Path | None = None, method: str = "default",
                  pipeline: Path | str | None = None, report: bool | None = None, annotated: bool | None = None,
                  command: str = "", wind_store: Path | None = None, processing: Path | str | None = None,
-                 window: tuple[str | None, str | None] | None = None, evidence_dir: Path | None = None
-                 ) -> RunResult:
+                 window: tuple[str | None, str | None] | None = None, evidence_dir: Path | None = None,
+                 progress: Callable[[str], None] | None = None) -> RunResult:
     """Analyse one log; write into `out_dir` the wind fit, the PNG figures and HTML report, the annotated MCAP
     and, last, `<stem>.summary.json`. Every file appears whole under its final name or not at all. With a
     `wind_store`, the vessel's last good fit there is the wind fit's prior, and a good fit is added to it.
     `pipeline` is the logger mapping, `processing` the processing pipeline (default: the one of `method`);
     `report` and `annotated` left None take the processing pipeline's outputs. `window` (from, to) as seconds
     since the log's start or UTC times: only that window is judged, calibrated on the log around it.
-    `evidence_dir`: a folder for the evidence bundle (report.bundle), written after the rest of the set."""
+    `evidence_dir`: a folder for the evidence bundle (report.bundle), written after the rest of the set.
+    `progress` is told each stage as it starts (ANALYZE_STAGES), for a progress bar."""
+    step = progress or (lambda _stage: None)
     proc = resolve_processing(method, processing)
     report = proc.outputs.report if report is None else report
     annotated = proc.outputs.annotated_mcap if annotated is None else annotated
@@ -173,6 +177,7 @@ def analyze_file(log: Path, out_dir: Path = DEFAULT_OUT, vessel_path: Path | Non
     check_out_dir(out_dir)
     if evidence_dir is not None:
         check_out_dir(Path(evidence_dir), "--evidence")
+    step("reading the log")
     voyage, source, facts = _read_voyage(log, vessel_path, pipeline, proc)
     span = None
     if window is not None and window != (None, None):
@@ -181,6 +186,7 @@ def analyze_file(log: Path, out_dir: Path = DEFAULT_OUT, vessel_path: Path | Non
         voyage, span = restrict(voyage, window[0], window[1], proc.calibration_margin_s,
                                 MIN_WINDOW_CALIBRATION_S)
     prior, input_warnings = _wind_prior(voyage, proc.method, log, wind_store)
+    step("calibrating, detecting, isolating")
     analysis = analyze_voyage(voyage, proc.method, wind_prior=prior,
                               detect_between=None if span is None else (span.from_s, span.to_s))
     summary = build_summary(analysis, log.name, source)
@@ -225,6 +231,7 @@ def analyze_file(log: Path, out_dir: Path = DEFAULT_OUT, vessel_path: Path | Non
             if report:
                 from .report.figures import all_figures
 
+                step("drawing the report")
                 figures = all_figures(analysis, ev, proc.outputs.figures, reps)
                 for key, png in figures.items():
                     write_bytes_atomic(stage / f"{stem}.{key}.png", png)
@@ -255,6 +262,7 @@ def analyze_file(log: Path, out_dir: Path = DEFAULT_OUT, vessel_path: Path | Non
                 if html_text:
                     atts[f"{stem}.report.html"] = ("text/html", html_text.encode())
                 try:
+                    step("writing the annotated MCAP")
                     write_annotated(log, stage / f"{stem}.annotated.mcap", plan, analysis, ev, meta, atts)
                     outputs.append(f"{stem}.annotated.mcap")
                 except LogReadError as err:
@@ -270,6 +278,7 @@ def analyze_file(log: Path, out_dir: Path = DEFAULT_OUT, vessel_path: Path | Non
             write_evidence(evidence_dir, analysis, summary, fit_doc, reps, command)
         if stored is not None:  # into the store only once the rest of the set is whole
             save_fit(stored, fit_doc)
+        step("writing the summary")
         path = out_dir / f"{stem}.summary.json"
         write_bytes_atomic(stage / path.name, _summary_bytes(summary))
         for name in [*outputs, path.name]:  # the summary last: a reader that sees it sees the whole set

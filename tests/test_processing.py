@@ -104,3 +104,13 @@ def test_batch_runs_a_processing_pipeline_and_inspect_says_it_is_not_a_mapping(t
     assert json.loads((tmp_path / "out" / "a.summary.json").read_text())["method"] == "paper"
     res = runner.invoke(app, ["inspect", str(sample_path("bow1_total")), "--pipeline", "incident"])
     assert res.exit_code == 2 and "a processing pipeline, not a logger mapping" in res.output
+
+
+def test_analyze_reports_its_stages_in_order(tmp_path):
+    stages = []
+    analyze_file(sample_path("fault_free"), tmp_path, progress=stages.append)
+    assert stages == ["reading the log", "calibrating, detecting, isolating", "drawing the report",
+                      "writing the annotated MCAP", "writing the summary"]
+    res = runner.invoke(app, ["analyze", str(sample_path("fault_free")), "--out", str(tmp_path / "b"), "--no-report",
+                              "--no-mcap"])
+    assert res.exit_code == 0 and "%" not in res.output  # no bar where stderr is not a terminal
