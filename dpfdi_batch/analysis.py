@@ -25,7 +25,7 @@ from .detection import (
 from .errors import AnalysisError
 from .health import ThrusterHealth, thruster_health
 from .ingest.voyage import Voyage
-from .isolation import Isolation, paper_isolation, posterior_isolation
+from .isolation import Isolation, gain_misfit, paper_isolation, posterior_isolation
 from .methods import MethodConfig, check_config
 from .model import Model, relative_wind, wrap
 from .windcoef import NoWind
@@ -308,7 +308,12 @@ def _detect(voyage: Voyage, config: MethodConfig, cal: Calibration):
         return (span.end_sample - span.detected_sample) * dt >= config.cusum_min_duration_s
 
     def confirmed(span: EpisodeSpan, verdicts: WindowVerdicts) -> bool:
-        return persistent(span, verdicts) and isolate(span, verdicts).explained >= config.min_explained
+        if not persistent(span, verdicts):
+            return False
+        iso = isolate(span, verdicts)
+        if iso.explained < config.min_explained:
+            return False
+        return not (config.gain_grid and config.isolation == "posterior" and _gain_explains(span, verdicts, run, iso))
 
     def lasting(span: EpisodeSpan, verdicts: WindowVerdicts) -> int | None:
         """First window after the episode's end from which `end_after` windows in a row fit the healthy model as
@@ -364,6 +369,16 @@ def _isolation(span: EpisodeSpan, v: WindowVerdicts, run: _Run) -> Isolation:
         return paper_isolation(run.model, run.drive, span.detected_sample, max(horizon, 2), config,
                                voyage.vessel.length_pp_m)
     return _posterior(v, span.first, span.last + 1, run)
+
+
+def _gain_explains(span: EpisodeSpan, v: WindowVerdicts, run: _Run, iso: Isolation) -> bool:
+    """Whether a thruster delivering more than commanded explains the episode's isolation windows better than its
+    best loss: the return of a thruster whose loss the bias had learnt, not a new failure."""
+    config = run.config
+    idx = np.arange(span.first, span.last + 1, _windows_per_length(run.S, run.step))[: config.isolation_windows]
+    bias = v.bias[idx] if config.bias else None
+    J = gain_misfit(run.model, run.drive, v.starts[idx], run.S, config, run.voyage.vessel.length_pp_m, bias)
+    return J < float(iso.score.min())
 
 
 def _windows_per_length(S: int, step: int) -> int:

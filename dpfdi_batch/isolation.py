@@ -91,3 +91,17 @@ def _refine(grid: np.ndarray, cost: np.ndarray, i: int) -> float:
             h = grid[i + 1] - grid[i]
             return float(np.clip(grid[i] + 0.5 * h * (c0 - c2) / den, 0.0, 1.0))
     return float(grid[i])
+
+
+def gain_misfit(model: Model, drive: Drive, starts: np.ndarray, length: int, config: MethodConfig, length_m: float,
+                bias: np.ndarray | None, base: np.ndarray | None = None) -> float:
+    """Least mean squared misfit per window over every thruster delivering each multiple of `config.gain_grid` of
+    its command (from `base`): the score of "a thruster gives more than the model expects"."""
+    n_thr = drive.thrust.shape[1]
+    base = np.ones(n_thr) if base is None else np.asarray(base, dtype=float)
+    gains = np.asarray(config.gain_grid)
+    modes = np.tile(base, (n_thr * len(gains), 1))
+    for i in range(n_thr):
+        modes[i * len(gains): (i + 1) * len(gains), i] = base[i] * gains
+    r = mode_residuals(model, drive, starts, length, modes, bias, config.residual, length_m)[1]
+    return float((r**2).mean(axis=2).mean(axis=0).min())

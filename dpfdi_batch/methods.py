@@ -41,6 +41,8 @@ class MethodConfig:
     min_explained: float = 0.0  # reject an alarm unless the best failure mode removes this share of the misfit
     cusum_min_duration_s: float = 0.0  # reject an alarm raised by CUSUM alone that is over sooner than this
     later_failures: bool = False  # look for a second failure while an episode lasts (posterior isolation only)
+    gain_grid: tuple[float, ...] = ()  # posterior: reject an alarm that a thruster delivering these multiples of
+    # its command explains better than any loss does (a thruster back while the bias still carries its loss)
     calibration: str = "leading"  # leading (the first calibration_s taken as fault-free) | whole (the whole log,
     # robust to failures inside it: the envelope of the windows under it, then again without the episodes found)
     calibration_passes: int = 2  # whole: calibrate, detect, calibrate without the episodes, detect again
@@ -58,7 +60,7 @@ DEFAULT = replace(
     residual="bow_metres", threshold="envelope", init="smoothed", bias=True,
     isolation="posterior", wind=WindFitConfig(bias=True), bias_memory_s=300.0,
     envelope_margin=1.5, cusum_reference=0.7, cusum_limit=0.3, min_explained=0.5,
-    later_failures=True, end_after_clean_windows=9, back_ratio=0.8,
+    later_failures=True, end_after_clean_windows=9, back_ratio=0.8, gain_grid=(1.25, 1.5, 2.0),
 )
 METHODS: dict[str, MethodConfig] = {"paper": PAPER, "default": DEFAULT}
 

@@ -75,6 +75,8 @@ _D = replace(METHODS["default"], calibration="leading", envelope_median_ratio=0.
 # Options measured for issue 11 (no fault-free start assumed, faster detection), chosen on the `tune` seeds.
 CANDIDATES = {
     "default until 2026-12-14": _D,
+    "default, gains rejected": replace(METHODS["default"], name="default, gains rejected"),  # the default since
+    "default, gains not rejected": replace(METHODS["default"], gain_grid=(), name="default, gains not rejected"),
     "whole-log calibration": replace(_D, calibration="whole", name="whole-log calibration"),
     "whole, 10 s step": replace(_D, calibration="whole", step_s=10.0, name="whole, 10 s step"),
     "whole, 60 s windows, 10 s step": replace(_D, calibration="whole", step_s=10.0, window_s=60.0,
