@@ -72,6 +72,17 @@ def section(report: dict, tune: dict | None) -> str:
                       f"{oe['degraded_groups_mean_estimate']:.2f} and {oe['healthy_groups_mean_estimate']:.2f} (true "
                       f"mean of the degraded groups {d['degraded_groups_mean_truth']:.2f}, of the healthy about 1): "
                       "healthy groups come out lower than degraded ones."]
+        true_wind = RESULTS / "health-identifiability-truewind.json"
+        if true_wind.exists():
+            t = json.loads(true_wind.read_text())
+            fb, oe = t["summary"]["force balance"], t["summary"]["windowed output error"]
+            lines[-1] += (f" Handed the simulator's true wind curves (`{t['meta']['command']}`), the best a stored "
+                          f"profile could do, they give {fb['degraded_groups_mean_estimate']:.2f} / "
+                          f"{fb['healthy_groups_mean_estimate']:.2f} and {oe['degraded_groups_mean_estimate']:.2f} / "
+                          f"{oe['healthy_groups_mean_estimate']:.2f}: with the steady part left to the bias (the "
+                          "current is unknown) and the closed loop biasing the rest, a better wind profile alone does "
+                          "not reveal it. Only the steady force balance could, where the current is known (measured, "
+                          "or nil) as well as the wind.")
     lines += ["", "Calibration of the stated probabilities, within the true group (p_i / p_group of its members):",
               "", *_reliability(t, "reliability_within_group"), "", "and across groups (each group's probability):",
               "", *_reliability(t, "reliability_across_groups")]

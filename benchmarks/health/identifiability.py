@@ -8,8 +8,9 @@ Per thruster group, each estimates the share of its command the group delivers:
   leave out current and slow wind-fit error) on each group's commanded force;
 - `windowed output error`: the detection's 60 s windows with the group scaled by each value of a grid, the bias
   relearnt with that scaling, the value of least misfit over the whole log.
-Both use the voyage's own wind fit, as a log with no stored profile has to. Writes
-benchmarks/results/health-identifiability.json.
+Both use the voyage's own wind fit, as a log with no stored profile has to; `--true-wind` hands them the
+simulator's true wind curves instead (the best any stored profile could do) and writes
+health-identifiability-truewind.json. Writes benchmarks/results/health-identifiability.json.
 """
 
 from __future__ import annotations
@@ -83,15 +84,19 @@ def output_error(voyage, cal, masks) -> dict[str, float]:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--data", type=Path, default=ROOT / "benchmarks" / "data" / "fdi")
-    ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "health-identifiability.json")
+    ap.add_argument("--out", type=Path, default=None)
+    ap.add_argument("--true-wind", action="store_true", help="the simulator's true wind curves instead of the fit")
     args = ap.parse_args(argv)
+    name = "health-identifiability-truewind.json" if args.true_wind else "health-identifiability.json"
+    out = args.out or ROOT / "benchmarks" / "results" / name
     t0 = time.time()
     rows = []
     for case in cases():
         vessel, _ = resolve_vessel(case.vessel)
         sc = parse_scenario(case.doc, case.name)
         voyage = build_voyage(read_log(case_log(case, args.data)), vessel)
-        cal = calibrate_voyage(voyage, DEFAULT)
+        truth_curve = sc.wind_curve(vessel.frontal_area_m2, vessel.lateral_area_m2) if args.true_wind else None
+        cal = calibrate_voyage(voyage, DEFAULT, truth_curve)
         masks = group_masks(vessel)
         truth = sc.thrust_factor_array(len(vessel.names)).copy()
         for f in case.doc["failures"]:
@@ -111,9 +116,11 @@ def main(argv=None) -> int:
                         "healthy_groups_mean_estimate": float(np.mean(healthy))}
     truth_deg = [r["truth"][g] for r in rows for g in r["degraded_group"]]
     doc = {"meta": {"date": time.strftime("%Y-%m-%d"), "cases": len(rows), "seconds": round(time.time() - t0),
-                    "command": "python -m benchmarks.health.identifiability"},
+                    "command": "python -m benchmarks.health.identifiability"
+                               + (" --true-wind" if args.true_wind else ""),
+                    "wind": "the simulator's true curves" if args.true_wind else "the voyage's own fit"},
            "summary": summary, "degraded_groups_mean_truth": float(np.mean(truth_deg)), "cases": rows}
-    args.out.write_text(json.dumps(doc, indent=1) + "\n")
+    out.write_text(json.dumps(doc, indent=1) + "\n")
     print(json.dumps(summary, indent=1))
     return 0
 
