@@ -37,13 +37,14 @@ class ThrusterHealth:
     load: np.ndarray
     detectable_loss: np.ndarray
     timeline: np.ndarray  # (n, N) expected effectiveness at each sample
-    hourly: np.ndarray  # (H, N) mean of the timeline over each hour of the log (the last one may be shorter)
+    hourly: np.ndarray  # (H, N) mean over each hour of the log from its start (NaN for an hour not judged)
 
     def as_dict(self) -> dict[str, dict]:
         """The summary's `thruster_health` (contract 1.1) with this tool's extra keys."""
         return {nm: {"effectiveness": round(float(self.effectiveness[i]), 4), "stderr": round(float(self.stderr[i]), 4),
                      "load": round(float(self.load[i]), 4), "detectable_loss": round(float(self.detectable_loss[i]), 4),
-                     "hourly_effectiveness": [round(float(x), 4) for x in self.hourly[:, i]]}
+                     "hourly_effectiveness": [round(float(x), 4) if np.isfinite(x) else None
+                                              for x in self.hourly[:, i]]}
                 for i, nm in enumerate(self.names)}
 
 
@@ -65,7 +66,7 @@ def thruster_health(analysis) -> ThrusterHealth:
     ref_var = (0.5 * detectable) ** 2
     stderr = np.sqrt(var[w].mean(axis=0) + share_outside * ref_var)
     load = np.nanmean(np.abs(voyage.thrust[w]), axis=0) / vessel.max_thrust_n
-    hour = ((voyage.t_s - voyage.t_s[0]) // 3600.0).astype(int)
+    hour = (voyage.t_s // 3600.0).astype(int)  # hours of the log from its start (t_s counts from there)
     sums = np.zeros((int(hour.max()) + 1, N))
     np.add.at(sums, hour[w], mean[w])
     counts = np.bincount(hour[w], minlength=len(sums))[:, None]

@@ -88,3 +88,19 @@ def test_health_is_in_the_contract_and_the_report(outputs):
     assert "<h2>Thruster health</h2>" in page and "id='fig-health'" in page
     health = outputs["bow_two_episodes"].summary["thruster_health"]
     assert health["bow1"]["effectiveness"] < 0.95 and health["stern1"]["effectiveness"] == 1.0
+
+
+def test_an_hour_not_judged_is_null_and_every_summary_is_strict_json(outputs):
+    import numpy as _np
+
+    from dpfdi_batch.health import ThrusterHealth
+
+    h = ThrusterHealth(("a",), _np.ones(1), _np.full(1, 0.1), _np.full(1, 0.2), _np.full(1, 0.5),
+                       _np.ones((4, 1)), _np.array([[_np.nan], [1.0]]))
+    assert h.as_dict()["a"]["hourly_effectiveness"] == [None, 1.0]
+
+    def no_constants(name):
+        raise ValueError(f"{name} is not JSON")
+
+    for result in outputs.values():
+        json.loads(result.summary_path.read_text(), parse_constant=no_constants)
