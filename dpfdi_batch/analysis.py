@@ -375,7 +375,7 @@ def _gain_explains(span: EpisodeSpan, v: WindowVerdicts, run: _Run, iso: Isolati
     """Whether a thruster delivering more than commanded explains the episode's isolation windows better than its
     best loss: the return of a thruster whose loss the bias had learnt, not a new failure."""
     config = run.config
-    idx = np.arange(span.first, span.last + 1, _windows_per_length(run.S, run.step))[: config.isolation_windows]
+    idx = isolation_windows(span.first, span.last + 1, run.S, run.step, config.isolation_windows)
     bias = v.bias[idx] if config.bias else None
     J = gain_misfit(run.model, run.drive, v.starts[idx], run.S, config, run.voyage.vessel.length_pp_m, bias)
     return J < float(iso.score.min())
@@ -386,12 +386,17 @@ def _windows_per_length(S: int, step: int) -> int:
     return max(1, int(round((S - 1) / step)))
 
 
+def isolation_windows(lo: int, hi: int, S: int, step: int, limit: int) -> np.ndarray:
+    """Indices, among the verdicts' windows lo..hi-1, of the non-overlapping ones isolation uses (at most `limit`)."""
+    return np.arange(lo, hi, _windows_per_length(S, step))[:limit]
+
+
 def _posterior(v: WindowVerdicts, lo: int, hi: int, run: _Run, base: np.ndarray | None = None,
                bias: np.ndarray | None = None) -> Isolation:
     """Posterior isolation over non-overlapping windows among v's windows lo..hi-1, at most
     `config.isolation_windows` of them; `bias` (3,) replaces the windows' own bias."""
     config = run.config
-    idx = np.arange(lo, hi, _windows_per_length(run.S, run.step))[: config.isolation_windows]
+    idx = isolation_windows(lo, hi, run.S, run.step, config.isolation_windows)
     if config.bias:
         bias = v.bias[idx] if bias is None else np.broadcast_to(bias, (len(idx), 3))
     else:

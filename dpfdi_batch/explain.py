@@ -11,6 +11,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from .analysis import isolation_windows
 from .model import relative_wind, wrap
 from .windows import mode_residuals
 
@@ -111,8 +112,8 @@ def _alternatives(analysis, ep) -> list[str]:
     span = ep.span
     if analysis.method.isolation != "posterior":  # the paper's scores are mean residuals, not misfits
         return []
-    per = max(1, int(round((analysis.window_samples - 1) / analysis.window_step)))
-    idx = np.arange(span.first, span.last + 1, per)[: analysis.method.isolation_windows]
+    idx = isolation_windows(span.first, span.last + 1, analysis.window_samples, analysis.window_step,
+                            analysis.method.isolation_windows)
     if not len(idx):
         return []
     starts = v.starts[idx]

@@ -60,9 +60,7 @@ def posterior_isolation(model: Model, drive: Drive, starts: np.ndarray, length: 
     grid = np.asarray(config.effectiveness_grid)
     E = len(grid)
     base = np.ones(n_thr) if base is None else np.asarray(base, dtype=float)
-    modes = np.tile(base, (1 + n_thr * E, 1))
-    for i in range(n_thr):
-        modes[1 + i * E: 1 + (i + 1) * E, i] = base[i] * grid
+    modes = np.vstack([base, single_thruster_modes(base, grid)])
     r = mode_residuals(model, drive, starts, length, modes, bias, config.residual, length_m)[1]  # (B, M, S)
     J = (r**2).mean(axis=2)  # (B, M) misfit per window
     per_thr = J[:, 1:].reshape(len(starts), n_thr, E).sum(axis=0)  # (N, E)
@@ -82,6 +80,16 @@ def posterior_isolation(model: Model, drive: Drive, starts: np.ndarray, length: 
                      None if np.all(base == 1.0) else base)
 
 
+def single_thruster_modes(base: np.ndarray, levels: np.ndarray) -> np.ndarray:
+    """(N * L, N) modes: thruster i at each of `levels` times its `base` effectiveness, the others at theirs;
+    thruster 0's L modes first."""
+    n_thr, L = len(base), len(levels)
+    modes = np.tile(base, (n_thr * L, 1))
+    for i in range(n_thr):
+        modes[i * L: (i + 1) * L, i] = base[i] * levels
+    return modes
+
+
 def _refine(grid: np.ndarray, cost: np.ndarray, i: int) -> float:
     """Parabolic refinement of a grid minimum, clipped to [0, 1]."""
     if 0 < i < len(grid) - 1:
@@ -99,9 +107,6 @@ def gain_misfit(model: Model, drive: Drive, starts: np.ndarray, length: int, con
     its command (from `base`): the score of "a thruster gives more than the model expects"."""
     n_thr = drive.thrust.shape[1]
     base = np.ones(n_thr) if base is None else np.asarray(base, dtype=float)
-    gains = np.asarray(config.gain_grid)
-    modes = np.tile(base, (n_thr * len(gains), 1))
-    for i in range(n_thr):
-        modes[i * len(gains): (i + 1) * len(gains), i] = base[i] * gains
+    modes = single_thruster_modes(base, np.asarray(config.gain_grid))
     r = mode_residuals(model, drive, starts, length, modes, bias, config.residual, length_m)[1]
     return float((r**2).mean(axis=2).mean(axis=0).min())

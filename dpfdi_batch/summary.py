@@ -9,6 +9,7 @@ import numpy as np
 
 from . import __version__
 from .analysis import Analysis
+from .explain import caveats
 from .fitstore import STORE_PRIOR
 from .health import BASIS as HEALTH_BASIS
 
@@ -32,8 +33,6 @@ def build_summary(analysis: Analysis, input_name: str, vessel_source: str) -> di
     voyage = analysis.voyage
     warnings = list(analysis.warnings)
     th = analysis.threshold
-    from .explain import caveats
-
     episodes = []
     for k, e in enumerate(analysis.episodes):
         episodes.append({
