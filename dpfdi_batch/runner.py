@@ -21,7 +21,7 @@ from .logio.writer import write_bytes_atomic
 from .methods import METHODS
 from .processing import PROCESSING, Processing, is_processing_file, load_processing
 from .resources import default_vessel_path
-from .summary import build_summary, verdict_text
+from .summary import build_summary, summary_bytes, verdict_text
 from .vessel import Vessel, load_vessel, vessel_from_text
 from .windfit import WindPrior
 
@@ -257,7 +257,7 @@ def analyze_file(log: Path, out_dir: Path = DEFAULT_OUT, vessel_path: Path | Non
                 if "wind_fit" in summary:
                     meta["dpfdi.wind_fit"] = {"fit": json.dumps(summary["wind_fit"]),
                                               "validation": json.dumps(summary.get("validation"))}
-                final = _summary_bytes(summary)  # the summary as it will stand beside the copy
+                final = summary_bytes(summary)  # the summary as it will stand beside the copy
                 atts = {f"{stem}.summary.json": ("application/json", final)}
                 if html_text:
                     atts[f"{stem}.report.html"] = ("text/html", html_text.encode())
@@ -280,16 +280,12 @@ def analyze_file(log: Path, out_dir: Path = DEFAULT_OUT, vessel_path: Path | Non
             save_fit(stored, fit_doc)
         step("writing the summary")
         path = out_dir / f"{stem}.summary.json"
-        write_bytes_atomic(stage / path.name, _summary_bytes(summary))
+        write_bytes_atomic(stage / path.name, summary_bytes(summary))
         for name in [*outputs, path.name]:  # the summary last: a reader that sees it sees the whole set
             os.replace(stage / name, out_dir / name)
     finally:
         shutil.rmtree(stage, ignore_errors=True)
     return RunResult(summary, path, analysis)
-
-
-def _summary_bytes(summary: dict) -> bytes:
-    return (json.dumps(summary, indent=2) + "\n").encode()
 
 
 def _write_report(stage: Path, stem: str, summary: dict, figures: dict, command: str, sha: str) -> str:

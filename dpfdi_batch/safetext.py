@@ -29,6 +29,12 @@ def for_html(text: object) -> str:
     return html.escape(for_terminal(text), quote=True)
 
 
+def for_markdown(text: object) -> str:
+    """Text for Markdown prose and code spans: every unprintable character (controls, line separators) as "?",
+    backticks as quotes so that a code span cannot be closed early."""
+    return "".join(c if c.isprintable() else "?" for c in str(text)).replace("`", "'")
+
+
 def file_name(name: object, fallback: str = "unnamed") -> str:
     """A name that is safe as one path component: letters, digits, dot, dash and underscore only, no `..`, no
     leading dot or dash."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import asdict
 
@@ -96,6 +97,11 @@ def build_summary(analysis: Analysis, input_name: str, vessel_source: str) -> di
                              "heading_rms_deg": _num(val.heading_rms_deg, 3),
                              "heading_max_deg": _num(val.heading_max_deg, 3)}
     return doc
+
+
+def summary_bytes(doc: dict) -> bytes:
+    """The summary as written: beside the outputs, inside the annotated MCAP, in the evidence bundle."""
+    return (json.dumps(doc, indent=2) + "\n").encode()
 
 
 def verdict_text(doc: dict) -> str:

@@ -64,7 +64,7 @@ def test_the_replay_figure_is_in_the_report(incident):
 
 
 def test_the_evidence_bundle_opens_in_other_tools_and_documents_every_column(incident):
-    _out, bundle, summary = incident
+    out, bundle, summary = incident
     readme = (bundle / "README.md").read_text()
     for name in ("frame", "windows", "limit", "replay"):
         table = pq.read_table(bundle / f"{name}.parquet")  # pyarrow, not the polars that wrote it
@@ -79,7 +79,7 @@ def test_the_evidence_bundle_opens_in_other_tools_and_documents_every_column(inc
     replay = pq.read_table(bundle / "replay.parquet").to_pydict()
     modes = set(replay["mode"])
     assert "healthy vessel" in modes and len(modes) >= 2
-    assert json.loads((bundle / "summary.json").read_text())["episodes"] == summary["episodes"]
+    assert (bundle / "summary.json").read_bytes() == (out / "bow_two_episodes.summary.json").read_bytes()
     assert json.loads((bundle / "windfit.json").read_text())["vessel"] == summary["vessel"]
     # the healthy vessel's replay is further from what happened than the isolated failure's
     by_mode = {}

@@ -21,3 +21,9 @@ def test_file_names_cannot_climb_or_hide():
         name = file_name(bad)
         assert name and "/" not in name and ".." not in name and name[0] not in ".-", (bad, name)
     assert file_name("OSV-83") == "OSV-83"
+
+
+def test_markdown_text_cannot_close_a_code_span_or_break_a_line():
+    from dpfdi_batch.safetext import for_markdown
+
+    assert for_markdown("a`b\x1b[2J\u2028c\u202ed") == "a'b?[2J?c?d"

@@ -3,7 +3,6 @@ other tools open, with a README listing each file's columns and units."""
 
 from __future__ import annotations
 
-import json
 import os
 import shutil
 import tempfile
@@ -13,7 +12,10 @@ import numpy as np
 import polars as pl
 
 from ..analysis import Analysis
+from ..fitstore import save_fit
 from ..replay import Replay
+from ..safetext import for_markdown
+from ..summary import summary_bytes
 
 README = """# Evidence bundle of {input}
 
@@ -102,21 +104,16 @@ def _write(stage: Path, analysis: Analysis, summary: dict, fit_doc, replays, com
         table.write_parquet(stage / f"{key}.parquet")
         table.write_csv(stage / f"{key}.csv")
         names += [f"{key}.parquet", f"{key}.csv"]
-    (stage / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    (stage / "summary.json").write_bytes(summary_bytes(summary))
     names.append("summary.json")
     if fit_doc is not None:
-        (stage / "windfit.json").write_text(json.dumps(fit_doc, indent=2) + "\n")
+        save_fit(stage / "windfit.json", fit_doc)  # as the outputs' <stem>.windfit.json
         names.append("windfit.json")
     (stage / "README.md").write_text(README.format(
-        input=_md(summary["input"]), version=summary["tool_version"], command=_md(command),
+        input=for_markdown(summary["input"]), version=summary["tool_version"], command=for_markdown(command),
         start_ns=summary["start_ns"], rate_hz=voyage.rate_hz, window=window))
     names.append("README.md")
     return names
-
-
-def _md(text: str) -> str:
-    """A string from a log or the command line, safe inside Markdown code and text."""
-    return "".join(c if c.isprintable() else "?" for c in str(text)).replace("`", "'")
 
 
 def _windows(analysis: Analysis) -> pl.DataFrame:
