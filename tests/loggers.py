@@ -100,36 +100,47 @@ def _stamp(t: int) -> dict:
     return {"stamp": {"sec": t // 1_000_000_000, "nanosec": t % 1_000_000_000}, "frame_id": "ned"}
 
 
-def ros2_shape(src: Path, dst: Path) -> Path:
-    """`src` (osc style) as ROS 2: PoseStamped position, Float64 heading, TwistStamped velocity, Float64MultiArray
-    thrust, a custom wind message."""
+def _write_ros2(src: Path, dst: Path, msgdefs: dict[str, tuple[str, str]], convert) -> Path:
+    """`src` (osc style) written with mcap-ros2-support: `msgdefs` maps a short name to (ROS 2 type, definition),
+    `convert(topic, t, d)` yields (topic, short name, message) for each contract message."""
     from mcap_ros2.writer import Writer as Ros2Writer
 
     with open(dst, "wb") as fh:
         w = Ros2Writer(fh)
-        pose = w.register_msgdef("geometry_msgs/msg/PoseStamped", ROS2_POSE)
-        twist = w.register_msgdef("geometry_msgs/msg/TwistStamped", ROS2_TWIST)
-        f64 = w.register_msgdef("std_msgs/msg/Float64", ROS2_FLOAT64)
-        arr = w.register_msgdef("std_msgs/msg/Float64MultiArray", ROS2_ARRAY)
-        wind = w.register_msgdef("dpfdi_msgs/msg/Wind", ROS2_WIND)
+        schemas = {key: w.register_msgdef(name, text) for key, (name, text) in msgdefs.items()}
         for topic, t, d in _contract_messages(src):
-            if topic == "/vessel/pose":
-                w.write_message("/nav/pose", pose, {"header": _stamp(t), "pose": {
-                    "position": {"x": d["x"], "y": d["y"], "z": 0.0},
-                    "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}}}, log_time=t, publish_time=t)
-                w.write_message("/nav/heading", f64, {"data": d["psi"]}, log_time=t, publish_time=t)
-            elif topic == "/vessel/velocity":
-                w.write_message("/nav/twist", twist, {"header": _stamp(t), "twist": {
-                    "linear": {"x": d["u"], "y": d["v"], "z": 0.0}, "angular": {"x": 0.0, "y": 0.0, "z": d["r"]}}},
-                    log_time=t, publish_time=t)
-            elif topic == "/thrusters/command":
-                w.write_message("/dp/thrust", arr, {"layout": {"dim": [], "data_offset": 0}, "data": d["thrust"]},
-                                log_time=t, publish_time=t)
-            else:
-                w.write_message("/env/wind", wind, {"speed_mps": d["speed"], "from_rad": d["direction_from"]},
-                                log_time=t, publish_time=t)
+            for out_topic, key, msg in convert(topic, t, d):
+                w.write_message(out_topic, schemas[key], msg, log_time=t, publish_time=t)
         w.finish()
     return dst
+
+
+def _thrust_array(d: dict) -> dict:
+    return {"layout": {"dim": [], "data_offset": 0}, "data": d["thrust"]}
+
+
+def ros2_shape(src: Path, dst: Path) -> Path:
+    """`src` (osc style) as ROS 2: PoseStamped position, Float64 heading, TwistStamped velocity, Float64MultiArray
+    thrust, a custom wind message."""
+    def convert(topic, t, d):
+        if topic == "/vessel/pose":
+            yield "/nav/pose", "pose", {"header": _stamp(t), "pose": {
+                "position": {"x": d["x"], "y": d["y"], "z": 0.0}, "orientation": {"x": 0.0, "y": 0.0, "z": 0.0,
+                                                                                  "w": 1.0}}}
+            yield "/nav/heading", "f64", {"data": d["psi"]}
+        elif topic == "/vessel/velocity":
+            yield "/nav/twist", "twist", {"header": _stamp(t), "twist": {
+                "linear": {"x": d["u"], "y": d["v"], "z": 0.0}, "angular": {"x": 0.0, "y": 0.0, "z": d["r"]}}}
+        elif topic == "/thrusters/command":
+            yield "/dp/thrust", "arr", _thrust_array(d)
+        else:
+            yield "/env/wind", "wind", {"speed_mps": d["speed"], "from_rad": d["direction_from"]}
+
+    return _write_ros2(src, dst, {"pose": ("geometry_msgs/msg/PoseStamped", ROS2_POSE),
+                                  "twist": ("geometry_msgs/msg/TwistStamped", ROS2_TWIST),
+                                  "f64": ("std_msgs/msg/Float64", ROS2_FLOAT64),
+                                  "arr": ("std_msgs/msg/Float64MultiArray", ROS2_ARRAY),
+                                  "wind": ("dpfdi_msgs/msg/Wind", ROS2_WIND)}, convert)
 
 
 def _proto_types():
@@ -271,35 +282,26 @@ def ros2_standard_shape(src: Path, dst: Path) -> Path:
     Vector3Stamped ENU velocity (where the air goes): what `pipelines/loggers/ros2_standard.toml` maps."""
     import math
 
-    from mcap_ros2.writer import Writer as Ros2Writer
+    def convert(topic, t, d):
+        if topic == "/vessel/pose":
+            yaw = math.pi / 2 - d["psi"]  # ENU yaw: from east, counter-clockwise
+            yield "/map/pose", "pose", {"header": {**_stamp(t), "frame_id": "map"}, "pose": {
+                "position": {"x": d["y"], "y": d["x"], "z": 0.0},
+                "orientation": {"x": 0.0, "y": 0.0, "z": math.sin(yaw / 2), "w": math.cos(yaw / 2)}}}
+        elif topic == "/vessel/velocity":
+            yield "/odom/twist", "twist", {"header": {**_stamp(t), "frame_id": "base_link"}, "twist": {
+                "linear": {"x": d["u"], "y": -d["v"], "z": 0.0}, "angular": {"x": 0.0, "y": 0.0, "z": -d["r"]}}}
+        elif topic == "/thrusters/command":
+            yield "/dp/thrust", "arr", _thrust_array(d)
+        else:
+            to = d["direction_from"] + math.pi
+            yield "/wind", "vec", {"header": {**_stamp(t), "frame_id": "map"}, "vector": {
+                "x": d["speed"] * math.sin(to), "y": d["speed"] * math.cos(to), "z": 0.0}}
 
-    with open(dst, "wb") as fh:
-        w = Ros2Writer(fh)
-        pose = w.register_msgdef("geometry_msgs/msg/PoseStamped", ROS2_POSE)
-        twist = w.register_msgdef("geometry_msgs/msg/TwistStamped", ROS2_TWIST)
-        arr = w.register_msgdef("std_msgs/msg/Float64MultiArray", ROS2_ARRAY)
-        vec = w.register_msgdef("geometry_msgs/msg/Vector3Stamped", ROS2_VECTOR3)
-        for topic, t, d in _contract_messages(src):
-            if topic == "/vessel/pose":
-                yaw = math.pi / 2 - d["psi"]  # ENU yaw: from east, counter-clockwise
-                w.write_message("/map/pose", pose, {"header": {**_stamp(t), "frame_id": "map"}, "pose": {
-                    "position": {"x": d["y"], "y": d["x"], "z": 0.0},
-                    "orientation": {"x": 0.0, "y": 0.0, "z": math.sin(yaw / 2), "w": math.cos(yaw / 2)}}},
-                    log_time=t, publish_time=t)
-            elif topic == "/vessel/velocity":
-                w.write_message("/odom/twist", twist, {"header": {**_stamp(t), "frame_id": "base_link"}, "twist": {
-                    "linear": {"x": d["u"], "y": -d["v"], "z": 0.0}, "angular": {"x": 0.0, "y": 0.0, "z": -d["r"]}}},
-                    log_time=t, publish_time=t)
-            elif topic == "/thrusters/command":
-                w.write_message("/dp/thrust", arr, {"layout": {"dim": [], "data_offset": 0}, "data": d["thrust"]},
-                                log_time=t, publish_time=t)
-            else:
-                to = d["direction_from"] + math.pi
-                w.write_message("/wind", vec, {"header": {**_stamp(t), "frame_id": "map"}, "vector": {
-                    "x": d["speed"] * math.sin(to), "y": d["speed"] * math.cos(to), "z": 0.0}},
-                    log_time=t, publish_time=t)
-        w.finish()
-    return dst
+    return _write_ros2(src, dst, {"pose": ("geometry_msgs/msg/PoseStamped", ROS2_POSE),
+                                  "twist": ("geometry_msgs/msg/TwistStamped", ROS2_TWIST),
+                                  "arr": ("std_msgs/msg/Float64MultiArray", ROS2_ARRAY),
+                                  "vec": ("geometry_msgs/msg/Vector3Stamped", ROS2_VECTOR3)}, convert)
 
 
 def datastream_shape(src: Path, dst: Path, vessel, rpm: bool = False) -> Path:

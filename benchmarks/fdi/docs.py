@@ -35,7 +35,8 @@ def _reliability(tables: dict, key: str) -> list[str]:
                                    for r in rows) for m, rows in tables.get(key, {}).items() if rows]
 
 
-def section(report: dict, tune: dict | None) -> str:
+def section(report: dict, tune: dict | None, ident: dict | None = None, true_wind: dict | None = None) -> str:
+    """The block of docs/BENCHMARKS.md; `ident` and `true_wind` are the thruster-health identifiability results."""
     t = report["tables"]
     lines = ["### Onsets anywhere, on a hull that is not its vessel file (issue 11)", "",
              f"From `benchmarks/results/fdi-report-only.json` ({report['meta']['date']}, "
@@ -59,9 +60,8 @@ def section(report: dict, tune: dict | None) -> str:
                   "thrust) against the truth, thrusters carrying 15 % of their rating or more; `within_0.1`: share "
                   "within 0.1 of the truth:", "", *_table(t["health"], ("method", "thrusters", "n", "mae",
                                                                          "within_0.1"))]
-        ident = RESULTS / "health-identifiability.json"
-        if ident.exists():
-            d = json.loads(ident.read_text())
+        if ident is not None:
+            d = ident
             fb, oe = d["summary"]["force balance"], d["summary"]["windowed output error"]
             lines += ["", "A thruster degraded before the log starts reads as healthy: one log in steady DP cannot "
                       "tell its missing force from wind coefficients and current. Measured by "
@@ -72,11 +72,10 @@ def section(report: dict, tune: dict | None) -> str:
                       f"{oe['degraded_groups_mean_estimate']:.2f} and {oe['healthy_groups_mean_estimate']:.2f} (true "
                       f"mean of the degraded groups {d['degraded_groups_mean_truth']:.2f}, of the healthy about 1): "
                       "healthy groups come out lower than degraded ones."]
-        true_wind = RESULTS / "health-identifiability-truewind.json"
-        if true_wind.exists():
-            t = json.loads(true_wind.read_text())
-            fb, oe = t["summary"]["force balance"], t["summary"]["windowed output error"]
-            lines[-1] += (f" Handed the simulator's true wind curves (`{t['meta']['command']}`), the best a stored "
+        if ident is not None and true_wind is not None:
+            fb, oe = true_wind["summary"]["force balance"], true_wind["summary"]["windowed output error"]
+            lines[-1] += (f" Handed the simulator's true wind curves (`{true_wind['meta']['command']}`), the best a "
+                          "stored "
                           f"profile could do, they give {fb['degraded_groups_mean_estimate']:.2f} / "
                           f"{fb['healthy_groups_mean_estimate']:.2f} and {oe['degraded_groups_mean_estimate']:.2f} / "
                           f"{oe['healthy_groups_mean_estimate']:.2f}: with the steady part left to the bias (the "
@@ -118,14 +117,25 @@ def replace_block(path: Path, name: str, text: str) -> None:
     path.write_text(new)
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+def results_folder(doc: str, argv=None) -> Path:
+    """The --results folder of a docs generator's command line (committed results by default)."""
+    ap = argparse.ArgumentParser(description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--results", type=Path, default=RESULTS)
-    args = ap.parse_args(argv)
-    report = json.loads((args.results / "fdi-report-only.json").read_text())
-    tune_path = args.results / "fdi-tune-only.json"
-    tune = json.loads(tune_path.read_text()) if tune_path.exists() else None
-    replace_block(ROOT / "docs" / "BENCHMARKS.md", "fdi-anywhere", section(report, tune))
+    return ap.parse_args(argv).results
+
+
+def optional_json(path: Path):
+    """A results file's content, or None where it has not been made."""
+    return json.loads(path.read_text()) if path.exists() else None
+
+
+def main(argv=None) -> int:
+    results = results_folder(__doc__, argv)
+    report = json.loads((results / "fdi-report-only.json").read_text())
+    replace_block(ROOT / "docs" / "BENCHMARKS.md", "fdi-anywhere",
+                  section(report, optional_json(results / "fdi-tune-only.json"),
+                          optional_json(results / "health-identifiability.json"),
+                          optional_json(results / "health-identifiability-truewind.json")))
     replace_block(ROOT / "README.md", "fdi-headline", headline(report))
     return 0
 

@@ -9,14 +9,12 @@ every figure there is backed by a file.
 
 from __future__ import annotations
 
-import argparse
 import json
 from pathlib import Path
 
-from ..fdi.docs import replace_block
+from ..fdi.docs import optional_json, replace_block, results_folder
 
 ROOT = Path(__file__).resolve().parents[2]
-RESULTS = ROOT / "benchmarks" / "results"
 STAGES = ("ingest", "analyze_summary_only", "analyze_with_report", "analyze_full")
 
 
@@ -91,16 +89,11 @@ def section(rows: list[dict], writers: dict | None, encodings: list[dict] | None
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--results", type=Path, default=RESULTS)
-    args = ap.parse_args(argv)
-    rows = json.loads((args.results / "speed.json").read_text())
-    extra = args.results / "speed-48h.json"
-    if extra.exists():
-        rows += json.loads(extra.read_text())
+    results = results_folder(__doc__, argv)
+    rows = json.loads((results / "speed.json").read_text()) + (optional_json(results / "speed-48h.json") or [])
+
     def optional(name: str):
-        path = args.results / name
-        return json.loads(path.read_text()) if path.exists() else None
+        return optional_json(results / name)
 
     replace_block(ROOT / "docs" / "BENCHMARKS.md", "speed",
                   section(sorted(rows, key=lambda r: r["hours"]), optional("writers.json"), optional("encodings.json"),
