@@ -82,6 +82,13 @@ def _run(label: str, fn):
         raise _fail(RuntimeError(f"{label}: internal error ({type(err).__name__}: {err}); please report it")) from None
 
 
+def _bar(stream, **kwargs):
+    """A progress bar on `stream` where it is a terminal, else a context that yields None (lines instead)."""
+    import contextlib
+
+    return typer.progressbar(file=stream, **kwargs) if stream.isatty() else contextlib.nullcontext()
+
+
 def _pipelines(pipeline: str | None, logger: str | None) -> tuple[str | None, str | None]:
     """(processing pipeline, logger mapping) from --pipeline and --logger."""
     from .runner import split_pipeline
@@ -144,14 +151,12 @@ def analyze(
 
     command = _command_line()
     processing, mapping = _pipelines(pipeline, logger)
-    import contextlib
     import sys
 
     from .runner import ANALYZE_STAGES
 
-    tty = sys.stderr.isatty()  # a bar of the stages on a terminal; nothing in a nightly job's log
-    with (typer.progressbar(length=ANALYZE_STAGES, label=for_terminal(log.name), file=sys.stderr,
-                            item_show_func=lambda stage: stage) if tty else contextlib.nullcontext()) as bar:
+    # a bar of the stages on a terminal; nothing in a nightly job's log
+    with _bar(sys.stderr, length=ANALYZE_STAGES, label=for_terminal(log.name), item_show_func=lambda s: s) as bar:
         started: list[str] = []
 
         def progress(stage: str) -> None:
@@ -238,13 +243,10 @@ def batch(
                     processing=processing)
     except DpfdiError as err:
         raise _fail(err) from err
-    import contextlib
     import sys
 
-    tty = sys.stdout.isatty()
-    with open(out / "batch.log", "a", encoding="utf-8") as run_log, (
-            typer.progressbar(length=len(todo), label=f"analysing {len(todo)} logs") if tty
-            else contextlib.nullcontext()) as bar:
+    with open(out / "batch.log", "a", encoding="utf-8") as run_log, _bar(
+            sys.stdout, length=len(todo), label=f"analysing {len(todo)} logs") as bar:
         run_log.write(f"{time.strftime('%Y-%m-%dT%H:%M:%S')} start: {len(todo)} logs; {command}\n")
         count = [0]
 
