@@ -248,15 +248,24 @@ def fit_warnings(fit: WindFit, voyage: Voyage) -> list[str]:
         if not flag.startswith("relative wind angle"):
             out.append(f"wind fit: {flag}")
             continue
-        eta, nu, w = voyage.eta, voyage.nu, voyage.wind_ne
-        gamma = relative_wind(eta[:, 2], nu[:, 0], nu[:, 1], w[:, 0], w[:, 1])[1]
-        ok = voyage.valid & np.isfinite(gamma)
-        share = float(np.mean(fit.curve_.weight(gamma[ok]) < 0.5)) if ok.any() else 0.0
+        share = prior_share(fit, relative_wind_angles(voyage, voyage.valid))
         if share >= EXTRAPOLATED_SHARE:
             lo, hi = fit.gamma_range_deg_
             out.append(f"wind fit: {flag} ({lo:.0f} to {hi:.0f} deg); {share:.0%} of the log lay outside that "
                        "range, where the model runs mostly on the prior")
     return out
+
+
+def relative_wind_angles(voyage: Voyage, mask: np.ndarray) -> np.ndarray:
+    """Relative wind angle (rad) of the samples in `mask` where it is defined."""
+    eta, nu, w = voyage.eta[mask], voyage.nu[mask], voyage.wind_ne[mask]
+    gamma = relative_wind(eta[:, 2], nu[:, 0], nu[:, 1], w[:, 0], w[:, 1])[1]
+    return gamma[np.isfinite(gamma)]
+
+
+def prior_share(fit: WindFit, gamma: np.ndarray) -> float:
+    """Share of the angles `gamma` where the wind fit's prior outweighs its data (blend weight under 0.5)."""
+    return float(np.mean(fit.curve_.weight(gamma) < 0.5)) if len(gamma) else 0.0
 
 
 def _detect(voyage: Voyage, config: MethodConfig, cal: Calibration):

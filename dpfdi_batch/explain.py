@@ -11,8 +11,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from .analysis import isolation_windows
-from .model import relative_wind, wrap
+from .analysis import isolation_windows, prior_share, relative_wind_angles
+from .model import wrap
 from .windows import mode_residuals
 
 LOW_LOAD = 0.05  # a thruster carrying less than this share of its rating has little to lose
@@ -74,17 +74,11 @@ def _wind_coverage(analysis, during: np.ndarray) -> list[str]:
     fit = analysis.fit
     if fit is None or not during.any():
         return []
-    voyage = analysis.voyage
-    eta, nu, w = voyage.eta[during], voyage.nu[during], voyage.wind_ne[during]
-    gamma = relative_wind(eta[:, 2], nu[:, 0], nu[:, 1], w[:, 0], w[:, 1])[1]
-    ok = np.isfinite(gamma)
-    if not ok.any():
-        return []
-    share = float(np.mean(fit.curve_.weight(gamma[ok]) < 0.5))
-    if share < 0.5:
+    gamma = relative_wind_angles(analysis.voyage, during)
+    if not len(gamma) or prior_share(fit, gamma) < 0.5:
         return []
     lo, hi = fit.gamma_range_deg_
-    g = np.rad2deg(gamma[ok])
+    g = np.rad2deg(gamma)
     return [f"during the episode the relative wind came from {np.min(g):.0f} to {np.max(g):.0f} deg, where the wind "
             f"fit (which covered {lo:.0f} to {hi:.0f} deg) runs on its prior"]
 
