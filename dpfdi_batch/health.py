@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .isolation import total_loss_modes
 from .residual import RESIDUALS
 from .windows import predict, valid_starts
 
@@ -104,7 +105,7 @@ def detectable_loss(analysis) -> np.ndarray:
     if not len(starts):
         return np.ones(N)
     starts = starts[np.unique(np.linspace(0, len(starts) - 1, min(MAX_WINDOWS, len(starts))).astype(int))]
-    modes = np.vstack([np.ones((1, N)), 1.0 - np.eye(N)])
+    modes = total_loss_modes(N)
     pred = predict(analysis.model, analysis.drive, starts, S, modes)  # (B, 1 + N, S, 3)
     sig = RESIDUALS[analysis.method.residual](pred[:, 1:], pred[:, :1], voyage.vessel.length_pp_m)  # (B, N, S)
     peak = (sig / analysis.threshold.limit).max(axis=2)

@@ -42,7 +42,7 @@ def paper_isolation(model: Model, drive: Drive, t_d: int, horizon: int, config: 
                     length_m: float) -> Isolation:
     """Paper eq. 8-9 from sample t_d over `horizon` samples."""
     n_thr = drive.thrust.shape[1]
-    modes = np.vstack([np.ones((1, n_thr)), 1.0 - np.eye(n_thr)])
+    modes = total_loss_modes(n_thr)
     r = mode_residuals(model, drive, np.array([t_d]), horizon, modes, None, config.residual, length_m)[1][0]  # (M, S)
     s = r[1:].mean(axis=1)
     P = 1.0 - s / s.sum()
@@ -78,6 +78,11 @@ def posterior_isolation(model: Model, drive: Drive, starts: np.ndarray, length: 
     eff = eff * base  # of the commanded thrust, including what an earlier failure already took
     return Isolation(p, score, eff, float(J[:, 0].mean()), mode_r, np.arange(length) * drive.dt,
                      None if np.all(base == 1.0) else base)
+
+
+def total_loss_modes(n_thr: int) -> np.ndarray:
+    """(1 + N, N): the healthy vessel, then each thruster dead in turn (the paper's failure modes)."""
+    return np.vstack([np.ones((1, n_thr)), 1.0 - np.eye(n_thr)])
 
 
 def single_thruster_modes(base: np.ndarray, levels: np.ndarray) -> np.ndarray:
