@@ -9,6 +9,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from .baseline import BaselineHealth, baseline_health
 from .detection import (
     AlarmRule,
     EpisodeSpan,
@@ -95,6 +96,7 @@ class Analysis:
     calibration: Calibration | None = None
     health: ThrusterHealth | None = None
     detect_between: tuple[float, float] | None = None  # s since the log's start: the window detection looked at
+    baseline: BaselineHealth | None = None  # effectiveness against the vessel's baseline wind curves
 
 
 def _validate(model, drive, valid, lo, hi, S, bias_fn) -> Validation | None:
@@ -238,6 +240,13 @@ def analyze_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind_p
     analysis = Analysis(voyage, config, cal.fit, cal.validation, cal.threshold, v, S, step, episodes, cal.end_s,
                         tuple(warnings), cal.model, cal.drive, cal.curve_source, cal, detect_between=detect_between)
     return replace(analysis, health=thruster_health(analysis))
+
+
+def with_baseline(analysis: Analysis, curve) -> Analysis:
+    """The analysis with each thruster group's effectiveness against `curve`, the vessel's baseline wind curves."""
+    vessel = analysis.voyage.vessel
+    return replace(analysis, baseline=baseline_health(Model.of(vessel, curve), analysis.drive, analysis.voyage.valid,
+                                                      vessel))
 
 
 def fit_warnings(fit: WindFit, voyage: Voyage) -> list[str]:

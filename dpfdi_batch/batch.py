@@ -16,7 +16,7 @@ from pathlib import Path
 from . import __version__
 from .errors import DpfdiError
 from .logio.writer import write_bytes_atomic
-from .safetext import for_html
+from .safetext import file_name, for_html
 
 INDEX_FORMAT = "dpfdi.batch/1"
 
@@ -67,6 +67,7 @@ class BatchItem:
     tool_version: str | None = None
     skipped: bool = False  # up to date from an earlier run: not analysed again
     health: dict | None = None  # the summary's thruster_health
+    baseline: dict | None = None  # the summary's thruster_health_baseline
 
 
 def _not_a_log(p: Path) -> str | None:
@@ -142,7 +143,8 @@ def _item(job: BatchJob, summary: dict, summary_path: Path, out: Path, seconds: 
     return BatchItem(str(job.log), summary["status"], _relative(summary_path, out),
                      _relative(report, out) if job.report else None, summary["vessel"], summary["duration_s"],
                      summary["episodes"], summary["warnings"], None, seconds, summary.get("start_ns"),
-                     summary.get("tool_version"), skipped, summary.get("thruster_health"))
+                     summary.get("tool_version"), skipped, summary.get("thruster_health"),
+                     summary.get("thruster_health_baseline"))
 
 
 def up_to_date(job: BatchJob, out: Path) -> BatchItem | None:
@@ -219,16 +221,22 @@ def _analyse(job: BatchJob, out: Path, t0: float) -> BatchItem:
 def run_batch(jobs: list[BatchJob], out: Path, workers: int = 1,
               progress: Callable[[BatchItem], None] | None = None, force: bool = False,
               scheduler: str | None = None) -> list[BatchItem]:
-    """Every job, in order with one worker (so a wind store fills voyage by voyage), else in parallel processes,
-    or on a Dask cluster (`scheduler`: "local" for a LocalCluster of `workers` processes, or the address of a
+    """Every job, in order with one worker (so a wind store fills voyage by voyage), else in parallel processes
+    (with a wind store, the first job alone before the rest, so that a fresh store has its baseline), or on a
+    Dask cluster (`scheduler`: "local" for a LocalCluster of `workers` processes, or the address of a
     running scheduler); a job whose outputs are up to date (`up_to_date`) is taken from them unless `force`."""
     kept = {} if force else {i: it for i, job in enumerate(jobs) if (it := up_to_date(job, out)) is not None}
     for it in kept.values():
         if progress:
             progress(it)
     todo = [i for i in range(len(jobs)) if i not in kept]
-    done = _run_dask(jobs, todo, out, workers, progress, scheduler) if scheduler and todo else \
-        _run(jobs, todo, out, workers, progress)
+    done: dict[int, BatchItem] = {}
+    if todo and jobs[todo[0]].wind_store is not None and (workers > 1 or scheduler):
+        # the first log alone: on a fresh store its fit becomes the baseline the others are measured against
+        done.update(_run(jobs, todo[:1], out, 1, progress))
+        todo = todo[1:]
+    done.update(_run_dask(jobs, todo, out, workers, progress, scheduler) if scheduler and todo else
+                _run(jobs, todo, out, workers, progress))
     return [kept[i] if i in kept else done[i] for i in range(len(jobs))]
 
 
@@ -336,9 +344,44 @@ def thrusters_in_trouble(items: list[BatchItem]) -> dict[str, dict[str, dict]]:
     return out
 
 
-def index_html(items: list[BatchItem], command: str, started: str) -> str:
-    """One self-contained page: the thrusters in trouble per vessel, then every log, worst first, linking its
-    report and summary; everything read from a log is escaped."""
+def _health_html(trends: list, out: Path | None) -> str:
+    """The trend test per vessel and group, and each vessel's history figure embedded (the page stays whole)."""
+    import base64
+
+    from .fleethealth import DEFAULT_RULE
+
+    e = for_html
+    if not trends:
+        return ("<h2>Thruster health across voyages</h2><p>No voyage of this batch was measured against a baseline "
+                "(run with --wind-store: the vessel's earliest good fit there is its baseline).</p>")
+    rows = []
+    for t in trends:
+        test = (f"{-t.decline:+.0%} over {t.voyages} voyages, p = {t.p_value:.3g}" if t.slope is not None
+                else e(t.note))
+        latest = "" if t.latest is None else f"{t.latest:.2f}"
+        rows.append(f"<tr class='{'fail' if t.flagged else ''}'><td>{e(t.vessel)}</td><td>{e(t.group)} "
+                    f"<small>({e(t.thrusters)})</small></td><td>{test}</td><td>{latest}</td>"
+                    f"<td>{'getting worse' if t.flagged else 'no'}</td>"
+                    f"<td><small>{e(t.baseline_voyage)}</small></td></tr>")
+    figures = []
+    for vessel in dict.fromkeys(t.vessel for t in trends):
+        png = None if out is None else Path(out) / "fleet" / file_name(vessel, "vessel") / "health.png"
+        if png is not None and png.is_file():
+            data = base64.b64encode(png.read_bytes()).decode()
+            figures.append(f"<figure><img alt='thruster health of {e(vessel)} by voyage' style='max-width:100%' "
+                           f"src='data:image/png;base64,{data}'><figcaption>{e(vessel)}: "
+                           f"fleet/{e(file_name(vessel, 'vessel'))}/health.parquet</figcaption></figure>")
+    return ("<h2>Thruster health across voyages</h2>"
+            f"<p>Effectiveness of each thruster group against the vessel's baseline voyage; {e(DEFAULT_RULE.text())}."
+            "</p><table><tr><th>vessel</th><th>group</th><th>trend (Sen's slope)</th><th>now</th><th>flagged</th>"
+            "<th>baseline voyage</th></tr>" + "".join(rows) + "</table>" + "".join(figures))
+
+
+def index_html(items: list[BatchItem], command: str, started: str, trends: list | None = None,
+               out: Path | None = None) -> str:
+    """One self-contained page: the thrusters in trouble per vessel, each thruster group's health across voyages
+    (`trends`, figures from `out`), then every log, worst first, linking its report and summary; everything read
+    from a log is escaped."""
     e = for_html
     n_fail = sum(1 for it in items if it.episodes)
     n_err = sum(1 for it in items if it.status == "error")
@@ -370,7 +413,7 @@ def index_html(items: list[BatchItem], command: str, started: str) -> str:
             "</style></head><body><h1>Batch index</h1>"
             f"<p>{len(items)} logs: {n_fail} with a thruster failure, {n_err} could not be analysed. "
             f"Started {e(started)}; dpfdi-batch {e(__version__)}; command <code>{e(command)}</code>.</p>"
-            + trouble_html + "<h2>Logs, worst first</h2>"
+            + trouble_html + _health_html(trends or [], out) + "<h2>Logs, worst first</h2>"
             "<table><tr><th>log</th><th>vessel</th><th>duration [h]</th><th>status</th><th>episodes</th>"
             "<th>warnings / error</th></tr>" + "".join(rows) + "</table></body></html>\n")
 
@@ -409,21 +452,64 @@ def fleet_table(items: list[BatchItem]):
     return pl.DataFrame(rows, schema=schema)
 
 
-def write_index(out: Path, items: list[BatchItem], command: str, started: str) -> tuple[Path, Path]:
-    """`batch.json` and `batch.html` in the out folder, and the fleet table `fleet.parquet` and `fleet.csv`, each
-    written whole or not at all."""
+def _parquet_bytes(frame) -> bytes:
     import io
 
+    buf = io.BytesIO()
+    frame.write_parquet(buf)
+    return buf.getvalue()
+
+
+def update_fleet_health(out: Path, items: list[BatchItem]) -> tuple[list, list[str]]:
+    """Add this batch's voyages to each vessel's history `out/fleet/<vessel>/health.parquet` (a voyage analysed
+    again replaces its rows), run the trend test on it and draw `health.png` beside it; returns the trends and
+    warnings (a history that could not be read is started again from this batch)."""
+    import polars as pl
+
+    from .fleethealth import history_rows, merge_history, trends
+    from .report.fleet import health_history_figure
+
+    rows: dict[str, list[dict]] = {}
+    for it in items:
+        if it.baseline and it.summary and it.vessel:
+            summary = {"vessel": it.vessel, "input": Path(it.log).name, "start_ns": it.start_ns,
+                       "duration_s": it.duration_s, "thruster_health_baseline": it.baseline}
+            rows.setdefault(it.vessel, []).extend(history_rows(summary, it.summary))
+    found, warnings = [], []
+    for vessel, new in sorted(rows.items()):
+        folder = Path(out) / "fleet" / file_name(vessel, "vessel")
+        path = folder / "health.parquet"
+        old = None
+        if path.is_file():
+            try:
+                old = pl.read_parquet(path)
+            except Exception as err:  # polars raises several kinds for a damaged file
+                warnings.append(f"{path}: not a readable health history ({type(err).__name__}); started again")
+        history = merge_history(old, new)
+        tr = trends(history)
+        folder.mkdir(parents=True, exist_ok=True)
+        write_bytes_atomic(path, _parquet_bytes(history))
+        write_bytes_atomic(folder / "health.png", health_history_figure(history, tr, vessel))
+        found.extend(tr)
+    return found, warnings
+
+
+def write_index(out: Path, items: list[BatchItem], command: str, started: str) -> tuple[Path, Path]:
+    """`batch.json` and `batch.html` in the out folder, the fleet table `fleet.parquet` and `fleet.csv`, and
+    each vessel's health history (update_fleet_health), each file written whole or not at all."""
+    from .fleethealth import DEFAULT_RULE
+
     table = fleet_table(items)
-    for name, write in (("fleet.parquet", table.write_parquet), ("fleet.csv", table.write_csv)):
-        buf = io.BytesIO()
-        write(buf)
-        write_bytes_atomic(Path(out) / name, buf.getvalue())
+    write_bytes_atomic(Path(out) / "fleet.parquet", _parquet_bytes(table))
+    write_bytes_atomic(Path(out) / "fleet.csv", table.write_csv().encode())
+    health, health_warnings = update_fleet_health(out, items)
     doc = {"format": INDEX_FORMAT, "tool_version": __version__, "command": command, "started": started,
            "logs": len(items), "with_failure": sum(1 for it in items if it.episodes),
            "errors": sum(1 for it in items if it.status == "error"),
-           "skipped_up_to_date": sum(1 for it in items if it.skipped), "items": [asdict(it) for it in items]}
+           "skipped_up_to_date": sum(1 for it in items if it.skipped),
+           "health_trend_rule": DEFAULT_RULE.text(), "health_trends": [asdict(t) for t in health],
+           "health_warnings": health_warnings, "items": [asdict(it) for it in items]}
     j, h = Path(out) / "batch.json", Path(out) / "batch.html"
     write_bytes_atomic(j, (json.dumps(doc, indent=2) + "\n").encode())
-    write_bytes_atomic(h, index_html(items, command, started).encode())
+    write_bytes_atomic(h, index_html(items, command, started, health, out).encode())
     return j, h

@@ -137,6 +137,10 @@ def analyze(
     evidence: Annotated[Path | None, typer.Option("--evidence", help="Folder for the evidence bundle: the "
                         "resampled frame, per-window residuals, each episode's replayed trajectories (Parquet and "
                         "CSV), the wind fit and a README of columns and units.")] = None,
+    baseline: Annotated[Path | None, typer.Option("--baseline", help="A saved wind fit (.windfit.json) of this "
+                        "vessel to measure each thruster group's effectiveness against (thruster_health_baseline). "
+                        "Default with --wind-store: the store's pinned baseline.windfit.json, else the vessel's "
+                        "earliest good fit there.")] = None,
 ) -> None:
     """Detect and isolate thruster failures in one log.
 
@@ -167,7 +171,8 @@ def analyze(
                 started.append(stage)
 
         result = _run(str(log), lambda: analyze_file(log, out, vessel, method, mapping, report, mcap, command,
-                                                     wind_store, processing, (from_, to), evidence, progress))
+                                                     wind_store, processing, (from_, to), evidence, progress,
+                                                     baseline))
         if bar is not None:
             bar.current_item = "done"
             bar.update(ANALYZE_STAGES - len(started) + 1)

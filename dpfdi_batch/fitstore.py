@@ -19,6 +19,7 @@ from .windfit import CoveredCurve, WindFit, WindFitConfig, WindPrior
 
 FORMAT = "dpfdi.windfit/1"
 SUFFIX = ".windfit.json"
+BASELINE_NAME = "baseline" + SUFFIX  # a fit pinned as a vessel's baseline (after a dry-dock, a trial)
 STORE_PRIOR = "last good fit of this vessel"  # how a prior taken from the store begins its source text
 
 
@@ -135,21 +136,39 @@ def save_voyage_fit(doc: dict, stem: str, out_dir: Path | None, store: Path | No
     return beside, stored
 
 
-def last_good_fit(store: Path, vessel: str, log_start_ns: int, input_name: str) -> tuple[SavedFit | None, list[str]]:
-    """The vessel's good fit nearest before this voyage (else nearest after it), never this voyage's own; and a
-    warning for each file of the store that could not be read."""
+def _good_fits(store: Path, vessel: str) -> tuple[list[SavedFit], list[str]]:
+    """The vessel's good fits in the store, and a warning for each file there that could not be read."""
     folder = Path(store) / _slug(vessel)
     found, warnings = [], []
     for path in sorted(folder.glob(f"*{SUFFIX}")) if folder.is_dir() else []:
+        if path.name == BASELINE_NAME:
+            continue
         try:
             saved = load_fit(path)
         except WindFitFileError as err:
             warnings.append(f"wind store: skipped {err}")
             continue
-        if saved.good and saved.vessel == vessel and not (saved.input == input_name
-                                                           and saved.log_start_ns == log_start_ns):
+        if saved.good and saved.vessel == vessel:
             found.append(saved)
+    return found, warnings
+
+
+def last_good_fit(store: Path, vessel: str, log_start_ns: int, input_name: str) -> tuple[SavedFit | None, list[str]]:
+    """The vessel's good fit nearest before this voyage (else nearest after it), never this voyage's own; and a
+    warning for each file of the store that could not be read."""
+    found, warnings = _good_fits(store, vessel)
+    found = [s for s in found if not (s.input == input_name and s.log_start_ns == log_start_ns)]
     before = [s for s in found if s.log_start_ns <= log_start_ns]
     if before:
         return max(before, key=lambda s: s.log_start_ns), warnings
     return (min(found, key=lambda s: s.log_start_ns) if found else None), warnings
+
+
+def baseline_fit(store: Path, vessel: str) -> tuple[SavedFit | None, list[str]]:
+    """The vessel's baseline in the store: `<vessel>/baseline.windfit.json` where one is pinned, else the vessel's
+    earliest good fit, which later voyages never change; and a warning for each file that could not be read."""
+    pinned = Path(store) / _slug(vessel) / BASELINE_NAME
+    if pinned.is_file():
+        return load_fit(pinned), []
+    found, warnings = _good_fits(store, vessel)
+    return (min(found, key=lambda s: (s.log_start_ns, s.path.name)) if found else None), warnings

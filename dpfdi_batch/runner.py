@@ -12,9 +12,18 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from . import __version__
-from .analysis import Analysis, analyze_voyage
+from .analysis import Analysis, analyze_voyage, with_baseline
 from .errors import DpfdiError, LogReadError, VesselFileError
-from .fitstore import fit_document, last_good_fit, save_fit, save_voyage_fit, store_path
+from .fitstore import (
+    baseline_fit,
+    fit_document,
+    is_good,
+    last_good_fit,
+    load_fit,
+    save_fit,
+    save_voyage_fit,
+    store_path,
+)
 from .ingest import Voyage, build_voyage, load_pipeline
 from .logio.reader import RawLog, read_log
 from .logio.writer import write_bytes_atomic
@@ -149,6 +158,30 @@ def _wind_prior(voyage: Voyage, config, log: Path, wind_store: Path | None) -> t
     return (None if saved is None else saved.as_prior()), warnings
 
 
+def _baseline(analysis, log: Path, wind_store: Path | None,
+              baseline: Path | None) -> tuple[object, dict | None, list[str]]:
+    """The vessel's baseline wind curves (a fit file given, else the store's baseline, else, the store having
+    none yet, this voyage's own fit if good: it becomes the store's earliest), what they are, and warnings."""
+    vessel = analysis.voyage.vessel.name
+    if baseline is not None:
+        saved, warnings = load_fit(baseline), []
+    elif wind_store is not None:
+        saved, warnings = baseline_fit(wind_store, vessel)
+    else:
+        return None, None, []
+    if saved is not None:
+        if saved.vessel != vessel:
+            warnings = [*warnings, f"baseline {saved.path} is a fit of vessel {saved.vessel!r}, not {vessel!r}"]
+        return saved.curve, {"voyage": saved.input, "log_start_ns": saved.log_start_ns, "fit": str(saved.path)}, \
+            warnings
+    fit = analysis.fit
+    if fit is not None and is_good(fit, analysis.validation, analysis.method.wind)[0]:
+        return fit.curve_, {"voyage": log.name, "log_start_ns": analysis.voyage.start_ns,
+                            "fit": "this voyage's own (the store had no baseline for the vessel yet)"}, warnings
+    return None, None, [*warnings, "no baseline for thruster health: the store has no good fit of this vessel and "
+                        "this voyage's own fit is not good"]
+
+
 def _degrade(summary: dict, warnings: list[str]) -> None:
     """Add warnings found after the analysis (wind store, annotated copy) to the summary, marking it degraded."""
     if warnings:
@@ -160,7 +193,7 @@ def analyze_file(log: Path, out_dir: Path = DEFAULT_OUT, vessel_path: Path | Non
                  pipeline: Path | str | None = None, report: bool | None = None, annotated: bool | None = None,
                  command: str = "", wind_store: Path | None = None, processing: Path | str | None = None,
                  window: tuple[str | None, str | None] | None = None, evidence_dir: Path | None = None,
-                 progress: Callable[[str], None] | None = None) -> RunResult:
+                 progress: Callable[[str], None] | None = None, baseline: Path | None = None) -> RunResult:
     """Analyse one log; write into `out_dir` the wind fit, the PNG figures and HTML report, the annotated MCAP
     and, last, `<stem>.summary.json`. Every file appears whole under its final name or not at all. With a
     `wind_store`, the vessel's last good fit there is the wind fit's prior, and a good fit is added to it.
@@ -168,7 +201,9 @@ def analyze_file(log: Path, out_dir: Path = DEFAULT_OUT, vessel_path: Path | Non
     `report` and `annotated` left None take the processing pipeline's outputs. `window` (from, to) as seconds
     since the log's start or UTC times: only that window is judged, calibrated on the log around it.
     `evidence_dir`: a folder for the evidence bundle (report.bundle), written after the rest of the set.
-    `progress` is told each stage as it starts (ANALYZE_STAGES), for a progress bar."""
+    `progress` is told each stage as it starts (ANALYZE_STAGES), for a progress bar. `baseline`: a wind fit file
+    whose curves the thruster health against a baseline is measured with (default: the wind store's, see
+    fitstore.baseline_fit)."""
     step = progress or (lambda _stage: None)
     proc = resolve_processing(method, processing)
     report = proc.outputs.report if report is None else report
@@ -189,7 +224,10 @@ def analyze_file(log: Path, out_dir: Path = DEFAULT_OUT, vessel_path: Path | Non
     step("calibrating, detecting, isolating")
     analysis = analyze_voyage(voyage, proc.method, wind_prior=prior,
                               detect_between=None if span is None else (span.from_s, span.to_s))
-    summary = build_summary(analysis, log.name, source)
+    base_curve, base_record, base_warnings = _baseline(analysis, log, wind_store, baseline)
+    if base_curve is not None:
+        analysis = with_baseline(analysis, base_curve)
+    summary = build_summary(analysis, log.name, source, base_record)
     summary["processing"] = proc.record()
     if span is not None:
         summary["window"] = span.record()
@@ -197,7 +235,7 @@ def analyze_file(log: Path, out_dir: Path = DEFAULT_OUT, vessel_path: Path | Non
     summary["configuration_sha256"] = configuration_sha256(proc, pipeline, vessel_path, report, annotated)
     stem = log.stem
     outputs: list[str] = []
-    input_warnings = [*voyage.vessel.warnings, *input_warnings]
+    input_warnings = [*voyage.vessel.warnings, *input_warnings, *base_warnings]
     if source == DEFAULT_VESSEL_SOURCE:
         input_warnings = [*input_warnings, "no vessel file given (--vessel) and none attached to the log: the paper's "
                           "OSV-83 was used, so thruster ratings, geometry and M, D may not be this vessel's"]

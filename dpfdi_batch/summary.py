@@ -10,6 +10,7 @@ import numpy as np
 
 from . import __version__
 from .analysis import Analysis
+from .baseline import BASIS as BASELINE_BASIS
 from .explain import caveats
 from .fitstore import STORE_PRIOR
 from .health import BASIS as HEALTH_BASIS
@@ -29,8 +30,9 @@ def probabilities_kind(analysis: Analysis) -> str:
     return "posterior over thrusters from the misfit of each thruster's best effectiveness (uniform prior)"
 
 
-def build_summary(analysis: Analysis, input_name: str, vessel_source: str) -> dict:
-    """The summary document; required keys first, then what an investigator also needs."""
+def build_summary(analysis: Analysis, input_name: str, vessel_source: str, baseline: dict | None = None) -> dict:
+    """The summary document; required keys first, then what an investigator also needs. `baseline` says which
+    voyage's wind curves `analysis.baseline` was measured with (voyage, log_start_ns, fit)."""
     voyage = analysis.voyage
     warnings = list(analysis.warnings)
     th = analysis.threshold
@@ -78,6 +80,17 @@ def build_summary(analysis: Analysis, input_name: str, vessel_source: str) -> di
     if analysis.health is not None:
         doc["thruster_health"] = analysis.health.as_dict()
         doc["thruster_health_basis"] = HEALTH_BASIS
+    if analysis.baseline is not None and "thruster_health" in doc:
+        b = analysis.baseline
+        for name, entry in doc["thruster_health"].items():
+            eff, se = b.of_thruster(name)
+            entry["baseline_effectiveness"], entry["baseline_stderr"] = _num(eff, 4), _num(se, 4)
+        doc["thruster_health_baseline"] = {
+            **(baseline or {}), "basis": BASELINE_BASIS, "usable_s": _num(b.usable_s, 1),
+            "groups": {g: {"thrusters": list(m), "effectiveness": _num(e, 4), "stderr": _num(s, 4),
+                           "load": _num(ld, 4)}
+                       for g, m, e, s, ld in zip(b.groups, b.members, b.effectiveness, b.stderr, b.load, strict=True)},
+            **({"not_estimated": b.reason} if b.reason else {})}
     if fit is not None:
         doc["wind_fit"] = {
             "form": fit.form_,

@@ -157,6 +157,26 @@ def _health_table(summary: dict) -> list[str]:
         rows.append(f"<tr><td>{_e(name)}</td><td>{h['effectiveness']:.0%}</td><td>{h['stderr']:.0%}</td>"
                     f"<td>{h['load']:.0%}</td><td>{_e(seen)}</td></tr>")
     rows.append("</table>")
+    return rows + _baseline_table(summary.get("thruster_health_baseline"))
+
+
+def _baseline_table(base: dict | None) -> list[str]:
+    """Each group's effectiveness against the vessel's baseline voyage, where the summary has one."""
+    if not base:
+        return []
+    rows = [f"<h3>Against the vessel's baseline: {_e(base.get('voyage'))}</h3>", f"<p>{_e(base.get('basis'))}; "
+            f"wind curves from {_e(base.get('fit'))}.</p>"]
+    if base.get("not_estimated"):
+        rows.append(f"<p>Not estimated: {_e(base['not_estimated'])}.</p>")
+    rows.append("<table><tr><th>group</th><th>thrusters</th><th>effectiveness</th><th>standard error</th>"
+                "<th>load</th></tr>")
+    for g, v in base.get("groups", {}).items():
+        eff = "-" if v.get("effectiveness") is None else f"{v['effectiveness']:.0%}"
+        se = "-" if v.get("stderr") is None else f"{v['stderr']:.0%}"
+        load = "-" if v.get("load") is None else f"{v['load']:.0%}"
+        rows.append(f"<tr><td>{_e(g)}</td><td>{_e(', '.join(v.get('thrusters', [])))}</td><td>{eff}</td>"
+                    f"<td>{se}</td><td>{load}</td></tr>")
+    rows.append("</table>")
     return rows
 
 

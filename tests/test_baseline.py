@@ -1,0 +1,170 @@
+"""Thruster health against a vessel's baseline and its trend across voyages: a simulated month with a tunnel
+thruster fouling is flagged on the right group, the same month without fouling is not; the batch keeps each
+vessel's history and draws it."""
+
+import json
+
+import numpy as np
+import polars as pl
+import pytest
+from typer.testing import CliRunner
+
+from dpfdi_batch.analysis import calibrate_voyage
+from dpfdi_batch.baseline import baseline_health, instrumented_gains
+from dpfdi_batch.cli import app
+from dpfdi_batch.detection import make_drive
+from dpfdi_batch.fitstore import BASELINE_NAME, baseline_fit, is_good
+from dpfdi_batch.fleethealth import TrendRule, history_rows, merge_history, trends
+from dpfdi_batch.ingest.voyage import build_voyage
+from dpfdi_batch.logio.reader import read_log
+from dpfdi_batch.methods import DEFAULT
+from dpfdi_batch.model import Model
+from dpfdi_batch.simulator import parse_scenario, resolve_vessel, write_simulated_log
+from dpfdi_batch.simulator.month import month_scenarios
+from dpfdi_batch.windcoef import FourierWind
+
+MONTH_SEED = 7  # a weather seed of the benchmark's tuning set (benchmarks/fleet/fouling.py)
+SHORT_H = 1 / 3  # 20 min nights
+
+
+def _simulate(docs, folder):
+    vessel, text = resolve_vessel("osv83")
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for doc in docs:
+        path = folder / f"{doc['scenario']['name']}.mcap"
+        write_simulated_log(parse_scenario(doc, doc["scenario"]["name"]), json.dumps(doc), vessel, text, path)
+        paths.append(path)
+    return paths
+
+
+def _month_history(paths) -> pl.DataFrame:
+    """Every voyage measured against the first one with a good wind fit, as batch --wind-store does."""
+    vessel, _ = resolve_vessel("osv83")
+    voyages = [build_voyage(read_log(p), vessel) for p in paths]
+    curve, base = None, None
+    for k, v in enumerate(voyages):
+        cal = calibrate_voyage(v, DEFAULT)
+        if cal.fit is not None and is_good(cal.fit, cal.validation, DEFAULT.wind)[0]:
+            curve, base = cal.fit.curve_, paths[k].name
+            break
+    assert curve is not None
+    rows = []
+    for p, v in zip(paths, voyages, strict=True):
+        drive = make_drive(v.t_s, v.eta, v.nu, v.thrust, v.wind_ne, vessel.T, v.dt, DEFAULT.init, v.thrust_columns)
+        h = baseline_health(Model.of(vessel, curve), drive, v.valid, vessel)
+        groups = {g: {"thrusters": list(m), "effectiveness": None if np.isnan(e) else float(e),
+                      "stderr": None if np.isnan(s) else float(s), "load": float(ld)}
+                  for g, m, e, s, ld in zip(h.groups, h.members, h.effectiveness, h.stderr, h.load, strict=True)}
+        rows += history_rows({"vessel": vessel.name, "input": p.name, "start_ns": v.start_ns,
+                              "duration_s": v.duration_s,
+                              "thruster_health_baseline": {"voyage": base, "groups": groups}}, "")
+    return merge_history(None, rows)
+
+
+@pytest.fixture(scope="module")
+def months(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("month")
+    fouling = _simulate(month_scenarios(MONTH_SEED, hours=SHORT_H, thruster="bow1"), tmp / "fouling")
+    clean = _simulate(month_scenarios(MONTH_SEED, hours=SHORT_H, thruster=None), tmp / "clean")
+    return _month_history(fouling), _month_history(clean)
+
+
+def test_a_month_of_bow1_fouling_to_70_percent_is_flagged_on_the_bow_group(months):
+    fouling, _ = months
+    found = {t.group: t for t in trends(fouling)}
+    assert found["bow"].flagged, found["bow"]
+    assert "bow1" in found["bow"].thrusters and found["bow"].voyages == 30
+    assert 0.08 < found["bow"].decline < 0.35  # the group (bow1 and bow2 alike) loses 15 %
+    assert not any(t.flagged for g, t in found.items() if g != "bow")
+
+
+def test_the_same_month_without_fouling_is_not_flagged(months):
+    _, clean = months
+    assert not any(t.flagged for t in trends(clean)), trends(clean)
+
+
+def test_trend_uses_the_latest_baseline_and_needs_enough_voyages():
+    def rows(values, baseline, first=0):
+        return [{"vessel": "V", "input": f"n{first + k}", "log_start_ns": first + k, "duration_s": 3600.0,
+                 "group": "bow", "thrusters": "bow1, bow2", "effectiveness": e, "stderr": 0.05, "load": 0.2,
+                 "baseline_voyage": baseline, "baseline_start_ns": 0, "summary": ""} for k, e in enumerate(values)]
+
+    falling = list(np.linspace(1.0, 0.7, 12))
+    hist = merge_history(None, rows(falling, "old") + rows([1.0] * 12, "new", first=100))
+    (t,) = trends(hist)
+    assert t.baseline_voyage == "new" and not t.flagged and t.voyages == 12
+    (t,) = trends(merge_history(None, rows(falling, "old")))
+    assert t.flagged and t.decline == pytest.approx(0.3, abs=0.01)
+    (t,) = trends(merge_history(None, rows(falling[:5], "old")))
+    assert not t.flagged and "needed" in t.note
+    (t,) = trends(merge_history(None, rows(falling, "old")), TrendRule(decline=0.5))
+    assert not t.flagged  # significant, but less than the decline the rule asks for
+
+
+def test_a_voyage_analysed_again_replaces_its_rows():
+    row = {"vessel": "V", "input": "n1", "log_start_ns": 5, "duration_s": 1.0, "group": "bow", "thrusters": "bow1",
+           "effectiveness": 0.9, "stderr": 0.1, "load": 0.1, "baseline_voyage": "n0", "baseline_start_ns": 0,
+           "summary": ""}
+    hist = merge_history(merge_history(None, [row]), [{**row, "effectiveness": 0.8}])
+    assert hist.height == 1 and hist["effectiveness"][0] == 0.8
+
+
+def test_instrumented_gains_undo_the_closed_loop_bias():
+    """y = (g - 1) x + w, where x answers w (as DP commands answer the forces that push the vessel) and also
+    the instrument z: least squares is biased, two-stage least squares is not."""
+    rng = np.random.default_rng(0)
+    z = rng.normal(size=5000)
+    w = rng.normal(size=5000)
+    x = z - 0.8 * w
+    y = -0.3 * x + w
+    ols = np.linalg.lstsq(x[:, None], y, rcond=None)[0][0]
+    iv = instrumented_gains(y, x[:, None], z[:, None])[0]
+    assert abs(iv + 0.3) < 0.05 < abs(ols + 0.3)
+
+
+def test_pinned_baseline_wins_over_the_earliest_fit(tmp_path):
+    store = tmp_path / "store" / "OSV-83"
+    store.mkdir(parents=True)
+    doc = {"format": "dpfdi.windfit/1", "vessel": "OSV-83", "input": "a.mcap", "log_start_ns": 2, "good": True,
+           "order": 1, "theta": [0.0] * FourierWind.n_params(1),
+           "covered": {"center_deg": 0, "half_width_deg": 30, "blend_deg": 10},
+           "prior_table": [[0.0, 0.0, 0.0]] * 36}
+    (store / "2-a.windfit.json").write_text(json.dumps(doc))
+    (store / "1-b.windfit.json").write_text(json.dumps({**doc, "input": "b.mcap", "log_start_ns": 1}))
+    (store / "0-c.windfit.json").write_text(json.dumps({**doc, "input": "c.mcap", "log_start_ns": 0, "good": False}))
+    assert baseline_fit(tmp_path / "store", "OSV-83")[0].input == "b.mcap"  # the earliest good one
+    (store / BASELINE_NAME).write_text(json.dumps({**doc, "input": "trial.mcap", "log_start_ns": 9}))
+    assert baseline_fit(tmp_path / "store", "OSV-83")[0].input == "trial.mcap"
+
+
+def test_batch_keeps_each_vessel_health_history_and_draws_it(tmp_path):
+    docs = month_scenarios(MONTH_SEED + 1, voyages=4, hours=SHORT_H, thruster="bow1")
+    logs = tmp_path / "logs"
+    _simulate(docs[:3], logs)
+    out, store = tmp_path / "out", tmp_path / "store"
+    runner = CliRunner()
+    args = ["batch", str(logs), "--out", str(out), "--wind-store", str(store), "--no-report", "--jobs", "2"]
+    r = runner.invoke(app, args)
+    assert r.exit_code in (0, 1), r.output
+    hist = pl.read_parquet(out / "fleet" / "OSV-83" / "health.parquet")
+    assert sorted(set(hist["input"])) == ["night00.mcap", "night01.mcap", "night02.mcap"]
+    # the first log runs alone, so the two after it, in parallel, find its fit in the fresh store
+    assert set(hist["baseline_voyage"]) == {"night00.mcap"}
+    assert set(hist["group"]) == {"bow", "stern", "main"}
+    summary = json.loads((out / "night01.summary.json").read_text())
+    base = summary["thruster_health_baseline"]
+    assert base["voyage"] == "night00.mcap" and base["fit"].endswith("night00.windfit.json")
+    assert summary["thruster_health"]["bow1"]["baseline_effectiveness"] == base["groups"]["bow"]["effectiveness"]
+    index = json.loads((out / "batch.json").read_text())
+    assert {t["group"] for t in index["health_trends"]} == {"bow", "stern", "main"}
+    assert all(not t["flagged"] and "10 needed" in t["note"] for t in index["health_trends"])
+    png = (out / "fleet" / "OSV-83" / "health.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "data:image/png;base64," in (out / "batch.html").read_text()
+    # the next night adds its voyage; a forced re-run replaces rows rather than adding them
+    _simulate(docs[3:], logs)
+    assert runner.invoke(app, args).exit_code in (0, 1)
+    assert runner.invoke(app, [*args, "--force"]).exit_code in (0, 1)
+    hist = pl.read_parquet(out / "fleet" / "OSV-83" / "health.parquet")
+    assert hist.height == 4 * 3 and hist["input"].n_unique() == 4
