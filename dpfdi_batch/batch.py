@@ -419,13 +419,15 @@ def index_html(items: list[BatchItem], command: str, started: str, trends: list 
 
 
 FLEET_COLUMNS = ("log", "vessel", "start_utc", "duration_h", "status", "episodes", "thrusters", "probabilities",
-                 "effectiveness", "health", "warnings", "error", "runtime_s", "tool_version", "skipped")
+                 "effectiveness", "health", "baseline_health", "warnings", "error", "runtime_s", "tool_version",
+                 "skipped")
 
 
 def fleet_table(items: list[BatchItem]):
     """One row per log, for polars or a spreadsheet: the episodes' thrusters (the group where undecided), their
     top probability and effectiveness, each joined by "; " in episode order; each thruster's health over the log
-    ("name effectiveness+-stderr", "; " between thrusters)."""
+    ("name effectiveness+-stderr", "; " between thrusters) and each group's against the vessel's baseline
+    ("group effectiveness+-stderr", empty where the log was not measured against one)."""
     import polars as pl
 
     def joined(values) -> str:
@@ -445,6 +447,9 @@ def fleet_table(items: list[BatchItem]):
             "effectiveness": joined("" if e.get("effectiveness") is None else f"{e['effectiveness']:.2f}" for e in eps),
             "health": joined(f"{nm} {h['effectiveness']:.2f}+-{h.get('stderr') or 0:.2f}"
                              for nm, h in (it.health or {}).items()),
+            "baseline_health": joined(f"{g} {v['effectiveness']:.2f}+-{v.get('stderr') or 0:.2f}"
+                                      for g, v in ((it.baseline or {}).get("groups") or {}).items()
+                                      if v.get("effectiveness") is not None),
             "warnings": joined(it.warnings), "error": it.error or "", "runtime_s": round(it.seconds, 3),
             "tool_version": it.tool_version or __version__, "skipped": it.skipped})
     schema = {c: pl.String for c in FLEET_COLUMNS} | {"duration_h": pl.Float64, "episodes": pl.Int64,

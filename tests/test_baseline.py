@@ -159,6 +159,9 @@ def test_batch_keeps_each_vessel_health_history_and_draws_it(tmp_path):
     index = json.loads((out / "batch.json").read_text())
     assert {t["group"] for t in index["health_trends"]} == {"bow", "stern", "main"}
     assert all(not t["flagged"] and "10 needed" in t["note"] for t in index["health_trends"])
+    table = pl.read_csv(out / "fleet.csv")
+    row = table.filter(pl.col("log").str.ends_with("night01.mcap"))["baseline_health"][0]
+    assert f"bow {base['groups']['bow']['effectiveness']:.2f}+-" in row
     png = (out / "fleet" / "OSV-83" / "health.png").read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n"
     assert "data:image/png;base64," in (out / "batch.html").read_text()
