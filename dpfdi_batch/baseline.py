@@ -17,6 +17,7 @@ baseline voyage: 1 there by construction.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import pairwise
 
 import numpy as np
 
@@ -29,6 +30,7 @@ BLOCK_S = 900.0  # the constants (current, slow error of the curves) are free pe
 FOLDS = 8  # contiguous parts of the log left out in turn for the jackknife standard error
 MIN_USABLE_S = 900.0  # less usable log than this: no estimate
 MIN_LOAD = 0.02  # a group commanded less than this share of its rating on average is not estimated
+MIN_FIRST_STAGE = 0.01  # share of a group's force variation the wind load must explain for an estimate
 BASIS = ("against the vessel's baseline (the wind curves of the voyage named in thruster_health_baseline): each "
          "thruster group's share of its command delivered, the other groups taken as delivering theirs, from the "
          "force balance with the wind load as instrument; 1 on the baseline voyage by construction; thrusters of "
@@ -82,13 +84,15 @@ def instrumented_gains(y: np.ndarray, X: np.ndarray, Z: np.ndarray) -> np.ndarra
     return np.linalg.lstsq(fitted, y, rcond=None)[0]
 
 
-def single_group_gains(ZZ: np.ndarray, ZX: np.ndarray, Zy: np.ndarray) -> np.ndarray:
-    """Two-stage least squares of y on each column of X alone (G,), from the moments Z'Z (K, K), Z'X (K, G) and
-    Z'y (K,): b_g = x_g' P y / x_g' P x_g with P the projection on the instruments."""
+def single_group_gains(ZZ: np.ndarray, ZX: np.ndarray, Zy: np.ndarray, XX: np.ndarray) -> np.ndarray:
+    """Two-stage least squares of y on each column of X alone (G,), from the moments Z'Z (K, K), Z'X (K, G), Z'y
+    (K,) and each column's x'x (G,): b_g = x_g' P y / x_g' P x_g with P the projection on the instruments; NaN
+    where the instruments explain less than MIN_FIRST_STAGE of the column (the wind hardly moved that group)."""
     W = np.linalg.lstsq(ZZ, np.column_stack([ZX, Zy]), rcond=None)[0]  # (Z'Z)^-1 [Z'X, Z'y]
     Pxy = ZX.T @ W[:, -1]
     Pxx = np.einsum("kg,kg->g", ZX, W[:, :-1])
-    return Pxy / Pxx
+    weak = ~(Pxx > MIN_FIRST_STAGE * XX)
+    return np.where(weak, np.nan, Pxy / np.where(weak, 1.0, Pxx))
 
 
 def baseline_health(model: Model, drive: Drive, usable: np.ndarray, vessel) -> BaselineHealth:
@@ -127,16 +131,14 @@ def baseline_health(model: Model, drive: Drive, usable: np.ndarray, vessel) -> B
     fit = np.flatnonzero(load >= MIN_LOAD)
     if not len(fit):
         return BaselineHealth(names, named, nan, nan, load, usable_s, "no thruster group carried load")
-    fold = np.minimum((np.arange(len(idx)) * FOLDS) // len(idx), FOLDS - 1)
+    folds = list(pairwise(np.linspace(0, len(idx), FOLDS + 1).astype(int)))  # contiguous parts of the log
     # moments per fold, summed over the three axes: enough for the estimate on any union of folds
-    A = np.zeros((FOLDS, Z.shape[2], Z.shape[2]))
-    B = np.zeros((FOLDS, Z.shape[2], G))
-    c = np.zeros((FOLDS, Z.shape[2]))
-    np.add.at(A, fold, np.einsum("mak,mal->mkl", Z, Z))
-    np.add.at(B, fold, np.einsum("mak,mag->mkg", Z, X))
-    np.add.at(c, fold, np.einsum("mak,ma->mk", Z, y))
-    est = single_group_gains(A.sum(0), B.sum(0), c.sum(0))
-    leave_out = np.array([single_group_gains(A.sum(0) - A[f], B.sum(0) - B[f], c.sum(0) - c[f])
+    A = np.array([np.einsum("mak,mal->kl", Z[a:b], Z[a:b]) for a, b in folds])
+    B = np.array([np.einsum("mak,mag->kg", Z[a:b], X[a:b]) for a, b in folds])
+    c = np.array([np.einsum("mak,ma->k", Z[a:b], y[a:b]) for a, b in folds])
+    XX = np.array([np.einsum("mag,mag->g", X[a:b], X[a:b]) for a, b in folds])
+    est = single_group_gains(A.sum(0), B.sum(0), c.sum(0), XX.sum(0))
+    leave_out = np.array([single_group_gains(A.sum(0) - A[f], B.sum(0) - B[f], c.sum(0) - c[f], XX.sum(0) - XX[f])
                           for f in range(FOLDS)])
     stderr = np.sqrt((FOLDS - 1) / FOLDS * ((leave_out - leave_out.mean(axis=0)) ** 2).sum(axis=0))
     eff, se = nan.copy(), nan.copy()

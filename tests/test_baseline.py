@@ -10,7 +10,7 @@ import pytest
 from typer.testing import CliRunner
 
 from dpfdi_batch.analysis import calibrate_voyage
-from dpfdi_batch.baseline import baseline_health, instrumented_gains
+from dpfdi_batch.baseline import baseline_health, instrumented_gains, single_group_gains
 from dpfdi_batch.cli import app
 from dpfdi_batch.detection import make_drive
 from dpfdi_batch.fitstore import BASELINE_NAME, baseline_fit, is_good
@@ -121,6 +121,17 @@ def test_instrumented_gains_undo_the_closed_loop_bias():
     ols = np.linalg.lstsq(x[:, None], y, rcond=None)[0][0]
     iv = instrumented_gains(y, x[:, None], z[:, None])[0]
     assert abs(iv + 0.3) < 0.05 < abs(ols + 0.3)
+
+
+def test_single_group_gains_match_two_stage_least_squares_and_refuse_a_weak_instrument():
+    rng = np.random.default_rng(1)
+    Z = rng.normal(size=(4000, 3))
+    w = rng.normal(size=4000)
+    X = np.column_stack([Z @ [1.0, 0.5, 0.0] - 0.8 * w, rng.normal(size=4000)])  # the second: not moved by Z
+    y = -0.2 * X[:, 0] + w
+    b = single_group_gains(Z.T @ Z, Z.T @ X, Z.T @ y, (X**2).sum(axis=0))
+    assert b[0] == pytest.approx(instrumented_gains(y, X[:, :1], Z)[0])
+    assert abs(b[0] + 0.2) < 0.05 and np.isnan(b[1])
 
 
 def test_pinned_baseline_wins_over_the_earliest_fit(tmp_path):

@@ -5,6 +5,8 @@ skip path of a second run (every log up to date).
     python -m benchmarks.fleet.run --logs 4 --source benchmarks/data/speed/voyage_24h.mcap \
         --results benchmarks/results/fleet-night.json          # full-length nights: a day of log each
 
+`dask_running2` is the batch sent to a scheduler and two workers started beforehand with Dask's own commands
+(as a fleet's cluster is), so it leaves out the cluster's start and stop that `--scheduler local` pays.
 The logs are the sample logs (or the `--source` files) copied round-robin to `--logs` files (samples: 45 to 50
 min of log each); each run is the `dpfdi-batch batch` command in a fresh process, summaries only
 (`--no-report`), into its own output folder. Results: benchmarks/results/fleet.json.
@@ -13,8 +15,10 @@ min of log each); each run is the `dpfdi-batch batch` command in a fresh process
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import shutil
+import socket
 import subprocess
 import sys
 import tempfile
@@ -31,6 +35,29 @@ def _batch(logs: Path, out: Path, *extra: str) -> float:
     if run.returncode not in (0, 1):
         raise SystemExit(f"batch failed ({run.returncode}): {run.stderr[-2000:]}")
     return time.perf_counter() - t0
+
+
+@contextlib.contextmanager
+def _running_cluster(workers: int):
+    """`dask scheduler` and `dask worker` started with Dask's own commands on loopback, up before it yields."""
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        port = sock.getsockname()[1]
+    address = f"tcp://127.0.0.1:{port}"
+    procs = [subprocess.Popen(["dask", "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    try:
+        procs.append(subprocess.Popen(["dask", "worker", address, "--nworkers", str(workers), "--nthreads", "1",
+                                       "--no-dashboard"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        from dask.distributed import Client
+
+        with Client(address, timeout="60s") as client:
+            client.wait_for_workers(workers, timeout=120)
+        yield address
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+            p.wait(timeout=30)
 
 
 def main(argv=None) -> int:
@@ -56,11 +83,17 @@ def main(argv=None) -> int:
             out = Path(tmp) / name
             row[f"{name}_s"] = _batch(logs, out, *extra)
             print(f"{name}: {row[f'{name}_s']:.1f} s", flush=True)
+        with _running_cluster(2) as address:  # a scheduler and workers that exist before the batch, as on a fleet
+            out = Path(tmp) / "dask_running2"
+            row["dask_running2_s"] = _batch(logs, out, "--scheduler", address)
+            print(f"dask_running2: {row['dask_running2_s']:.1f} s", flush=True)
         row["rerun_skip_s"] = _batch(logs, Path(tmp) / "jobs2", "--jobs", "2")
         print(f"rerun (all up to date): {row['rerun_skip_s']:.1f} s", flush=True)
-    row["hours_per_minute"] = {k[:-2]: hours / (row[k] / 60.0) for k in ("jobs1_s", "jobs2_s", "dask_local2_s")}
+    row["hours_per_minute"] = {k[:-2]: hours / (row[k] / 60.0)
+                               for k in ("jobs1_s", "jobs2_s", "dask_local2_s", "dask_running2_s")}
     row["speedup_2_workers"] = row["jobs1_s"] / row["jobs2_s"]
     row["dask_overhead"] = row["dask_local2_s"] / row["jobs2_s"] - 1.0
+    row["dask_running_overhead"] = row["dask_running2_s"] / row["jobs2_s"] - 1.0
     print(json.dumps(row, indent=1))
     args.results.write_text(json.dumps(row, indent=1) + "\n")
     return 0

@@ -2,9 +2,9 @@
 
     python -m benchmarks.speed.docs
 
-Reads benchmarks/results/speed.json (and speed-48h.json, writers.json, encodings.json, fleet.json, fleet-night.json
-where present) and replaces what stands between the `<!-- speed:begin -->` and `<!-- speed:end -->` markers, so
-every figure there is backed by a file.
+Reads benchmarks/results/speed.json (and speed-48h.json, writers.json, encodings.json, fleet.json,
+fleet-night.json, fleet-ceiling.json where present) and replaces what stands between the `<!-- speed:begin -->`
+and `<!-- speed:end -->` markers, so every figure there is backed by a file.
 """
 
 from __future__ import annotations
@@ -43,7 +43,7 @@ def encodings_table(rows: list[dict]) -> list[str]:
     return [*out, ""]
 
 
-def fleet_lines(f: dict, name: str = "fleet.json") -> list[str]:
+def fleet_lines(f: dict, name: str = "fleet.json", ceiling: dict | None = None) -> list[str]:
     h = f["hours_per_minute"]
     command = f.get("command", "python -m benchmarks.fleet.run --logs 20")
     return [f"Fleet batch, {f['logs']} logs ({f['log_hours']:.1f} h of log), summaries only "
@@ -53,13 +53,28 @@ def fleet_lines(f: dict, name: str = "fleet.json") -> list[str]:
             f"| `--jobs 2` | {f['jobs2_s']:.1f} | {h['jobs2']:.0f} |",
             f"| `--jobs 2 --scheduler local` (Dask LocalCluster, its start included) | {f['dask_local2_s']:.1f} | "
             f"{h['dask_local2']:.0f} |",
+            *([f"| `--scheduler tcp://...` (a scheduler and 2 workers started beforehand) | "
+               f"{f['dask_running2_s']:.1f} | {h['dask_running2']:.0f} |"] if "dask_running2_s" in f else []),
             f"| second run, every log up to date | {f['rerun_skip_s']:.1f} | |", "",
             f"Speed-up with 2 workers {f['speedup_2_workers']:.2f}x; Dask's overhead against the process pool "
-            f"{f['dask_overhead']:.0%}.", ""]
+            f"{f['dask_overhead']:.0%} with a LocalCluster"
+            + (f", {f['dask_running_overhead']:.0%} on a running cluster" if "dask_running_overhead" in f else "")
+            + ".", "", *ceiling_lines(ceiling)]
+
+
+def ceiling_lines(c: dict | None) -> list[str]:
+    """What two processes can get on this machine at all (benchmarks/fleet/ceiling.py)."""
+    if not c:
+        return []
+    rows = [f"| {name} | {r['alone_s']:.1f} | {r['pair_s']:.1f} | {r['speedup']:.2f}x |"
+            for name, r in c["rows"].items()]
+    return [f"What two processes get on this machine (`{c['command']}`, `benchmarks/results/fleet-ceiling.json`, "
+            f"{c['date']}): the same work alone, then two copies at once; speed-up = 2 x alone / pair.", "",
+            "| work | alone [s] | two at once [s] | speed-up |", "|---|---|---|---|", *rows, ""]
 
 
 def section(rows: list[dict], writers: dict | None, encodings: list[dict] | None = None,
-            fleet: dict | None = None, night: dict | None = None) -> str:
+            fleet: dict | None = None, night: dict | None = None, ceiling: dict | None = None) -> str:
     lines = ["| log | messages | bare read + decode | ingest (read, resample) | analyze, summary only | "
              "+ PNG/HTML report | + annotated MCAP | annotated copy alone (plain file copy) | episodes |",
              "|---|---|---|---|---|---|---|---|---|", *(_row(r) for r in rows), ""]
@@ -84,7 +99,7 @@ def section(rows: list[dict], writers: dict | None, encodings: list[dict] | None
     if fleet:
         lines += fleet_lines(fleet)
     if night:
-        lines += fleet_lines(night, "fleet-night.json")
+        lines += fleet_lines(night, "fleet-night.json", ceiling)
     return "\n".join(lines).rstrip()
 
 
@@ -97,7 +112,7 @@ def main(argv=None) -> int:
 
     replace_block(ROOT / "docs" / "BENCHMARKS.md", "speed",
                   section(sorted(rows, key=lambda r: r["hours"]), optional("writers.json"), optional("encodings.json"),
-                          optional("fleet.json"), optional("fleet-night.json")))
+                          optional("fleet.json"), optional("fleet-night.json"), optional("fleet-ceiling.json")))
     return 0
 
 
