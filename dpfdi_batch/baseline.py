@@ -49,6 +49,8 @@ class BaselineHealth:
     load: np.ndarray  # (G,)
     usable_s: float
     reason: str = ""  # why nothing was estimated, if so
+    wind_speed_mps: float = float("nan")  # the voyage's mean relative wind speed
+    wind_angle_rad: float = float("nan")  # and the circular mean of its relative wind angle (0 = head wind)
 
     def of_thruster(self, name: str) -> tuple[float, float]:
         """(effectiveness, stderr) of the group the thruster belongs to."""
@@ -62,11 +64,15 @@ def group_index(groups: tuple[str, ...]) -> tuple[tuple[str, ...], np.ndarray]:
     return names, np.array([[float(x == g) for x in groups] for g in names])
 
 
+def relative_wind_of(drive: Drive) -> tuple[np.ndarray, np.ndarray]:
+    """Relative wind speed (m/s) and angle (rad) per sample on the smoothed velocities, as the equation error."""
+    nu_s = smooth(drive.x0[:, 3:], drive.dt, 20.0)
+    return relative_wind(drive.x0[:, 2], nu_s[:, 0], nu_s[:, 1], drive.wind_ne[:, 0], drive.wind_ne[:, 1])
+
+
 def wind_force(model: Model, drive: Drive) -> np.ndarray:
     """tau_wind per sample (n, 3) on the smoothed velocities, as the equation error computes it."""
-    nu_s = smooth(drive.x0[:, 3:], drive.dt, 20.0)
-    speed, gamma = relative_wind(drive.x0[:, 2], nu_s[:, 0], nu_s[:, 1], drive.wind_ne[:, 0], drive.wind_ne[:, 1])
-    return wind_load(model.wind_scale, model.wind_curve, speed, gamma)
+    return wind_load(model.wind_scale, model.wind_curve, *relative_wind_of(drive))
 
 
 def _within(a: np.ndarray, block: np.ndarray, n_blocks: int) -> np.ndarray:
@@ -108,6 +114,9 @@ def baseline_health(model: Model, drive: Drive, usable: np.ndarray, vessel) -> B
     forces = smooth(forces.reshape(n, -1), dt, 20.0).reshape(forces.shape)  # as the equation error's velocities
     tau_w = wind_force(model, drive)
     ok = usable & np.all(np.isfinite(err), axis=1) & np.all(np.isfinite(tau_w), axis=1)
+    speed, gamma = relative_wind_of(drive)
+    weather = {"wind_speed_mps": float(np.mean(speed[ok])) if ok.any() else np.nan,
+               "wind_angle_rad": float(np.angle(np.mean(np.exp(1j * gamma[ok])))) if ok.any() else np.nan}
     load = np.array([np.nanmean(np.abs(drive.thrust[ok][:, list(m)])) / np.mean(max_thrust_n[list(m)])
                      if ok.any() else 0.0 for m in members])
     G = len(names)
@@ -115,7 +124,7 @@ def baseline_health(model: Model, drive: Drive, usable: np.ndarray, vessel) -> B
     usable_s = float(ok.sum() * dt)
     if usable_s < MIN_USABLE_S:
         return BaselineHealth(names, named, nan, nan, load, usable_s,
-                              f"{usable_s:.0f} s of usable log, at least {MIN_USABLE_S:.0f} s needed")
+                              f"{usable_s:.0f} s of usable log, at least {MIN_USABLE_S:.0f} s needed", **weather)
     idx = np.flatnonzero(ok)
     block = (idx * dt // BLOCK_S).astype(int)
     block = np.unique(block, return_inverse=True)[1]
@@ -130,7 +139,7 @@ def baseline_health(model: Model, drive: Drive, usable: np.ndarray, vessel) -> B
     Z = _within(Z, block, n_blocks)
     fit = np.flatnonzero(load >= MIN_LOAD)
     if not len(fit):
-        return BaselineHealth(names, named, nan, nan, load, usable_s, "no thruster group carried load")
+        return BaselineHealth(names, named, nan, nan, load, usable_s, "no thruster group carried load", **weather)
     folds = list(pairwise(np.linspace(0, len(idx), FOLDS + 1).astype(int)))  # contiguous parts of the log
     # moments per fold, summed over the three axes: enough for the estimate on any union of folds
     A = np.array([np.einsum("mak,mal->kl", Z[a:b], Z[a:b]) for a, b in folds])
@@ -143,4 +152,4 @@ def baseline_health(model: Model, drive: Drive, usable: np.ndarray, vessel) -> B
     stderr = np.sqrt((FOLDS - 1) / FOLDS * ((leave_out - leave_out.mean(axis=0)) ** 2).sum(axis=0))
     eff, se = nan.copy(), nan.copy()
     eff[fit], se[fit] = 1.0 + est[fit], stderr[fit]
-    return BaselineHealth(names, named, eff, se, load, usable_s)
+    return BaselineHealth(names, named, eff, se, load, usable_s, **weather)

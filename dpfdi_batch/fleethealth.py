@@ -3,7 +3,9 @@ baseline (baseline.py), and a trend test that flags a thruster group getting wor
 
 The test is Mann-Kendall's (Kendall's tau of effectiveness against voyage order, one-sided) with Sen's slope for
 the size of the decline: both rank-based, so one voyage whose estimate is off (weather the baseline curves do not
-cover) neither makes nor hides a trend. Only voyages measured against the same baseline are compared.
+cover) neither makes nor hides a trend. Only voyages measured against the same baseline are compared. The
+estimate depends on the weather a voyage saw (its mean relative wind speed and angle are kept beside it); a
+month whose weather drifts night after night can show a trend of its own (benchmarks/fleet/fouling.py).
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from scipy import stats
 HISTORY_SCHEMA = {"vessel": pl.String, "input": pl.String, "log_start_ns": pl.Int64, "duration_s": pl.Float64,
                   "group": pl.String, "thrusters": pl.String, "effectiveness": pl.Float64, "stderr": pl.Float64,
                   "load": pl.Float64, "baseline_voyage": pl.String, "baseline_start_ns": pl.Int64,
-                  "summary": pl.String}
+                  "wind_speed_mps": pl.Float64, "wind_angle_deg": pl.Float64, "summary": pl.String}
 
 
 @dataclass(frozen=True)
@@ -65,6 +67,7 @@ def history_rows(summary: dict, summary_path: str) -> list[dict]:
     base = summary.get("thruster_health_baseline")
     if not isinstance(base, dict) or not isinstance(base.get("groups"), dict):
         return []
+    cond = base.get("conditions") if isinstance(base.get("conditions"), dict) else {}
     rows = []
     for group, g in base["groups"].items():
         rows.append({"vessel": str(summary.get("vessel")), "input": str(summary.get("input")),
@@ -73,6 +76,7 @@ def history_rows(summary: dict, summary_path: str) -> list[dict]:
                      "thrusters": ", ".join(g.get("thrusters", [])), "effectiveness": g.get("effectiveness"),
                      "stderr": g.get("stderr"), "load": g.get("load"),
                      "baseline_voyage": str(base.get("voyage")), "baseline_start_ns": base.get("log_start_ns"),
+                     "wind_speed_mps": cond.get("wind_speed_mps"), "wind_angle_deg": cond.get("wind_angle_deg"),
                      "summary": summary_path})
     return rows
 
@@ -81,6 +85,8 @@ def merge_history(old: pl.DataFrame | None, rows: list[dict]) -> pl.DataFrame:
     """The history with `rows` in place of any earlier rows of the same voyage (input and start), by start."""
     new = pl.DataFrame(rows, schema=HISTORY_SCHEMA)
     if old is not None and old.height:
+        old = old.with_columns([pl.lit(None, dtype=t).alias(c) for c, t in HISTORY_SCHEMA.items()
+                                if c not in old.columns])  # a history written before a column existed
         old = old.select(list(HISTORY_SCHEMA)).cast(HISTORY_SCHEMA)
         old = old.join(new.select("input", "log_start_ns").unique(), on=["input", "log_start_ns"], how="anti")
         new = pl.concat([old, new])

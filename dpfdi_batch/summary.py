@@ -90,6 +90,8 @@ def build_summary(analysis: Analysis, input_name: str, vessel_source: str, basel
             "groups": {g: {"thrusters": list(m), "effectiveness": _num(e, 4), "stderr": _num(s, 4),
                            "load": _num(ld, 4)}
                        for g, m, e, s, ld in zip(b.groups, b.members, b.effectiveness, b.stderr, b.load, strict=True)},
+            "conditions": {"wind_speed_mps": _num(b.wind_speed_mps, 3),
+                           "wind_angle_deg": _num(float(np.rad2deg(b.wind_angle_rad)), 2)},
             **({"not_estimated": b.reason} if b.reason else {})}
     if fit is not None:
         doc["wind_fit"] = {

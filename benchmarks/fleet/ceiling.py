@@ -27,7 +27,8 @@ NUMPY_PASS = ("import numpy as np\na = np.ones((8_000_000,))\nb = np.ones((8_000
 def _pair(commands: list[list[str]]) -> tuple[float, float]:
     """Wall time of the first command alone, then of two copies started together."""
     t0 = time.perf_counter()
-    subprocess.run(commands[0], check=True, capture_output=True)
+    if subprocess.run(commands[0], capture_output=True).returncode not in (0, 1):  # analyze: 1 = failure found
+        raise SystemExit(f"{commands[0]}: failed")
     alone = time.perf_counter() - t0
     t0 = time.perf_counter()
     procs = [subprocess.Popen(c, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL) for c in commands]

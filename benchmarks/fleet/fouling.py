@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -28,7 +29,7 @@ THRUSTER = "bow1"
 
 
 def _month(args) -> dict:
-    seed, fouling, hours, data = args
+    seed, fouling, hours, data, rule = args
     from dpfdi_batch.analysis import calibrate_voyage
     from dpfdi_batch.baseline import baseline_health
     from dpfdi_batch.detection import make_drive
@@ -63,7 +64,9 @@ def _month(args) -> dict:
         h = baseline_health(Model.of(vessel, curve), drive, v.valid, vessel)
         summary = {"vessel": vessel.name, "input": f"night{k:02d}.mcap", "start_ns": v.start_ns,
                    "duration_s": v.duration_s, "thruster_health_baseline": {
-                       "voyage": f"night{base:02d}.mcap", "groups": {
+                       "voyage": f"night{base:02d}.mcap",
+                       "conditions": {"wind_speed_mps": h.wind_speed_mps,
+                                      "wind_angle_deg": float(np.rad2deg(h.wind_angle_rad))}, "groups": {
                            g: {"thrusters": list(m), "effectiveness": None if not np.isfinite(e) else float(e),
                                "stderr": None if not np.isfinite(s) else float(s), "load": float(ld)}
                            for g, m, e, s, ld in zip(h.groups, h.members, h.effectiveness, h.stderr, h.load,
@@ -76,7 +79,7 @@ def _month(args) -> dict:
                                                      for g, e in zip(h.groups, h.effectiveness, strict=True)},
                            "truth": {g: round(float(truth[list(vessel.names.index(n) for n in m)].mean()), 4)
                                      for g, m in zip(h.groups, h.members, strict=True)}})
-    tr = trends(merge_history(None, rows))
+    tr = trends(merge_history(None, rows), rule)
     # the truth relative to the baseline voyage, as the estimate is
     t0 = per_voyage[base]["truth"]
     for r in per_voyage:
@@ -107,22 +110,24 @@ def main(argv=None) -> int:
     ap.add_argument("--data", type=Path, default=ROOT / "benchmarks" / "data" / "fleet")
     ap.add_argument("--results", type=Path, default=ROOT / "benchmarks" / "results" / "fleet-fouling.json")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--report-seeds", type=int, nargs="+", default=list(REPORT_SEEDS))
     args = ap.parse_args(argv)
+    from dpfdi_batch.fleethealth import DEFAULT_RULE as rule
+
+    report_seeds = tuple(args.report_seeds)
     t0 = time.time()
-    tasks = [(s, f, args.hours, str(args.data)) for s in (*TUNE_SEEDS, *REPORT_SEEDS) for f in (True, False)]
+    tasks = [(s, f, args.hours, str(args.data), rule) for s in (*TUNE_SEEDS, *report_seeds) for f in (True, False)]
     with ProcessPoolExecutor(args.workers) as pool:
         months = list(pool.map(_month, tasks))
     for m in months:
         print(m["seed"], "fouling" if m["fouling"] else "clean", m["flagged"], flush=True)
-    from dpfdi_batch.fleethealth import DEFAULT_RULE
-
     doc = {"meta": {"date": time.strftime("%Y-%m-%d"), "seconds": round(time.time() - t0),
-                    "command": "python -m benchmarks.fleet.fouling" + (f" --hours {args.hours:g}"
-                                                                       if args.hours != 1.0 else ""),
+                    "command": "python -m benchmarks.fleet.fouling " + " ".join(argv if argv is not None
+                                                                                else sys.argv[1:]),
                     "hours_per_voyage": args.hours, "voyages_per_month": 30, "fouling": f"{THRUSTER} 1.0 to 0.7",
-                    "rule": DEFAULT_RULE.text(), "tune_seeds": TUNE_SEEDS, "report_seeds": REPORT_SEEDS},
+                    "rule": rule.text(), "tune_seeds": TUNE_SEEDS, "report_seeds": report_seeds},
            "tune": _score([m for m in months if m["seed"] in TUNE_SEEDS]),
-           "report": _score([m for m in months if m["seed"] in REPORT_SEEDS]), "months": months}
+           "report": _score([m for m in months if m["seed"] in report_seeds]), "months": months}
     args.results.write_text(json.dumps(doc, indent=1) + "\n")
     print(json.dumps({"tune": doc["tune"], "report": doc["report"]}, indent=1))
     return 0

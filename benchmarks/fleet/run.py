@@ -5,11 +5,13 @@ skip path of a second run (every log up to date).
     python -m benchmarks.fleet.run --logs 4 --source benchmarks/data/speed/voyage_24h.mcap \
         --results benchmarks/results/fleet-night.json          # full-length nights: a day of log each
 
-`dask_running2` is the batch sent to a scheduler and two workers started beforehand with Dask's own commands
-(as a fleet's cluster is), so it leaves out the cluster's start and stop that `--scheduler local` pays.
-The logs are the sample logs (or the `--source` files) copied round-robin to `--logs` files (samples: 45 to 50
-min of log each); each run is the `dpfdi-batch batch` command in a fresh process, summaries only
-(`--no-report`), into its own output folder. Results: benchmarks/results/fleet.json.
+Each configuration runs `--repeat` times in interleaved rounds and the fastest is kept (all are in the results):
+this machine's speed drifts by tens of percent between minutes. `dask_running2` is the batch sent to a scheduler
+and two workers started beforehand with Dask's own commands (as a fleet's cluster is), so it leaves out the
+cluster's start and stop that `--scheduler local` pays. The logs are the sample logs (or the `--source` files)
+copied round-robin to `--logs` files (samples: 45 to 50 min of log each); each run is the `dpfdi-batch batch`
+command in a fresh process, summaries only (`--no-report`), into its own output folder. Results:
+benchmarks/results/fleet.json.
 """
 
 from __future__ import annotations
@@ -64,6 +66,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--logs", type=int, default=20)
     ap.add_argument("--results", type=Path, default=ROOT / "benchmarks" / "results" / "fleet.json")
+    ap.add_argument("--repeat", type=int, default=2, help="interleaved rounds; the fastest run of each is kept")
     ap.add_argument("--source", type=Path, nargs="+", help="logs to copy round-robin instead of the sample logs "
                                                           "(benchmarks/speed/run.py makes 1 h to 48 h ones)")
     args = ap.parse_args(argv)
@@ -78,16 +81,19 @@ def main(argv=None) -> int:
         hours = sum((lambda r: (r.end_ns - r.start_ns) / 3.6e12)(read_log(p)) for p in logs.glob("*.mcap"))
         row = {"logs": args.logs, "log_hours": hours, "date": time.strftime("%Y-%m-%d"),
                "command": "python -m benchmarks.fleet.run " + " ".join(argv if argv is not None else sys.argv[1:])}
-        for name, extra in (("jobs1", ["--jobs", "1"]), ("jobs2", ["--jobs", "2"]),
-                            ("dask_local2", ["--jobs", "2", "--scheduler", "local"])):
-            out = Path(tmp) / name
-            row[f"{name}_s"] = _batch(logs, out, *extra)
-            print(f"{name}: {row[f'{name}_s']:.1f} s", flush=True)
-        with _running_cluster(2) as address:  # a scheduler and workers that exist before the batch, as on a fleet
-            out = Path(tmp) / "dask_running2"
-            row["dask_running2_s"] = _batch(logs, out, "--scheduler", address)
-            print(f"dask_running2: {row['dask_running2_s']:.1f} s", flush=True)
-        row["rerun_skip_s"] = _batch(logs, Path(tmp) / "jobs2", "--jobs", "2")
+        runs = {name: [] for name in ("jobs1", "jobs2", "dask_local2", "dask_running2")}
+        for k in range(args.repeat):  # interleaved rounds, the fastest of each kept: the host's load drifts
+            for name, extra in (("jobs1", ["--jobs", "1"]), ("jobs2", ["--jobs", "2"]),
+                                ("dask_local2", ["--jobs", "2", "--scheduler", "local"])):
+                runs[name].append(_batch(logs, Path(tmp) / f"{name}-{k}", *extra))
+                print(f"{name}: {runs[name][-1]:.1f} s", flush=True)
+            with _running_cluster(2) as address:  # a scheduler and workers up before the batch, as on a fleet
+                runs["dask_running2"].append(_batch(logs, Path(tmp) / f"dask_running2-{k}", "--scheduler", address))
+                print(f"dask_running2: {runs['dask_running2'][-1]:.1f} s", flush=True)
+        for name, times in runs.items():
+            row[f"{name}_s"] = min(times)
+            row[f"{name}_all_s"] = [round(t, 2) for t in times]
+        row["rerun_skip_s"] = _batch(logs, Path(tmp) / "jobs2-0", "--jobs", "2")
         print(f"rerun (all up to date): {row['rerun_skip_s']:.1f} s", flush=True)
     row["hours_per_minute"] = {k[:-2]: hours / (row[k] / 60.0)
                                for k in ("jobs1_s", "jobs2_s", "dask_local2_s", "dask_running2_s")}
