@@ -252,11 +252,17 @@ def _run_dask(jobs: list[BatchJob], todo: list[int], out: Path, workers: int,
         from dask.distributed import as_completed as dask_completed
     except ImportError as err:
         raise DpfdiError("--scheduler needs Dask: pip install 'dpfdi-batch[dask]'") from err
+    import dask
+
     cluster = None
     try:
         if scheduler == "local":
-            cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1, processes=True,
-                                   host="127.0.0.1", dashboard_address=None)
+            # Dask's nanny sets MALLOC_TRIM_THRESHOLD_ in its workers, which fixes glibc's mmap threshold: every
+            # large numpy temporary is then a fresh mapping, and an analysis runs 30-40 % slower
+            # (docs/BENCHMARKS.md, fleet rows); unset here, and see the README for workers started by hand
+            with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
+                cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1, processes=True,
+                                       host="127.0.0.1", dashboard_address=None)
             client = Client(cluster)
         else:
             client = Client(scheduler, timeout="30s")

@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import os
 import shutil
 import socket
 import subprocess
@@ -39,6 +40,9 @@ def _batch(logs: Path, out: Path, *extra: str) -> float:
     return time.perf_counter() - t0
 
 
+WORKER_CONFIG = "distributed:\n  nanny:\n    pre-spawn-environ:\n      MALLOC_TRIM_THRESHOLD_: null\n"
+
+
 @contextlib.contextmanager
 def _running_cluster(workers: int):
     """`dask scheduler` and `dask worker` started with Dask's own commands on loopback, up before it yields."""
@@ -49,8 +53,12 @@ def _running_cluster(workers: int):
     procs = [subprocess.Popen(["dask", "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
     try:
+        config = Path(tempfile.mkdtemp(prefix="dask-config-"))  # the worker configuration the README gives
+        (config / "dpfdi.yaml").write_text(WORKER_CONFIG)
+        env = {**os.environ, "DASK_CONFIG": str(config)}
         procs.append(subprocess.Popen(["dask", "worker", address, "--nworkers", str(workers), "--nthreads", "1",
-                                       "--no-dashboard"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+                                       "--no-dashboard"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                      env=env))
         from dask.distributed import Client
 
         with Client(address, timeout="60s") as client:
