@@ -189,7 +189,9 @@ def run_job(job: BatchJob, out: Path) -> BatchItem:
     if not job.time_limit_s:
         return _analyse(job, out, t0)
     previous = signal.signal(signal.SIGALRM, _over_time)
-    signal.setitimer(signal.ITIMER_REAL, job.time_limit_s)
+    # re-armed every second after the limit: a library's bare `except:` that swallows one alarm (seen during
+    # a worker's first imports) must not let the analysis run on unbounded
+    signal.setitimer(signal.ITIMER_REAL, job.time_limit_s, max(1.0, job.time_limit_s / 10))
     try:
         return _analyse(job, out, t0)
     except _TimeLimit:
