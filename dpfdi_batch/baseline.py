@@ -21,8 +21,8 @@ from itertools import pairwise
 
 import numpy as np
 
-from .detection import equation_error
-from .model import Model, relative_wind, wind_load
+from .detection import EQUATION_SMOOTH_S, equation_error, smoothed_relative_wind
+from .model import Model, wind_load
 from .signals import smooth
 from .windows import Drive
 
@@ -64,17 +64,6 @@ def group_index(groups: tuple[str, ...]) -> tuple[tuple[str, ...], np.ndarray]:
     return names, np.array([[float(x == g) for x in groups] for g in names])
 
 
-def relative_wind_of(drive: Drive) -> tuple[np.ndarray, np.ndarray]:
-    """Relative wind speed (m/s) and angle (rad) per sample on the smoothed velocities, as the equation error."""
-    nu_s = smooth(drive.x0[:, 3:], drive.dt, 20.0)
-    return relative_wind(drive.x0[:, 2], nu_s[:, 0], nu_s[:, 1], drive.wind_ne[:, 0], drive.wind_ne[:, 1])
-
-
-def wind_force(model: Model, drive: Drive) -> np.ndarray:
-    """tau_wind per sample (n, 3) on the smoothed velocities, as the equation error computes it."""
-    return wind_load(model.wind_scale, model.wind_curve, *relative_wind_of(drive))
-
-
 def _within(a: np.ndarray, block: np.ndarray, n_blocks: int) -> np.ndarray:
     """`a` (m, ...) less its mean over each block: the per-block constants taken out (Frisch-Waugh)."""
     flat = a.reshape(len(a), -1)
@@ -103,18 +92,17 @@ def single_group_gains(ZZ: np.ndarray, ZX: np.ndarray, Zy: np.ndarray, XX: np.nd
 
 def baseline_health(model: Model, drive: Drive, usable: np.ndarray, vessel) -> BaselineHealth:
     """Each group's effectiveness with the model's wind curves (the baseline's) held fixed; see the module."""
-    groups = tuple(vessel.groups)
-    names, member = group_index(groups)
-    members = tuple(tuple(i for i, g in enumerate(groups) if g == nm) for nm in names)
+    names, member = group_index(tuple(vessel.groups))
+    members = tuple(tuple(np.flatnonzero(row)) for row in member)
     named = tuple(tuple(vessel.names[i] for i in m) for m in members)
     max_thrust_n = np.asarray(vessel.max_thrust_n, dtype=float)
     dt, n = drive.dt, len(usable)
-    err = equation_error(model, drive)
+    speed, gamma = smoothed_relative_wind(drive)
+    tau_w = wind_load(model.wind_scale, model.wind_curve, speed, gamma)
+    err = equation_error(model, drive, tau_w)
     forces = np.stack([drive.force(m) for m in member], axis=2)  # (n, 3, G)
-    forces = smooth(forces.reshape(n, -1), dt, 20.0).reshape(forces.shape)  # as the equation error's velocities
-    tau_w = wind_force(model, drive)
+    forces = smooth(forces.reshape(n, -1), dt, EQUATION_SMOOTH_S).reshape(forces.shape)  # as its velocities
     ok = usable & np.all(np.isfinite(err), axis=1) & np.all(np.isfinite(tau_w), axis=1)
-    speed, gamma = relative_wind_of(drive)
     weather = {"wind_speed_mps": float(np.mean(speed[ok])) if ok.any() else np.nan,
                "wind_angle_rad": float(np.angle(np.mean(np.exp(1j * gamma[ok])))) if ok.any() else np.nan}
     load = np.array([np.nanmean(np.abs(drive.thrust[ok][:, list(m)])) / np.mean(max_thrust_n[list(m)])

@@ -485,9 +485,8 @@ def update_fleet_health(out: Path, items: list[BatchItem]) -> tuple[list, list[s
     rows: dict[str, list[dict]] = {}
     for it in items:
         if it.baseline and it.summary and it.vessel:
-            summary = {"vessel": it.vessel, "input": Path(it.log).name, "start_ns": it.start_ns,
-                       "duration_s": it.duration_s, "thruster_health_baseline": it.baseline}
-            rows.setdefault(it.vessel, []).extend(history_rows(summary, it.summary))
+            rows.setdefault(it.vessel, []).extend(
+                history_rows(it.vessel, Path(it.log).name, it.start_ns, it.duration_s, it.baseline, it.summary))
     found, warnings = [], []
     for vessel, new in sorted(rows.items()):
         folder = Path(out) / "fleet" / file_name(vessel, "vessel")

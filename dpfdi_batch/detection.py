@@ -68,13 +68,27 @@ def make_drive(t, eta, nu, thrust, wind_ne, T, dt, init: str, columns: np.ndarra
                  None if columns is None else np.nan_to_num(columns))
 
 
-def equation_error(model: Model, drive: Drive) -> np.ndarray:
-    """Body force the healthy model cannot explain, per sample (N, N, N m): M nu' + D nu - T u - tau_w."""
+EQUATION_SMOOTH_S = 20.0  # the equation error's velocities and accelerations are Savitzky-Golay over this span
+
+
+def smoothed_relative_wind(drive: Drive) -> tuple[np.ndarray, np.ndarray]:
+    """Relative wind speed (m/s) and angle (rad) per sample on the smoothed velocities the equation error uses."""
+    nu_s = smooth(drive.x0[:, 3:], drive.dt, EQUATION_SMOOTH_S)
+    return relative_wind(drive.x0[:, 2], nu_s[:, 0], nu_s[:, 1], drive.wind_ne[:, 0], drive.wind_ne[:, 1])
+
+
+def equation_wind_load(model: Model, drive: Drive) -> np.ndarray:
+    """tau_wind per sample (n, 3) as the equation error takes it."""
+    return wind_load(model.wind_scale, model.wind_curve, *smoothed_relative_wind(drive))
+
+
+def equation_error(model: Model, drive: Drive, tau_w: np.ndarray | None = None) -> np.ndarray:
+    """Body force the healthy model cannot explain, per sample (N, N, N m): M nu' + D nu - T u - tau_w;
+    `tau_w` where the caller has it already (equation_wind_load)."""
     nu = drive.x0[:, 3:]
-    nu_s = smooth(nu, drive.dt, 20.0)
-    nu_dot = smooth(nu, drive.dt, 20.0, deriv=1)
-    speed, gamma = relative_wind(drive.x0[:, 2], nu_s[:, 0], nu_s[:, 1], drive.wind_ne[:, 0], drive.wind_ne[:, 1])
-    tau_w = wind_load(model.wind_scale, model.wind_curve, speed, gamma)
+    nu_s = smooth(nu, drive.dt, EQUATION_SMOOTH_S)
+    nu_dot = smooth(nu, drive.dt, EQUATION_SMOOTH_S, deriv=1)
+    tau_w = equation_wind_load(model, drive) if tau_w is None else tau_w
     return nu_dot @ model.M.T + nu_s @ model.D.T - drive.force() - tau_w
 
 

@@ -62,23 +62,19 @@ class Trend:
     note: str = ""
 
 
-def history_rows(summary: dict, summary_path: str) -> list[dict]:
-    """One row per thruster group of a summary's `thruster_health_baseline` (none without one)."""
-    base = summary.get("thruster_health_baseline")
-    if not isinstance(base, dict) or not isinstance(base.get("groups"), dict):
+def history_rows(vessel: str, input_name: str, start_ns: int | None, duration_s: float | None, baseline: dict,
+                 summary_path: str) -> list[dict]:
+    """One row per thruster group of a voyage's `thruster_health_baseline` (summary.baseline_record)."""
+    if not isinstance(baseline, dict) or not isinstance(baseline.get("groups"), dict):
         return []
-    cond = base.get("conditions") if isinstance(base.get("conditions"), dict) else {}
-    rows = []
-    for group, g in base["groups"].items():
-        rows.append({"vessel": str(summary.get("vessel")), "input": str(summary.get("input")),
-                     "log_start_ns": int(summary.get("start_ns") or 0),
-                     "duration_s": summary.get("duration_s"), "group": str(group),
-                     "thrusters": ", ".join(g.get("thrusters", [])), "effectiveness": g.get("effectiveness"),
-                     "stderr": g.get("stderr"), "load": g.get("load"),
-                     "baseline_voyage": str(base.get("voyage")), "baseline_start_ns": base.get("log_start_ns"),
-                     "wind_speed_mps": cond.get("wind_speed_mps"), "wind_angle_deg": cond.get("wind_angle_deg"),
-                     "summary": summary_path})
-    return rows
+    cond = baseline.get("conditions") if isinstance(baseline.get("conditions"), dict) else {}
+    return [{"vessel": str(vessel), "input": str(input_name), "log_start_ns": int(start_ns or 0),
+             "duration_s": duration_s, "group": str(group), "thrusters": ", ".join(g.get("thrusters", [])),
+             "effectiveness": g.get("effectiveness"), "stderr": g.get("stderr"), "load": g.get("load"),
+             "baseline_voyage": str(baseline.get("voyage")), "baseline_start_ns": baseline.get("log_start_ns"),
+             "wind_speed_mps": cond.get("wind_speed_mps"), "wind_angle_deg": cond.get("wind_angle_deg"),
+             "summary": summary_path}
+            for group, g in baseline["groups"].items()]
 
 
 def merge_history(old: pl.DataFrame | None, rows: list[dict]) -> pl.DataFrame:

@@ -11,6 +11,7 @@ import numpy as np
 from . import __version__
 from .analysis import Analysis
 from .baseline import BASIS as BASELINE_BASIS
+from .baseline import BaselineHealth
 from .explain import caveats
 from .fitstore import STORE_PRIOR
 from .health import BASIS as HEALTH_BASIS
@@ -81,18 +82,10 @@ def build_summary(analysis: Analysis, input_name: str, vessel_source: str, basel
         doc["thruster_health"] = analysis.health.as_dict()
         doc["thruster_health_basis"] = HEALTH_BASIS
     if analysis.baseline is not None and "thruster_health" in doc:
-        b = analysis.baseline
         for name, entry in doc["thruster_health"].items():
-            eff, se = b.of_thruster(name)
+            eff, se = analysis.baseline.of_thruster(name)
             entry["baseline_effectiveness"], entry["baseline_stderr"] = _num(eff, 4), _num(se, 4)
-        doc["thruster_health_baseline"] = {
-            **(baseline or {}), "basis": BASELINE_BASIS, "usable_s": _num(b.usable_s, 1),
-            "groups": {g: {"thrusters": list(m), "effectiveness": _num(e, 4), "stderr": _num(s, 4),
-                           "load": _num(ld, 4)}
-                       for g, m, e, s, ld in zip(b.groups, b.members, b.effectiveness, b.stderr, b.load, strict=True)},
-            "conditions": {"wind_speed_mps": _num(b.wind_speed_mps, 3),
-                           "wind_angle_deg": _num(float(np.rad2deg(b.wind_angle_rad)), 2)},
-            **({"not_estimated": b.reason} if b.reason else {})}
+        doc["thruster_health_baseline"] = baseline_record(analysis.baseline, baseline)
     if fit is not None:
         doc["wind_fit"] = {
             "form": fit.form_,
@@ -112,6 +105,18 @@ def build_summary(analysis: Analysis, input_name: str, vessel_source: str, basel
                              "heading_rms_deg": _num(val.heading_rms_deg, 3),
                              "heading_max_deg": _num(val.heading_max_deg, 3)}
     return doc
+
+
+def baseline_record(b: BaselineHealth, source: dict | None = None) -> dict:
+    """The summary's `thruster_health_baseline`: which voyage's curves (`source`: voyage, log_start_ns, fit), the
+    basis, each group's estimate, and the voyage's wind conditions; what a fleet history is made from."""
+    return {
+        **(source or {}), "basis": BASELINE_BASIS, "usable_s": _num(b.usable_s, 1),
+        "groups": {g: {"thrusters": list(m), "effectiveness": _num(e, 4), "stderr": _num(s, 4), "load": _num(ld, 4)}
+                   for g, m, e, s, ld in zip(b.groups, b.members, b.effectiveness, b.stderr, b.load, strict=True)},
+        "conditions": {"wind_speed_mps": _num(b.wind_speed_mps, 3),
+                       "wind_angle_deg": _num(float(np.rad2deg(b.wind_angle_rad)), 2)},
+        **({"not_estimated": b.reason} if b.reason else {})}
 
 
 def summary_bytes(doc: dict) -> bytes:

@@ -9,17 +9,12 @@ import polars as pl
 import pytest
 from typer.testing import CliRunner
 
-from dpfdi_batch.analysis import calibrate_voyage
-from dpfdi_batch.baseline import baseline_health, instrumented_gains, single_group_gains
+from benchmarks.fleet.fouling import measure_month, simulate_month
+from dpfdi_batch.baseline import instrumented_gains, single_group_gains
 from dpfdi_batch.cli import app
-from dpfdi_batch.detection import make_drive
-from dpfdi_batch.fitstore import BASELINE_NAME, baseline_fit, is_good
-from dpfdi_batch.fleethealth import TrendRule, history_rows, merge_history, trends
-from dpfdi_batch.ingest.voyage import build_voyage
-from dpfdi_batch.logio.reader import read_log
-from dpfdi_batch.methods import DEFAULT
-from dpfdi_batch.model import Model
-from dpfdi_batch.simulator import parse_scenario, resolve_vessel, write_simulated_log
+from dpfdi_batch.fitstore import BASELINE_NAME, baseline_fit
+from dpfdi_batch.fleethealth import TrendRule, merge_history, trends
+from dpfdi_batch.simulator import resolve_vessel
 from dpfdi_batch.simulator.month import month_scenarios
 from dpfdi_batch.windcoef import FourierWind
 
@@ -27,46 +22,16 @@ MONTH_SEED = 7  # a weather seed of the benchmark's tuning set (benchmarks/fleet
 SHORT_H = 1 / 3  # 20 min nights
 
 
-def _simulate(docs, folder):
-    vessel, text = resolve_vessel("osv83")
-    folder.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for doc in docs:
-        path = folder / f"{doc['scenario']['name']}.mcap"
-        write_simulated_log(parse_scenario(doc, doc["scenario"]["name"]), json.dumps(doc), vessel, text, path)
-        paths.append(path)
-    return paths
-
-
 def _month_history(paths) -> pl.DataFrame:
     """Every voyage measured against the first one with a good wind fit, as batch --wind-store does."""
-    vessel, _ = resolve_vessel("osv83")
-    voyages = [build_voyage(read_log(p), vessel) for p in paths]
-    curve, base = None, None
-    for k, v in enumerate(voyages):
-        cal = calibrate_voyage(v, DEFAULT)
-        if cal.fit is not None and is_good(cal.fit, cal.validation, DEFAULT.wind)[0]:
-            curve, base = cal.fit.curve_, paths[k].name
-            break
-    assert curve is not None
-    rows = []
-    for p, v in zip(paths, voyages, strict=True):
-        drive = make_drive(v.t_s, v.eta, v.nu, v.thrust, v.wind_ne, vessel.T, v.dt, DEFAULT.init, v.thrust_columns)
-        h = baseline_health(Model.of(vessel, curve), drive, v.valid, vessel)
-        groups = {g: {"thrusters": list(m), "effectiveness": None if np.isnan(e) else float(e),
-                      "stderr": None if np.isnan(s) else float(s), "load": float(ld)}
-                  for g, m, e, s, ld in zip(h.groups, h.members, h.effectiveness, h.stderr, h.load, strict=True)}
-        rows += history_rows({"vessel": vessel.name, "input": p.name, "start_ns": v.start_ns,
-                              "duration_s": v.duration_s,
-                              "thruster_health_baseline": {"voyage": base, "groups": groups}}, "")
-    return merge_history(None, rows)
+    return measure_month(paths, resolve_vessel("osv83")[0])[3]
 
 
 @pytest.fixture(scope="module")
 def months(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("month")
-    fouling = _simulate(month_scenarios(MONTH_SEED, hours=SHORT_H, thruster="bow1"), tmp / "fouling")
-    clean = _simulate(month_scenarios(MONTH_SEED, hours=SHORT_H, thruster=None), tmp / "clean")
+    fouling = simulate_month(month_scenarios(MONTH_SEED, hours=SHORT_H, thruster="bow1"), tmp / "fouling")
+    clean = simulate_month(month_scenarios(MONTH_SEED, hours=SHORT_H, thruster=None), tmp / "clean")
     return _month_history(fouling), _month_history(clean)
 
 
@@ -152,7 +117,7 @@ def test_pinned_baseline_wins_over_the_earliest_fit(tmp_path):
 def test_batch_keeps_each_vessel_health_history_and_draws_it(tmp_path):
     docs = month_scenarios(MONTH_SEED + 1, voyages=4, hours=SHORT_H, thruster="bow1")
     logs = tmp_path / "logs"
-    _simulate(docs[:3], logs)
+    simulate_month(docs[:3], logs)
     out, store = tmp_path / "out", tmp_path / "store"
     runner = CliRunner()
     args = ["batch", str(logs), "--out", str(out), "--wind-store", str(store), "--no-report", "--jobs", "2"]
@@ -177,7 +142,7 @@ def test_batch_keeps_each_vessel_health_history_and_draws_it(tmp_path):
     assert png[:8] == b"\x89PNG\r\n\x1a\n"
     assert "data:image/png;base64," in (out / "batch.html").read_text()
     # the next night adds its voyage; a forced re-run replaces rows rather than adding them
-    _simulate(docs[3:], logs)
+    simulate_month(docs[3:], logs)
     assert runner.invoke(app, args).exit_code in (0, 1)
     assert runner.invoke(app, [*args, "--force"]).exit_code in (0, 1)
     hist = pl.read_parquet(out / "fleet" / "OSV-83" / "health.parquet")

@@ -10,6 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from dpfdi_batch.simulator.month import truth_mismatch
+
 FAILURE_DURATION_S = 2700.0
 ONSET_S = 1500.0
 SEVERITIES = {"total": 0.0, "loss50": 0.5, "loss30": 0.7}  # effectiveness left
@@ -102,20 +104,6 @@ def sequential_cases(pairs, winds, seas, seeds):
 ANYWHERE_DURATION_S = 3600.0
 ONSET_EARLIEST_S, ONSET_LATEST_BEFORE_END_S = 120.0, 300.0
 WARMUP_S = 300.0
-MISMATCH_RANGE = (0.03, 0.10)  # the simulated hull's M, D, areas and thrusts are off the vessel file by this much
-
-
-def truth_mismatch(rng: np.random.Generator, n_thrusters: int) -> dict:
-    """The `[truth]` section: M, D, wind areas and each thruster's delivered thrust off the vessel file by a
-    seeded 3 to 10 % (either sign), and a DP controller whose wind feed-forward uses the table row, not the truth."""
-    def factor(size=None):
-        return 1.0 + rng.choice([-1.0, 1.0], size) * rng.uniform(*MISMATCH_RANGE, size)
-
-    return {"mass_factor": round(float(factor()), 4), "damping_factor": round(float(factor()), 4),
-            "wind_area_factor": round(float(factor()), 4),
-            "thrust_factors": [round(float(f), 4) for f in factor(n_thrusters)], "feedforward": "table"}
-
-
 def anywhere_cases(thrusters, seeds, winds, seas, severities, vessel="osv83", duration=ANYWHERE_DURATION_S):
     """Failures with onsets drawn uniformly over the log (120 s after its start to 300 s before its end), one in
     three recovering after 300 to 900 s, on a hull and controller that do not match the vessel file."""

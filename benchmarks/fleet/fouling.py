@@ -28,50 +28,63 @@ TUNE_SEEDS, REPORT_SEEDS = (7, 8, 9, 10), (13, 14, 15, 16)
 THRUSTER = "bow1"
 
 
-def _month(args) -> dict:
-    seed, fouling, hours, data, rule = args
+def simulate_month(docs: list[dict], folder: Path) -> list[Path]:
+    """The month's logs in `folder`, each simulated unless already there."""
+    from dpfdi_batch.simulator import parse_scenario, resolve_vessel, write_simulated_log
+
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for doc in docs:
+        path = folder / f"{doc['scenario']['name']}.mcap"
+        if not path.exists():
+            vessel, text = resolve_vessel(doc["scenario"]["vessel"])
+            write_simulated_log(parse_scenario(doc, doc["scenario"]["name"]), json.dumps(doc), vessel, text, path)
+        paths.append(path)
+    return paths
+
+
+def measure_month(paths: list[Path], vessel):
+    """Every voyage measured against the first one with a good wind fit, as `batch --wind-store` on a fresh store
+    does: (the voyages, their BaselineHealth, the index of the baseline voyage, the history frame)."""
     from dpfdi_batch.analysis import calibrate_voyage
     from dpfdi_batch.baseline import baseline_health
     from dpfdi_batch.detection import make_drive
     from dpfdi_batch.fitstore import is_good
-    from dpfdi_batch.fleethealth import history_rows, merge_history, trends
+    from dpfdi_batch.fleethealth import history_rows, merge_history
     from dpfdi_batch.ingest.voyage import build_voyage
     from dpfdi_batch.logio.reader import read_log
     from dpfdi_batch.methods import DEFAULT
     from dpfdi_batch.model import Model
-    from dpfdi_batch.simulator import parse_scenario, resolve_vessel, write_simulated_log
+    from dpfdi_batch.summary import baseline_record
+
+    voyages = [build_voyage(read_log(p), vessel) for p in paths]
+    base, cal = next(((k, c) for k, v in enumerate(voyages) if (c := calibrate_voyage(v, DEFAULT)).fit is not None
+                      and is_good(c.fit, c.validation, DEFAULT.wind)[0]), (None, None))
+    if cal is None:
+        raise SystemExit(f"{paths[0].parent}: no voyage with a good wind fit to be the baseline")
+    model = Model.of(vessel, cal.fit.curve_)
+    healths, rows = [], []
+    for p, v in zip(paths, voyages, strict=True):
+        drive = make_drive(v.t_s, v.eta, v.nu, v.thrust, v.wind_ne, vessel.T, v.dt, DEFAULT.init, v.thrust_columns)
+        h = baseline_health(model, drive, v.valid, vessel)
+        healths.append(h)
+        rows += history_rows(vessel.name, p.name, v.start_ns, v.duration_s,
+                             baseline_record(h, {"voyage": paths[base].name}), "")
+    return voyages, healths, base, merge_history(None, rows)
+
+
+def _month(args) -> dict:
+    seed, fouling, hours, data, rule = args
+    from dpfdi_batch.fleethealth import trends
+    from dpfdi_batch.simulator import resolve_vessel
     from dpfdi_batch.simulator.month import month_scenarios
 
-    vessel, text = resolve_vessel("osv83")
+    vessel, _ = resolve_vessel("osv83")
     docs = month_scenarios(seed, hours=hours, thruster=THRUSTER if fouling else None)
-    folder = Path(data) / f"month-s{seed}-{'fouling' if fouling else 'clean'}-{hours:g}h"
-    folder.mkdir(parents=True, exist_ok=True)
-    voyages = []
-    for doc in docs:
-        path = folder / f"{doc['scenario']['name']}.mcap"
-        if not path.exists():
-            write_simulated_log(parse_scenario(doc, doc["scenario"]["name"]), json.dumps(doc), vessel, text, path)
-        voyages.append(build_voyage(read_log(path), vessel))
-    curve, base = None, None
-    for k, v in enumerate(voyages):
-        cal = calibrate_voyage(v, DEFAULT)
-        if cal.fit is not None and is_good(cal.fit, cal.validation, DEFAULT.wind)[0]:
-            curve, base = cal.fit.curve_, k
-            break
-    rows, per_voyage = [], []
-    for k, (v, doc) in enumerate(zip(voyages, docs, strict=True)):
-        drive = make_drive(v.t_s, v.eta, v.nu, v.thrust, v.wind_ne, vessel.T, v.dt, DEFAULT.init, v.thrust_columns)
-        h = baseline_health(Model.of(vessel, curve), drive, v.valid, vessel)
-        summary = {"vessel": vessel.name, "input": f"night{k:02d}.mcap", "start_ns": v.start_ns,
-                   "duration_s": v.duration_s, "thruster_health_baseline": {
-                       "voyage": f"night{base:02d}.mcap",
-                       "conditions": {"wind_speed_mps": h.wind_speed_mps,
-                                      "wind_angle_deg": float(np.rad2deg(h.wind_angle_rad))}, "groups": {
-                           g: {"thrusters": list(m), "effectiveness": None if not np.isfinite(e) else float(e),
-                               "stderr": None if not np.isfinite(s) else float(s), "load": float(ld)}
-                           for g, m, e, s, ld in zip(h.groups, h.members, h.effectiveness, h.stderr, h.load,
-                                                     strict=True)}}}
-        rows.extend(history_rows(summary, ""))
+    paths = simulate_month(docs, Path(data) / f"month-s{seed}-{'fouling' if fouling else 'clean'}-{hours:g}h")
+    _, healths, base, history = measure_month(paths, vessel)
+    per_voyage = []
+    for k, (h, doc) in enumerate(zip(healths, docs, strict=True)):
         truth = np.array(doc["truth"]["thrust_factors"], dtype=float)
         for f in doc["failures"]:
             truth[vessel.names.index(f["thruster"])] *= f["effectiveness"]
@@ -79,7 +92,7 @@ def _month(args) -> dict:
                                                      for g, e in zip(h.groups, h.effectiveness, strict=True)},
                            "truth": {g: round(float(truth[list(vessel.names.index(n) for n in m)].mean()), 4)
                                      for g, m in zip(h.groups, h.members, strict=True)}})
-    tr = trends(merge_history(None, rows), rule)
+    tr = trends(history, rule)
     # the truth relative to the baseline voyage, as the estimate is
     t0 = per_voyage[base]["truth"]
     for r in per_voyage:
@@ -122,8 +135,8 @@ def main(argv=None) -> int:
     for m in months:
         print(m["seed"], "fouling" if m["fouling"] else "clean", m["flagged"], flush=True)
     doc = {"meta": {"date": time.strftime("%Y-%m-%d"), "seconds": round(time.time() - t0),
-                    "command": "python -m benchmarks.fleet.fouling " + " ".join(argv if argv is not None
-                                                                                else sys.argv[1:]),
+                    "command": " ".join(["python -m benchmarks.fleet.fouling",
+                                         *(argv if argv is not None else sys.argv[1:])]),
                     "hours_per_voyage": args.hours, "voyages_per_month": 30, "fouling": f"{THRUSTER} 1.0 to 0.7",
                     "rule": rule.text(), "tune_seeds": TUNE_SEEDS, "report_seeds": report_seeds},
            "tune": _score([m for m in months if m["seed"] in TUNE_SEEDS]),

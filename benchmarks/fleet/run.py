@@ -50,12 +50,12 @@ def _running_cluster(workers: int):
         sock.bind(("127.0.0.1", 0))
         port = sock.getsockname()[1]
     address = f"tcp://127.0.0.1:{port}"
+    config = tempfile.TemporaryDirectory(prefix="dask-config-")  # the worker configuration the README gives
+    (Path(config.name) / "dpfdi.yaml").write_text(WORKER_CONFIG)
     procs = [subprocess.Popen(["dask", "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
     try:
-        config = Path(tempfile.mkdtemp(prefix="dask-config-"))  # the worker configuration the README gives
-        (config / "dpfdi.yaml").write_text(WORKER_CONFIG)
-        env = {**os.environ, "DASK_CONFIG": str(config)}
+        env = {**os.environ, "DASK_CONFIG": config.name}
         procs.append(subprocess.Popen(["dask", "worker", address, "--nworkers", str(workers), "--nthreads", "1",
                                        "--no-dashboard"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                                       env=env))
@@ -68,6 +68,7 @@ def _running_cluster(workers: int):
         for p in reversed(procs):
             p.terminate()
             p.wait(timeout=30)
+        config.cleanup()
 
 
 def main(argv=None) -> int:

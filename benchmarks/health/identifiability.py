@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from dpfdi_batch.analysis import calibrate_voyage
+from dpfdi_batch.baseline import group_index
 from dpfdi_batch.detection import trailing_bias
 from dpfdi_batch.ingest.voyage import build_voyage
 from dpfdi_batch.logio.reader import read_log
@@ -45,7 +46,7 @@ def cases():
 
 
 def group_masks(vessel) -> dict[str, np.ndarray]:
-    return {g: np.array([x == g for x in vessel.groups], dtype=float) for g in dict.fromkeys(vessel.groups)}
+    return dict(zip(*group_index(tuple(vessel.groups)), strict=True))
 
 
 def force_balance(voyage, cal, masks) -> dict[str, float]:

@@ -11,8 +11,18 @@ FIRST_NIGHT_NS = 1_780_000_000 * 10**9  # 2026-05-28 20:26:40 UTC
 WIND_COEFFICIENTS = {"cdt": 0.85, "cdl_af_bow": 0.70, "cdl_af_stern": 0.75, "delta": 0.70, "sl_over_loa": 0.06}
 
 
-def _factor(rng: np.random.Generator, size=None):
-    return 1.0 + rng.choice([-1.0, 1.0], size) * rng.uniform(0.03, 0.10, size)
+MISMATCH_RANGE = (0.03, 0.10)  # the simulated hull's M, D, areas and thrusts are off the vessel file by this much
+
+
+def truth_mismatch(rng: np.random.Generator, n_thrusters: int) -> dict:
+    """The `[truth]` section: M, D, wind areas and each thruster's delivered thrust off the vessel file by a
+    seeded 3 to 10 % (either sign), and a DP controller whose wind feed-forward uses the table row, not the truth."""
+    def factor(size=None):
+        return 1.0 + rng.choice([-1.0, 1.0], size) * rng.uniform(*MISMATCH_RANGE, size)
+
+    return {"mass_factor": round(float(factor()), 4), "damping_factor": round(float(factor()), 4),
+            "wind_area_factor": round(float(factor()), 4),
+            "thrust_factors": [round(float(f), 4) for f in factor(n_thrusters)], "feedforward": "table"}
 
 
 def month_scenarios(seed: int, voyages: int = 30, hours: float = 1.0, thruster: str | None = "bow1",
@@ -20,9 +30,7 @@ def month_scenarios(seed: int, voyages: int = 30, hours: float = 1.0, thruster: 
     """Scenario documents of `voyages` nights, one day apart. The weather of night k depends on `seed` and k only,
     so a month with fouling and one without (`thruster=None`) differ only by the fouling."""
     rng = np.random.default_rng(seed)
-    truth = {"mass_factor": round(float(_factor(rng)), 4), "damping_factor": round(float(_factor(rng)), 4),
-             "wind_area_factor": round(float(_factor(rng)), 4),
-             "thrust_factors": [round(float(f), 4) for f in _factor(rng, n_thrusters)], "feedforward": "table"}
+    truth = truth_mismatch(rng, n_thrusters)
     docs = []
     for k in range(voyages):
         night = np.random.default_rng([seed, k])
