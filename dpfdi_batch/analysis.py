@@ -20,6 +20,7 @@ from .detection import (
     equation_error,
     first_alarm,
     make_drive,
+    short_past_scale,
     trailing_bias,
     window_residuals,
 )
@@ -172,19 +173,21 @@ def calibrate_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind
     model = Model.of(vessel, wind_curve)
     drive = make_drive(t, eta, nu, thrust, wind, vessel.T, dt, config.init, columns)
     L = vessel.length_pp_m
-    memory = int(round(config.bias_memory_s / dt))
+    memory, least = bias_samples(config, dt)
     err = equation_error(model, drive) if config.bias else None
 
     def bias_for(starts):
-        return trailing_bias(err, usable, starts, memory) if config.bias else None
+        return trailing_bias(err, usable, starts, memory, least) if config.bias else None
 
     validation = _validate(model, drive, usable, fit_end, cal_end, S, bias_for)
     if config.threshold == "mu_k_sigma":
         cal_step = S - 1
     else:
         cal_step = max(1, int(round((WHOLE_LOG_ENVELOPE_STEP_S if whole else CALIBRATION_ENVELOPE_STEP_S) / dt)))
-    # Calibration windows see the bias as operation does: learnt from the past only, never from themselves.
-    cal_lo = min(memory, max(0, cal_end - 2 * S)) if config.bias and not whole else 0
+    # Calibration windows see the bias as operation does: learnt from the past only, never from themselves; and
+    # from a full memory of it, where windows with a shorter past are judged against a wider limit.
+    full_past = config.bias and (not whole or config.bias_short_margin > 0)
+    cal_lo = min(memory, max(0, cal_end - 2 * S)) if full_past else 0
     cal_starts = valid_starts(usable, S, cal_step, cal_lo, cal_end - S + 1)
     if len(cal_starts) < 3:
         raise AnalysisError(f"{voyage.path}: too few usable windows in the calibration span to set a threshold")
@@ -201,6 +204,12 @@ def calibrate_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind
     misfit0 = float(np.mean((r_cal[keep] ** 2).mean(axis=1)))
     return Calibration(fit, curve_source, model, drive, err, validation, threshold, misfit0, float(t[cal_end - 1]),
                        int(keep.sum()), int((~keep).sum()), float(excluded.sum() * dt))
+
+
+def bias_samples(config: MethodConfig, dt: float) -> tuple[int, int | None]:
+    """The bias's memory and the least past a window learns it from, in samples (None: the memory)."""
+    least = int(round(config.bias_least_s / dt)) if config.bias_least_s > 0 else None
+    return int(round(config.bias_memory_s / dt)), least
 
 
 def episode_mask(n: int, spans, starts: np.ndarray) -> np.ndarray:
@@ -286,17 +295,17 @@ def _detect(voyage: Voyage, config: MethodConfig, cal: Calibration):
     valid = voyage.valid
     model, drive, err, threshold = cal.model, cal.drive, cal.err, cal.threshold
     L = voyage.vessel.length_pp_m
-    memory = int(round(config.bias_memory_s / dt))
+    memory, least = bias_samples(config, dt)
 
     def bias_for(starts, usable=valid):
-        return trailing_bias(err, usable, starts, memory) if config.bias else None
+        return trailing_bias(err, usable, starts, memory, least) if config.bias else None
 
     def bias_with_failure(starts, effectiveness):
         """The bias learnt with a failure in the model (thrusters delivering `effectiveness` of their command)."""
         if not config.bias:
             return None
         missing = drive.force(1.0 - effectiveness)
-        return trailing_bias(err + missing, valid, starts, memory)
+        return trailing_bias(err + missing, valid, starts, memory, least)
 
     starts = valid_starts(valid, S, step)
     if not len(starts):
@@ -353,9 +362,10 @@ def _detect(voyage: Voyage, config: MethodConfig, cal: Calibration):
         hit = np.flatnonzero(settled)
         return int(later[hit[0]]) if len(hit) else None
 
+    scale = short_past_scale(valid, starts, memory, config.bias_short_margin) if config.bias else None
     v, spans = detect_episodes(residual_fn, starts, threshold, step, S, rule, bias_excluding if config.bias else None,
                                confirmed if config.min_explained > 0 or config.cusum_min_duration_s > 0 else None,
-                               lasting if config.back_ratio > 0 else None)
+                               lasting if config.back_ratio > 0 else None, scale)
     found = [(span, isolate(span, v)) for span in spans]
     if config.isolation == "posterior" and config.later_failures:
         for span, iso in list(found):
@@ -451,7 +461,7 @@ def _later_failures(span: EpisodeSpan, iso: Isolation, v: WindowVerdicts, run: _
     m_best = int(np.argmin(np.mean(r_all**2, axis=(0, 2))))
     base[best] = levels[m_best]
     r = r_all[:, m_best]
-    ratio = threshold.ratio(r)
+    ratio = threshold.ratio(r, v.limit_scale[idx])
     onset = first_alarm(ratio.max(axis=1), rule)
     if onset is None:
         return []

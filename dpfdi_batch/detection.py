@@ -24,9 +24,9 @@ class Threshold:
     delta: float
     limit: np.ndarray  # (S,) residual limit at each sample of a window
 
-    def ratio(self, r: np.ndarray) -> np.ndarray:
-        """r / limit: above 1 is an exceedance."""
-        return r / self.limit
+    def ratio(self, r: np.ndarray, scale: np.ndarray | None = None) -> np.ndarray:
+        """r / limit (B, S): above 1 is an exceedance; `scale` (B,) widens each window's limit."""
+        return r / self.limit if scale is None else r / (self.limit * scale[:, None])
 
 
 @dataclass(frozen=True)
@@ -38,6 +38,7 @@ class WindowVerdicts:
     ratio_max: np.ndarray  # (B,)
     first_exceed: np.ndarray  # (B,) sample offset of the first exceedance, -1 if none
     bias: np.ndarray  # (B, 3)
+    limit_scale: np.ndarray  # (B,) each window's limit is the threshold's times this (short_past_scale)
 
     @property
     def alarm(self) -> np.ndarray:
@@ -92,10 +93,12 @@ def equation_error(model: Model, drive: Drive, tau_w: np.ndarray | None = None) 
     return nu_dot @ model.M.T + nu_s @ model.D.T - drive.force() - tau_w
 
 
-def trailing_bias(err: np.ndarray, usable: np.ndarray, starts: np.ndarray, memory: int) -> np.ndarray:
+def trailing_bias(err: np.ndarray, usable: np.ndarray, starts: np.ndarray, memory: int,
+                  least: int | None = None) -> np.ndarray:
     """Mean of `err` over the `memory` most recent usable samples before each start s (B, 3). Unusable
     samples (gaps, episodes) are skipped, so during an episode the bias stays what it was before it;
-    windows near the start of the log, with too little past, use the log's first usable samples."""
+    windows near the start of the log, with fewer than `least` usable samples before them (default `memory`),
+    use the log's first `least` usable samples."""
     e = np.where(usable[:, None], np.nan_to_num(err), 0.0)
     c = np.concatenate([np.zeros((1, 3)), np.cumsum(e, axis=0)])
     n = np.concatenate([[0], np.cumsum(usable)])
@@ -104,7 +107,7 @@ def trailing_bias(err: np.ndarray, usable: np.ndarray, starts: np.ndarray, memor
         return np.zeros((len(starts), 3))
     have = n[starts]
     want_lo = np.maximum(have - memory, 0)
-    want_hi = np.maximum(have, np.minimum(memory, total))
+    want_hi = np.maximum(have, np.minimum(memory if least is None else least, total))
     lo = np.searchsorted(n, want_lo, side="left")
     hi = np.searchsorted(n, want_hi, side="left")
     cnt = n[hi] - n[lo]
@@ -134,11 +137,22 @@ def calibrate(r_cal: np.ndarray, config: MethodConfig) -> Threshold:
     return Threshold(mu, sigma, (delta - mu) / sigma if sigma > 0 else 0.0, delta, limit)
 
 
-def verdicts(r: np.ndarray, threshold: Threshold, starts: np.ndarray, bias: np.ndarray) -> WindowVerdicts:
-    ratio = threshold.ratio(r)
+def short_past_scale(valid: np.ndarray, starts: np.ndarray, memory: int, margin: float) -> np.ndarray:
+    """Limit scale per window (B,): 1 + margin (1 - past / memory) for a window with fewer than `memory` usable
+    samples before it, 1 otherwise. A bias learnt from a short past is less certain than the bias of the windows
+    the threshold was mostly set on; without this, the first minutes of a log raise false alarms."""
+    past = np.concatenate([[0], np.cumsum(valid)])[starts]
+    return 1.0 + margin * (1.0 - np.minimum(past, memory) / max(memory, 1))
+
+
+def verdicts(r: np.ndarray, threshold: Threshold, starts: np.ndarray, bias: np.ndarray,
+             scale: np.ndarray | None = None) -> WindowVerdicts:
+    """Each window's peak ratio to its limit and first exceedance."""
+    scale = np.ones(len(starts)) if scale is None else scale
+    ratio = threshold.ratio(r, scale)
     over = ratio > 1.0
     first = np.where(over.any(axis=1), over.argmax(axis=1), -1)
-    return WindowVerdicts(starts, r, ratio.max(axis=1), first, bias)
+    return WindowVerdicts(starts, r, ratio.max(axis=1), first, bias, scale)
 
 
 def _first_clean_run(alarm: np.ndarray, slot: np.ndarray, end_after: int) -> int | None:
@@ -184,7 +198,7 @@ def first_alarm(ratio: np.ndarray, rule: AlarmRule) -> tuple[int, bool] | None:
 
 
 def detect_episodes(residual_fn, starts: np.ndarray, threshold: Threshold, step: int, length: int,
-                    rule: AlarmRule, bias_fn=None, confirm=None, lasting=None
+                    rule: AlarmRule, bias_fn=None, confirm=None, lasting=None, limit_scale=None
                     ) -> tuple[WindowVerdicts, list[EpisodeSpan]]:
     """Windows judged in order, one episode at a time: the bias (if any) learns only from samples outside
     episodes and is frozen at its value when an episode starts; the episode ends when `rule.end_after`
@@ -195,13 +209,15 @@ def detect_episodes(residual_fn, starts: np.ndarray, threshold: Threshold, step:
     if given, may reject a candidate (for example one that no thruster failure explains); the scan then goes on
     from the window after the candidate's first as if it had not been raised. `lasting(span, verdicts)`, if given,
     returns the index of the window from which the failure is no longer evident (None: it lasts to the end), so that
-    an episode whose motion has settled does not end while its thruster is still down.
+    an episode whose motion has settled does not end while its thruster is still down. `limit_scale` (B,) widens
+    each window's limit (short_past_scale).
     """
     B = len(starts)
+    scale = np.ones(B) if limit_scale is None else limit_scale
     n_samples = int(starts[-1]) + length + 1 if B else 0
     excluded = np.zeros(n_samples, dtype=bool)
     bias = bias_fn(starts, excluded) if bias_fn else np.zeros((B, 3))
-    v = verdicts(residual_fn(starts, bias if bias_fn else None), threshold, starts, bias)
+    v = verdicts(residual_fn(starts, bias if bias_fn else None), threshold, starts, bias, scale)
     ratio, first, r = v.ratio_max.copy(), v.first_exceed.copy(), v.residual.copy()
     slot = starts // step
     spans: list[EpisodeSpan] = []
@@ -226,12 +242,12 @@ def detect_episodes(residual_fn, starts: np.ndarray, threshold: Threshold, step:
             crossed = near[first[near] >= 0]
             detected = int(np.min(starts[crossed] + first[crossed]))
         else:
-            peaks = np.argmax(threshold.ratio(r[earliest: a + 1]), axis=1)
+            peaks = np.argmax(threshold.ratio(r[earliest: a + 1], scale[earliest: a + 1]), axis=1)
             detected = int(np.max(starts[earliest: a + 1] + peaks))
         before = (ratio[a:].copy(), first[a:].copy(), r[a:].copy(), bias[a:].copy()) if confirm else None
         if bias_fn:
             frozen = np.broadcast_to(bias[earliest], (B - a, 3)).copy()
-            va = verdicts(residual_fn(starts[a:], frozen), threshold, starts[a:], frozen)
+            va = verdicts(residual_fn(starts[a:], frozen), threshold, starts[a:], frozen, scale[a:])
             ratio[a:], first[a:], r[a:], bias[a:] = va.ratio_max, va.first_exceed, va.residual, frozen
         busy = ratio[a:] > rule.reference
         busy[0] = True
@@ -243,14 +259,14 @@ def detect_episodes(residual_fn, starts: np.ndarray, threshold: Threshold, step:
         if e is not None:
             end_sample = max(int(starts[e]), detected)
         span = EpisodeSpan(a, last, detected, end_sample, rise, earliest)
-        if confirm is not None and not confirm(span, WindowVerdicts(starts, r, ratio, first, bias)):
+        if confirm is not None and not confirm(span, WindowVerdicts(starts, r, ratio, first, bias, scale)):
             ratio[a:], first[a:], r[a:], bias[a:] = before
             pos = a + 1  # fresh evidence from the next window: a failure may begin inside a rejected disturbance
             continue
         if e is not None and lasting is not None:
             # the motion may settle while the thruster is still down (the DP controller has made up for it): the
             # episode lasts until the healthy model explains the windows as well as the isolated failure does
-            back = lasting(span, WindowVerdicts(starts, r, ratio, first, bias))
+            back = lasting(span, WindowVerdicts(starts, r, ratio, first, bias, scale))
             e = None if back is None else max(e, back)
             last = last if e is None else max(last, e - 1)
             end_sample = None if e is None else max(int(starts[e]), detected)
@@ -261,7 +277,7 @@ def detect_episodes(residual_fn, starts: np.ndarray, threshold: Threshold, step:
         if bias_fn:
             excluded[int(starts[a]): end_sample] = True
             nb = bias_fn(starts[e:], excluded)
-            ve = verdicts(residual_fn(starts[e:], nb), threshold, starts[e:], nb)
+            ve = verdicts(residual_fn(starts[e:], nb), threshold, starts[e:], nb, scale[e:])
             ratio[e:], first[e:], r[e:], bias[e:] = ve.ratio_max, ve.first_exceed, ve.residual, nb
         pos = e
-    return WindowVerdicts(starts, r, ratio, first, bias), spans
+    return WindowVerdicts(starts, r, ratio, first, bias, scale), spans

@@ -38,7 +38,7 @@ def evidence(analysis: Analysis) -> Evidence:
     out_p, out_w = np.full((n, 3), np.nan), np.full(n, np.nan)
     pos = starts[:, None] + np.arange(S - 1)
     out_r[pos] = r[:, :-1]
-    out_l[pos] = analysis.threshold.limit[None, :-1]
+    out_l[pos] = analysis.threshold.limit[None, :-1] * v.limit_scale[idx, None]
     out_p[pos] = pred[:, :-1]
     out_w[pos] = analysis.voyage.t_s[starts][:, None]
     return Evidence(analysis.voyage.t_s, out_r, out_l, out_p, out_w)

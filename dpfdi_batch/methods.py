@@ -26,6 +26,10 @@ class MethodConfig:
     init: str = "measured"  # measured (paper: r(t0) = 0) | smoothed (Savitzky-Golay state, as a DP observer)
     bias: bool = False  # estimate a slowly varying body-frame force (current, wave drift) from past windows
     bias_memory_s: float = 900.0
+    bias_least_s: float = 0.0  # > 0: windows with less past than this learn the bias from the log's first
+    # bias_least_s, not its first bias_memory_s (which, for a failure in the first minutes, holds the failure)
+    bias_short_margin: float = 0.0  # the limit of a window with less than bias_memory_s of past is widened by up
+    # to this share (all of it at the log's start): a bias learnt from a short past is less certain
     end_after_clean_windows: int = 1  # an episode ends after this many windows the healthy model explains
     back_ratio: float = 0.0  # > 0: ...and the isolated failure explains no better (its misfit at least this share
     # of the healthy model's): the evidence says the thruster is back
@@ -58,7 +62,7 @@ PAPER = MethodConfig(name="paper")
 DEFAULT = replace(
     PAPER, name="default", window_s=60.0, step_s=10.0, calibration="whole", envelope_median_ratio=2.5,
     residual="bow_metres", threshold="envelope", init="smoothed", bias=True,
-    isolation="posterior", wind=WindFitConfig(bias=True), bias_memory_s=300.0,
+    isolation="posterior", wind=WindFitConfig(bias=True), bias_memory_s=300.0, bias_least_s=60.0, bias_short_margin=1.0,
     envelope_margin=1.5, cusum_reference=0.7, cusum_limit=0.3, min_explained=0.5,
     later_failures=True, end_after_clean_windows=9, back_ratio=0.8, gain_grid=(1.25, 1.5, 2.0),
 )

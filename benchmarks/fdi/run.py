@@ -71,7 +71,8 @@ ABLATION = {
 # The configuration of the default before issue 11 (a leading 1200 s taken as fault-free, 120 s windows every 30 s),
 # run with today's code: its detection time, bias freeze and candidate resumption are today's.
 _D = replace(METHODS["default"], calibration="leading", envelope_median_ratio=0.0, window_s=120.0, step_s=30.0,
-             envelope_margin=1.75, end_after_clean_windows=3, back_ratio=0.0, name="default until 2026-12-14")
+             envelope_margin=1.75, end_after_clean_windows=3, back_ratio=0.0, bias_least_s=0.0, bias_short_margin=0.0,
+             name="default until 2026-12-14")
 # Options measured for issue 11 (no fault-free start assumed, faster detection), chosen on the `tune` seeds.
 CANDIDATES = {
     "default until 2026-12-14": _D,
@@ -97,6 +98,11 @@ CANDIDATES = {
                                                      name="whole robust, 90 s windows, 10 s step"),
     **{f"default model_error={e:g}": replace(METHODS["default"], model_error=e, name=f"default model_error={e:g}")
        for e in (0.1, 0.25)},
+    **{f"default bias least={m:g} s": replace(METHODS["default"], bias_least_s=m, name=f"default bias least={m:g} s")
+       for m in (60.0, 120.0)},
+    **{f"default bias least=60 s, short margin={b:g}": replace(
+        METHODS["default"], bias_least_s=60.0, bias_short_margin=b, name=f"default bias least=60 s, short margin={b:g}")
+       for b in (0.5, 1.0, 2.0)},
     "leading, 30 s windows, 10 s step": replace(_D, step_s=10.0, window_s=30.0,
                                                 name="leading, 30 s windows, 10 s step"),
     "leading, 60 s windows, 10 s step": replace(_D, step_s=10.0, window_s=60.0,

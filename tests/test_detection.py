@@ -1,0 +1,55 @@
+"""Detection near the start of a log: the bias learns only from the past, and its short past widens the limit."""
+
+import numpy as np
+
+from dpfdi_batch.analysis import analyze_voyage
+from dpfdi_batch.detection import short_past_scale, trailing_bias
+from dpfdi_batch.errors import PipelineFileError
+from dpfdi_batch.evaluation import TrueFailure, match
+from dpfdi_batch.ingest import build_voyage
+from dpfdi_batch.logio import read_log
+from dpfdi_batch.methods import METHODS
+from dpfdi_batch.resources import scenario_path
+from dpfdi_batch.simulator import parse_scenario, resolve_vessel, write_simulated_log
+from dpfdi_batch.tomlfile import read_toml
+
+
+def test_an_early_window_does_not_learn_the_bias_from_a_failure_after_it():
+    err = np.zeros((1000, 3))
+    err[100:, 1] = 1.0  # a missing force from sample 100 on
+    usable = np.ones(1000, dtype=bool)
+    starts = np.array([0, 60, 90, 400])
+    old = trailing_bias(err, usable, starts, memory=300)
+    new = trailing_bias(err, usable, starts, memory=300, least=50)
+    assert old[1, 1] > 0.6  # the log's first 300 samples: two thirds of them after the failure
+    assert new[1, 1] == 0.0 and new[2, 1] == 0.0  # only the samples before the window
+    assert new[0, 1] == 0.0  # the first window: the log's first 50 samples
+    assert new[3, 1] == old[3, 1] == 1.0  # a full past: the same as before
+
+
+def test_the_limit_widens_as_the_past_shrinks():
+    valid = np.ones(1000, dtype=bool)
+    valid[:100] = False  # a gap at the start: no past there either
+    scale = short_past_scale(valid, np.array([0, 100, 250, 400, 900]), memory=300, margin=1.0)
+    assert scale[0] == scale[1] == 2.0
+    assert scale[2] == 1.5
+    assert scale[3] == scale[4] == 1.0
+
+
+def test_a_failure_three_minutes_into_a_log_is_found_after_its_onset(tmp_path):
+    """bow2 dies 150 s after the first sample: the first windows have no fault-free past to learn the current
+    from, and before this rule the bias of the log's first 300 s held the failure (missed, and an alarm before it)."""
+    doc, _ = read_toml(scenario_path("bow2_early"), PipelineFileError, "scenario")
+    doc["scenario"].update(duration_s=1200.0, seed=131)
+    doc["failures"] = [{"thruster": "bow2", "onset_s": 150.0, "effectiveness": 0.0}]
+    doc["current"] = {"speed_mps": 0.5, "to_deg": 200.0}
+    vessel, text = resolve_vessel("osv83")
+    path = tmp_path / "early.mcap"
+    write_simulated_log(parse_scenario(doc, "bow2_at_150s"), "", vessel, text, path)
+    analysis = analyze_voyage(build_voyage(read_log(path), vessel), METHODS["default"])
+    episodes = [{"detected_at_s": e.detected_at_s, "ended_at_s": e.ended_at_s, "group": e.group,
+                 "thruster": e.thruster, "probabilities": e.probabilities} for e in analysis.episodes]
+    matched, false_alarms, _ = match(episodes, [TrueFailure("bow2", "bow", 150.0, None, 0.0)])
+    assert false_alarms == 0, episodes
+    assert matched[0] is not None, episodes
+    assert 150.0 <= matched[0]["detected_at_s"] <= 150.0 + 90.0 and matched[0]["group"] == "bow"
