@@ -11,7 +11,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from .analysis import isolation_windows, prior_share, relative_wind_angles
+from .analysis import isolation_windows
+from .calibration import prior_share, relative_wind_angles
 from .model import wrap
 from .windows import mode_residuals
 

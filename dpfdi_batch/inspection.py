@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .analysis import analyze_voyage
+from .calibration import calibrate_voyage
 from .errors import DpfdiError, LogReadError
 from .fitstore import fit_document, save_voyage_fit
 from .ingest import build_voyage, detect_pipeline, load_pipeline
@@ -79,8 +79,8 @@ def wind_fit_report(log: Path, vessel_path: Path | None, pipeline: str | None, s
     vessel, source = resolve_vessel(raw, vessel_path)
     voyage = build_voyage(raw, vessel, load_pipeline(pipeline) if pipeline else None)
     config = replace(DEFAULT, calibration="leading", calibration_s=span_s, wind=replace(DEFAULT.wind, form=form))
-    analysis = analyze_voyage(voyage, config)
-    fit, val = analysis.fit, analysis.validation
+    cal = calibrate_voyage(voyage, config)  # the fit and its validation: no detection needed
+    fit, val = cal.fit, cal.validation
     g = np.deg2rad(np.linspace(fit.gamma_range_deg_[0], fit.gamma_range_deg_[1], 5))
     c, sd = fit.curve_(g), fit.coefficient_std(g)
     prior = Blendermann(frontal_area_m2=vessel.frontal_area_m2, lateral_area_m2=vessel.lateral_area_m2)(g)
@@ -98,11 +98,11 @@ def wind_fit_report(log: Path, vessel_path: Path | None, pipeline: str | None, s
         lines.append("bias force per segment (body X N, Y N, N N m): "
                      + "; ".join(", ".join(f"{v:.0f}" for v in b) for b in fit.bias_n_))
     if val is not None:
-        lines.append(f"validation on the held-back part ({val.windows} windows of {analysis.method.window_s:.0f} s): "
+        lines.append(f"validation on the held-back part ({val.windows} windows of {config.window_s:.0f} s): "
                      f"position RMS {val.position_rms_m:.2f} m (max {val.position_max_m:.2f}), heading RMS "
                      f"{val.heading_rms_deg:.2f} deg (max {val.heading_max_deg:.2f})")
     lines.append("flags: " + ("; ".join(fit.flags_) if fit.flags_ else "none: the fit can be trusted"))
-    doc = fit_document(fit, val, analysis.method.wind, vessel.name, Path(log).name, voyage.start_ns)
+    doc = fit_document(fit, val, config.wind, vessel.name, Path(log).name, voyage.start_ns)
     lines.append(f"reusable as a later voyage's prior: {'yes' if doc['good'] else 'no'} ({doc['good_reason']})")
     beside, stored = save_voyage_fit(doc, Path(log).stem, out, store)
     if beside is not None:

@@ -45,6 +45,7 @@ class MethodConfig:
     min_explained: float = 0.0  # reject an alarm unless the best failure mode removes this share of the misfit
     cusum_min_duration_s: float = 0.0  # reject an alarm raised by CUSUM alone that is over sooner than this
     later_failures: bool = False  # look for a second failure while an episode lasts (posterior isolation only)
+    later_unless_back: bool = False  # ...and take none where the first thruster back explains the windows as well
     gain_grid: tuple[float, ...] = ()  # posterior: reject an alarm that a thruster delivering these multiples of
     # its command explains better than any loss does (a thruster back while the bias still carries its loss)
     calibration: str = "leading"  # leading (the first calibration_s taken as fault-free) | whole (the whole log,
@@ -64,7 +65,7 @@ DEFAULT = replace(
     residual="bow_metres", threshold="envelope", init="smoothed", bias=True,
     isolation="posterior", wind=WindFitConfig(bias=True), bias_memory_s=300.0, bias_least_s=60.0, bias_short_margin=1.0,
     envelope_margin=1.5, cusum_reference=0.7, cusum_limit=0.3, min_explained=0.5,
-    later_failures=True, end_after_clean_windows=9, back_ratio=0.8, gain_grid=(1.25, 1.5, 2.0),
+    later_failures=True, later_unless_back=True, end_after_clean_windows=9, back_ratio=0.8, gain_grid=(1.25, 1.5, 2.0),
 )
 METHODS: dict[str, MethodConfig] = {"paper": PAPER, "default": DEFAULT}
 

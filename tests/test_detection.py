@@ -1,7 +1,10 @@
 """Detection near the start of a log: the bias learns only from the past, and its short past widens the limit."""
 
+from dataclasses import replace
+
 import numpy as np
 
+from benchmarks.fdi.matrix import matrix
 from dpfdi_batch.analysis import analyze_voyage
 from dpfdi_batch.detection import short_past_scale, trailing_bias
 from dpfdi_batch.errors import PipelineFileError
@@ -53,3 +56,18 @@ def test_a_failure_three_minutes_into_a_log_is_found_after_its_onset(tmp_path):
     assert false_alarms == 0, episodes
     assert matched[0] is not None, episodes
     assert 150.0 <= matched[0]["detected_at_s"] <= 150.0 + 90.0 and matched[0]["group"] == "bow"
+
+
+def test_a_thruster_back_is_not_taken_for_a_second_failure(tmp_path):
+    """bow2 dies at 1558 s and comes back at 1969 s in 15 m/s wind and current; the episode's end lags the return,
+    and the second-failure search, with bow2 still dead in its model, took the return for a stern failure."""
+    case = next(c for c in matrix("tune") if c.name == "osv83-any-bow2-total-w15-current-s1")
+    vessel, text = resolve_vessel(case.vessel)
+    path = tmp_path / "recovery.mcap"
+    write_simulated_log(parse_scenario(case.doc, case.name), "", vessel, text, path)
+    voyage = build_voyage(read_log(path), vessel)
+    found = [(e.detected_at_s, e.group) for e in analyze_voyage(voyage, METHODS["default"]).episodes]
+    assert any(1558.3 <= t <= 1558.3 + 60.0 and g == "bow" for t, g in found), found
+    assert not any(1558.3 <= t <= 2400.0 and g != "bow" for t, g in found), found
+    before = analyze_voyage(voyage, replace(METHODS["default"], later_unless_back=False)).episodes
+    assert any(1900.0 <= e.detected_at_s <= 2100.0 and e.group == "stern" for e in before)  # what the rule removes

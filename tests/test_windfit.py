@@ -86,7 +86,7 @@ def test_a_narrow_wind_fit_is_a_warning_only_where_the_log_leaves_its_angles():
     and the summary says so."""
     import polars as pl
 
-    from dpfdi_batch.analysis import calibrate_voyage, fit_warnings
+    from dpfdi_batch.calibration import calibrate_voyage, fit_warnings
 
     from .conftest import sample_path
 

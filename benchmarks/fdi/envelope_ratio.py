@@ -11,7 +11,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from dpfdi_batch.analysis import calibrate_voyage
+from dpfdi_batch.calibration import calibrate_voyage
 from dpfdi_batch.detection import trailing_bias, window_residuals
 from dpfdi_batch.ingest import build_voyage
 from dpfdi_batch.logio import read_log

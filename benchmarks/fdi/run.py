@@ -72,6 +72,7 @@ ABLATION = {
 # run with today's code: its detection time, bias freeze and candidate resumption are today's.
 _D = replace(METHODS["default"], calibration="leading", envelope_median_ratio=0.0, window_s=120.0, step_s=30.0,
              envelope_margin=1.75, end_after_clean_windows=3, back_ratio=0.0, bias_least_s=0.0, bias_short_margin=0.0,
+             later_unless_back=False,
              name="default until 2026-12-14")
 # Options measured for issue 11 (no fault-free start assumed, faster detection), chosen on the `tune` seeds.
 CANDIDATES = {
@@ -103,6 +104,8 @@ CANDIDATES = {
     **{f"default bias least=60 s, short margin={b:g}": replace(
         METHODS["default"], bias_least_s=60.0, bias_short_margin=b, name=f"default bias least=60 s, short margin={b:g}")
        for b in (0.5, 1.0, 2.0)},
+    "default, no second failure where the first is back": replace(
+        METHODS["default"], later_unless_back=True, name="default, no second failure where the first is back"),
     "leading, 30 s windows, 10 s step": replace(_D, step_s=10.0, window_s=30.0,
                                                 name="leading, 30 s windows, 10 s step"),
     "leading, 60 s windows, 10 s step": replace(_D, step_s=10.0, window_s=60.0,

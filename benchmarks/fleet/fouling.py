@@ -46,8 +46,8 @@ def simulate_month(docs: list[dict], folder: Path) -> list[Path]:
 def measure_month(paths: list[Path], vessel):
     """Every voyage measured against the first one with a good wind fit, as `batch --wind-store` on a fresh store
     does: (the voyages, their BaselineHealth, the index of the baseline voyage, the history frame)."""
-    from dpfdi_batch.analysis import calibrate_voyage
     from dpfdi_batch.baseline import baseline_health
+    from dpfdi_batch.calibration import calibrate_voyage
     from dpfdi_batch.detection import make_drive
     from dpfdi_batch.fitstore import is_good
     from dpfdi_batch.fleethealth import history_rows, merge_history

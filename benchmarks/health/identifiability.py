@@ -22,8 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-from dpfdi_batch.analysis import calibrate_voyage
 from dpfdi_batch.baseline import group_index
+from dpfdi_batch.calibration import calibrate_voyage
 from dpfdi_batch.detection import trailing_bias
 from dpfdi_batch.ingest.voyage import build_voyage
 from dpfdi_batch.logio.reader import read_log
