@@ -18,6 +18,8 @@ from dpfdi_batch.simulator import resolve_vessel
 from dpfdi_batch.simulator.month import month_scenarios
 from dpfdi_batch.windcoef import FourierWind
 
+from .conftest import sample_path
+
 MONTH_SEED = 7  # a weather seed of the benchmark's tuning set (benchmarks/fleet/fouling.py)
 SHORT_H = 1 / 3  # 20 min nights
 
@@ -147,3 +149,23 @@ def test_batch_keeps_each_vessel_health_history_and_draws_it(tmp_path):
     assert runner.invoke(app, [*args, "--force"]).exit_code in (0, 1)
     hist = pl.read_parquet(out / "fleet" / "OSV-83" / "health.parquet")
     assert hist.height == 4 * 3 and hist["input"].n_unique() == 4
+
+
+def test_a_thruster_at_half_from_the_first_sample_shows_against_another_voyage(tmp_path):
+    """One log cannot see bow1 at 50 % from its first sample (README limits); against the wind curves of another
+    voyage of the same hull (fault_free_wind_shift) the bow group comes out degraded and the lowest group."""
+    runner = CliRunner()
+    assert runner.invoke(app, ["fit-wind", str(sample_path("fault_free_wind_shift")), "--span", "2500", "-o",
+                               str(tmp_path)]).exit_code == 0
+    fit = tmp_path / "fault_free_wind_shift.windfit.json"
+    result = runner.invoke(app, ["analyze", str(sample_path("bow1_degraded_from_start")), "--baseline", str(fit),
+                                 "-o", str(tmp_path / "out"), "--no-report", "--no-mcap"])
+    assert result.exit_code == 0, result.output
+    summary = json.loads((tmp_path / "out" / "bow1_degraded_from_start.summary.json").read_text())
+    assert summary["episodes"] == []  # no onset: nothing for detection to see
+    groups = summary["thruster_health_baseline"]["groups"]
+    bow = groups["bow"]
+    assert bow["effectiveness"] < 0.9 and bow["effectiveness"] + 3 * bow["stderr"] < 1.0  # truth 0.75
+    others = [g["effectiveness"] for name, g in groups.items() if name != "bow" and g["effectiveness"] is not None]
+    assert others and min(others) > bow["effectiveness"] + 0.1
+    assert summary["thruster_health"]["bow1"]["baseline_effectiveness"] == bow["effectiveness"]
