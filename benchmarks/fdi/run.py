@@ -106,6 +106,10 @@ CANDIDATES = {
        for b in (0.5, 1.0, 2.0)},
     "default, no second failure where the first is back": replace(
         METHODS["default"], later_unless_back=True, name="default, no second failure where the first is back"),
+    **{f"default cusum reference={r:g}": replace(METHODS["default"], cusum_reference=r,
+                                                 name=f"default cusum reference={r:g}") for r in (0.65, 0.8)},
+    **{f"default cusum limit={c:g}": replace(METHODS["default"], cusum_limit=c, name=f"default cusum limit={c:g}")
+       for c in (0.2, 0.5)},
     "leading, 30 s windows, 10 s step": replace(_D, step_s=10.0, window_s=30.0,
                                                 name="leading, 30 s windows, 10 s step"),
     "leading, 60 s windows, 10 s step": replace(_D, step_s=10.0, window_s=60.0,
