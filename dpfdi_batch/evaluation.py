@@ -13,6 +13,7 @@ import numpy as np
 
 MATCH_WINDOW_S = 300.0  # a detection up to this long after the onset counts for that failure
 CONFIDENT = 0.8  # a wrong thruster stated with at least this probability is a confident error
+END_NEAR_S = 120.0  # an episode that ends this close to its failure's recovery ended on time
 DP_WARNING_M, DP_WARNING_DEG = 3.0, 3.0
 
 
@@ -112,6 +113,9 @@ class Metrics:
     confident_wrong: int = 0
     onset_errors: list[float] = field(default_factory=list)
     onset_inside: list[bool] = field(default_factory=list)
+    end_errors: list[float] = field(default_factory=list)  # s, |episode end - recovery|, recovered failures
+    ended_near: list[bool] = field(default_factory=list)  # the episode ended within END_NEAR_S of the recovery
+    held: list[bool] = field(default_factory=list)  # a permanent failure's episode lasted to the log's end
 
     def add(self, r: CaseResult) -> None:
         if r.error is not None:
@@ -145,6 +149,15 @@ class Metrics:
             self.group_right += e["group"] == f.group
             if e.get("effectiveness") is not None:
                 self.eff_errors.append(abs(e["effectiveness"] - f.effectiveness))
+            if "ended_at_s" not in e:  # a detector that says nothing about ends (the DP warning)
+                pass
+            elif f.end_s is None:
+                self.held.append(e["ended_at_s"] is None)
+            else:
+                end_error = None if e.get("ended_at_s") is None else abs(e["ended_at_s"] - f.end_s)
+                if end_error is not None:
+                    self.end_errors.append(end_error)
+                self.ended_near.append(end_error is not None and end_error <= END_NEAR_S)
             if e.get("onset_s") is not None:
                 lo, hi = e["onset_interval_s"]
                 self.onset_errors.append(abs(e["onset_s"] - f.onset_s))
@@ -181,6 +194,9 @@ class Metrics:
             "wrong_at_p08": self.confident_wrong,
             "onset_error_median_s": float(np.median(self.onset_errors)) if self.onset_errors else None,
             "onset_in_interval": float(np.mean(self.onset_inside)) if self.onset_inside else None,
+            "recovery_end_error_median_s": float(np.median(self.end_errors)) if self.end_errors else None,
+            "recovery_ended_within_120s": float(np.mean(self.ended_near)) if self.ended_near else None,
+            "permanent_one_episode": float(np.mean(self.held)) if self.held else None,
             "errors": self.errors,
         }
 

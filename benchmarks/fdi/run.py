@@ -374,6 +374,19 @@ def markdown(tables: dict, subset: str, cases: int, seconds: float, command: str
     return "\n".join(lines) + "\n"
 
 
+def rescore(path: Path, report_dir: Path) -> int:
+    """Tables of a results file computed again from its stored cases (the analyses are not rerun)."""
+    doc = json.loads(path.read_text())
+    doc["tables"] = aggregate(doc["cases"])
+    doc["meta"]["rescored"] = time.strftime("%Y-%m-%d")
+    path.write_text(json.dumps(doc, indent=1))
+    subset = path.stem.removeprefix("fdi-").split("-")[0]
+    meta = doc["meta"]
+    (report_dir / f"{path.stem}.md").write_text(markdown(doc["tables"], subset, meta["cases"], meta["seconds"],
+                                                         meta["command"]))
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--subset", default="ci", choices=SUBSETS)
@@ -391,7 +404,12 @@ def main(argv=None) -> int:
     ap.add_argument("--tag", help="name of the results: benchmarks/results/fdi-<subset>-<tag>.json (default from the "
                                   "options)")
     ap.add_argument("--grep", metavar="REGEX", help="only the cases whose name matches (quick looks while tuning)")
+    ap.add_argument("--rescore", type=Path, metavar="RESULTS_JSON",
+                    help="score the cases stored in a results file again with today's scoring (new columns) and "
+                         "rewrite its tables and report; nothing is simulated or analysed")
     args = ap.parse_args(argv)
+    if args.rescore is not None:
+        return rescore(args.rescore, args.report)
     cases = [c for c in matrix(args.subset) if args.grep is None or re.search(args.grep, c.name)][:: args.every]
     methods = dict(METHODS) | (SWEEP if args.sweep else {}) | (ABLATION if args.ablation else {})
     if args.only:
