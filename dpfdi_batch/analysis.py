@@ -25,7 +25,7 @@ from .detection import (
 from .errors import AnalysisError
 from .health import ThrusterHealth, thruster_health
 from .ingest.voyage import Voyage
-from .isolation import Isolation, gain_misfit, paper_isolation, posterior_isolation
+from .isolation import Isolation, gain_misfit, mode_misfits, paper_isolation, posterior_isolation
 from .methods import MethodConfig, check_config
 from .model import Model
 from .windfit import WindFit, WindPrior
@@ -272,9 +272,8 @@ def _misfit(v: WindowVerdicts, lo: int, hi: int, run: _Run, effectiveness: np.nd
     v's windows lo..hi-1, the bias held at `bias` (3,): the score a posterior isolation gives that mode."""
     idx = isolation_windows(lo, hi, run.S, run.step, run.config.isolation_windows)
     b = None if bias is None else np.broadcast_to(bias, (len(idx), 3))
-    r = mode_residuals(run.model, run.drive, v.starts[idx], run.S, effectiveness[None], b, run.config.residual,
-                       run.voyage.vessel.length_pp_m)[1]
-    return float((r**2).mean())
+    return float(mode_misfits(run.model, run.drive, v.starts[idx], run.S, effectiveness[None], b, run.config,
+                              run.voyage.vessel.length_pp_m)[0])
 
 
 def _later_failures(span: EpisodeSpan, iso: Isolation, v: WindowVerdicts, run: _Run, threshold: Threshold,

@@ -27,6 +27,7 @@ MIN_CALIBRATION_WINDOWS = 30
 EXTRAPOLATED_SHARE = 0.1  # a narrow wind fit is a warning when this share of the log lies outside its angles
 MIN_USABLE_SHARE = 0.3  # a whole-log calibration needs this share of the log usable (outside earlier episodes)
 
+
 @dataclass(frozen=True)
 class Validation:
     """Model vs measurement on the held-back part of the calibration span, at the end of each window."""

@@ -149,15 +149,14 @@ class Metrics:
             self.group_right += e["group"] == f.group
             if e.get("effectiveness") is not None:
                 self.eff_errors.append(abs(e["effectiveness"] - f.effectiveness))
-            if "ended_at_s" not in e:  # a detector that says nothing about ends (the DP warning)
-                pass
-            elif f.end_s is None:
-                self.held.append(e["ended_at_s"] is None)
-            else:
-                end_error = None if e.get("ended_at_s") is None else abs(e["ended_at_s"] - f.end_s)
-                if end_error is not None:
-                    self.end_errors.append(end_error)
-                self.ended_near.append(end_error is not None and end_error <= END_NEAR_S)
+            if "ended_at_s" in e:  # the DP warning, a detector that says nothing about ends, has no such key
+                ended = e["ended_at_s"]
+                if f.end_s is None:
+                    self.held.append(ended is None)
+                else:
+                    if ended is not None:
+                        self.end_errors.append(abs(ended - f.end_s))
+                    self.ended_near.append(ended is not None and abs(ended - f.end_s) <= END_NEAR_S)
             if e.get("onset_s") is not None:
                 lo, hi = e["onset_interval_s"]
                 self.onset_errors.append(abs(e["onset_s"] - f.onset_s))

@@ -113,5 +113,12 @@ def gain_misfit(model: Model, drive: Drive, starts: np.ndarray, length: int, con
     n_thr = drive.thrust.shape[1]
     base = np.ones(n_thr) if base is None else np.asarray(base, dtype=float)
     modes = single_thruster_modes(base, np.asarray(config.gain_grid))
+    return float(mode_misfits(model, drive, starts, length, modes, bias, config, length_m).min())
+
+
+def mode_misfits(model: Model, drive: Drive, starts: np.ndarray, length: int, modes: np.ndarray,
+                 bias: np.ndarray | None, config: MethodConfig, length_m: float) -> np.ndarray:
+    """Mean squared misfit per window (M,) of each mode (M, N) over the windows: the score posterior isolation
+    gives a mode."""
     r = mode_residuals(model, drive, starts, length, modes, bias, config.residual, length_m)[1]
-    return float((r**2).mean(axis=2).mean(axis=0).min())
+    return (r**2).mean(axis=2).mean(axis=0)

@@ -30,8 +30,7 @@ SECTIONS: dict[str, tuple[str, ...]] = {
                   "bias_short_margin", "cusum_reference", "cusum_limit", "cusum_min_duration_s", "min_explained",
                   "end_after_clean_windows", "back_ratio"),
     "isolation": ("isolation", "isolation_horizon_s", "isolation_windows", "effectiveness_grid", "window_dof",
-                  "model_error", "decide_probability", "later_failures",
-                  "later_unless_back", "gain_grid"),
+                  "model_error", "decide_probability", "later_failures", "later_unless_back", "gain_grid"),
 }
 WIND_FIT_KEYS = tuple(f.name for f in fields(WindFitConfig))
 OTHER = {

@@ -72,8 +72,7 @@ ABLATION = {
 # run with today's code: its detection time, bias freeze and candidate resumption are today's.
 _D = replace(METHODS["default"], calibration="leading", envelope_median_ratio=0.0, window_s=120.0, step_s=30.0,
              envelope_margin=1.75, end_after_clean_windows=3, back_ratio=0.0, bias_least_s=0.0, bias_short_margin=0.0,
-             later_unless_back=False,
-             name="default until 2026-12-14")
+             later_unless_back=False, name="default until 2026-12-14")
 # Options measured for issue 11 (no fault-free start assumed, faster detection), chosen on the `tune` seeds.
 CANDIDATES = {
     "default until 2026-12-14": _D,
@@ -99,11 +98,14 @@ CANDIDATES = {
                                                      name="whole robust, 90 s windows, 10 s step"),
     **{f"default model_error={e:g}": replace(METHODS["default"], model_error=e, name=f"default model_error={e:g}")
        for e in (0.1, 0.25)},
-    **{f"default bias least={m:g} s": replace(METHODS["default"], bias_least_s=m, name=f"default bias least={m:g} s")
+    # measured before the short-past rules and later_unless_back were the default (fdi-tune-least/short.json), so
+    # pinned to what the default then was; the short margins then also set the threshold on the first windows
+    **{f"default bias least={m:g} s": replace(METHODS["default"], bias_least_s=m, bias_short_margin=0.0,
+                                              later_unless_back=False, name=f"default bias least={m:g} s")
        for m in (60.0, 120.0)},
     **{f"default bias least=60 s, short margin={b:g}": replace(
-        METHODS["default"], bias_least_s=60.0, bias_short_margin=b, name=f"default bias least=60 s, short margin={b:g}")
-       for b in (0.5, 1.0, 2.0)},
+        METHODS["default"], bias_least_s=60.0, bias_short_margin=b, later_unless_back=False,
+        name=f"default bias least=60 s, short margin={b:g}") for b in (0.5, 1.0, 2.0)},
     "default, no second failure where the first is back": replace(
         METHODS["default"], later_unless_back=True, name="default, no second failure where the first is back"),
     **{f"default cusum reference={r:g}": replace(METHODS["default"], cusum_reference=r,

@@ -9,8 +9,6 @@ import numpy as np
 DAY_NS = 86_400 * 10**9
 FIRST_NIGHT_NS = 1_780_000_000 * 10**9  # 2026-05-28 20:26:40 UTC
 WIND_COEFFICIENTS = {"cdt": 0.85, "cdl_af_bow": 0.70, "cdl_af_stern": 0.75, "delta": 0.70, "sl_over_loa": 0.06}
-
-
 MISMATCH_RANGE = (0.03, 0.10)  # the simulated hull's M, D, areas and thrusts are off the vessel file by this much
 
 
