@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
+from dpfdi_batch.errors import PipelineFileError
 from dpfdi_batch.resources import scenario_path
 from dpfdi_batch.simulator import load_scenario, parse_scenario, resolve_vessel, simulate_run
 from dpfdi_batch.simulator.control import allocation_matrix
@@ -153,3 +154,17 @@ def test_turning_azimuths_are_simulated_logged_and_read(tmp_path):
     with open(vstyle, "rb") as fh:
         cmd = make_reader(fh).iter_messages(topics=["/thrusters/azi_fwd/command"])
         assert "angle_deg" in _json.loads(next(cmd)[2].data)
+
+
+def test_true_wind_curves_may_depart_from_blendermanns_form(vessel):
+    """A scenario's wind_coefficients.departure adds a cos 2g, b sin 2g, c sin g to the curves the simulated vessel
+    feels, so that a fit of Blendermann's form is not handed the truth's shape; the wrong length is an error."""
+    doc = {"scenario": {"name": "t", "duration_s": 60.0, "seed": 1},
+           "wind_coefficients": {"departure": [0.1, -0.15, 0.03]}}
+    curve = parse_scenario(doc, "t").wind_curve(300.0, 900.0)
+    plain = parse_scenario({"scenario": doc["scenario"]}, "t").wind_curve(300.0, 900.0)
+    g = np.deg2rad(np.array([0.0, 45.0, 90.0]))
+    np.testing.assert_allclose(curve(g) - plain(g), [[0.1, 0.0, 0.0], [0.0, -0.15, 0.03 * np.sin(g[1])],
+                                                     [-0.1, 0.0, 0.03]], atol=1e-12)
+    with pytest.raises(PipelineFileError, match="departure"):
+        parse_scenario({**doc, "wind_coefficients": {"departure": [0.1, 0.2]}}, "t")

@@ -55,6 +55,9 @@ class Scenario:
     wind_cdl_af_stern: float = 0.80
     wind_delta: float = 0.55
     wind_sl_over_loa: float = 0.05
+    # a departure from Blendermann's form, so that a fit of his five parameters is not handed the truth's shape:
+    # C_X += a cos 2g, C_Y += b sin 2g, C_N += c sin g (a real vessel's curves follow no one formula)
+    wind_departure: tuple[float, float, float] = (0.0, 0.0, 0.0)
     # the real vessel against its vessel file: the simulated hull's M, D and wind areas are the file's times these
     # factors, thruster i delivers thrust_factors[i] of what it is commanded when healthy (empty: all 1), and the
     # DP controller's wind feed-forward uses `feedforward` curves: the vessel's "truth", or the "table" row (the
@@ -94,10 +97,11 @@ class Scenario:
     origin_lat_deg: float = 60.0
     origin_lon_deg: float = 2.0
 
-    def wind_curve(self, frontal_area_m2: float, lateral_area_m2: float) -> Blendermann:
+    def wind_curve(self, frontal_area_m2: float, lateral_area_m2: float):
         """The true wind coefficient curves of the simulated vessel."""
-        return Blendermann(self.wind_cdt, self.wind_cdl_af_bow, self.wind_cdl_af_stern, self.wind_delta,
+        base = Blendermann(self.wind_cdt, self.wind_cdl_af_bow, self.wind_cdl_af_stern, self.wind_delta,
                            self.wind_sl_over_loa, frontal_area_m2, lateral_area_m2)
+        return DepartedWind(base, self.wind_departure) if any(self.wind_departure) else base
 
     def thrust_factor_array(self, n_thrusters: int) -> np.ndarray:
         """(N,) thrust a healthy thruster delivers per newton commanded."""
@@ -109,6 +113,19 @@ class Scenario:
         return np.asarray(self.thrust_factors, dtype=float)
 
 
+@dataclass(frozen=True)
+class DepartedWind:
+    """Blendermann's curves plus a smooth departure from his form (Scenario.wind_departure)."""
+
+    base: Blendermann
+    departure: tuple[float, float, float]
+
+    def __call__(self, gamma: np.ndarray) -> np.ndarray:
+        g = np.asarray(gamma, dtype=float)
+        a, b, c = self.departure
+        return self.base(g) + np.stack([a * np.cos(2 * g), b * np.sin(2 * g), c * np.sin(g)], axis=-1)
+
+
 _SECTIONS = {
     "scenario": {"name": "name", "duration_s": "duration_s", "seed": "seed", "vessel": "vessel", "dt_s": "dt_s",
                  "start_ns": "start_ns", "initial_psi_deg": "initial_psi_deg",
@@ -117,7 +134,7 @@ _SECTIONS = {
              "gust_time_constant_s": "gust_time_constant_s", "wander_deg": "wind_wander_deg",
              "wander_time_constant_s": "wind_wander_time_constant_s"},
     "wind_coefficients": {"cdt": "wind_cdt", "cdl_af_bow": "wind_cdl_af_bow", "cdl_af_stern": "wind_cdl_af_stern",
-                          "delta": "wind_delta", "sl_over_loa": "wind_sl_over_loa"},
+                          "delta": "wind_delta", "sl_over_loa": "wind_sl_over_loa", "departure": "wind_departure"},
     "truth": {"mass_factor": "mass_factor", "damping_factor": "damping_factor",
               "wind_area_factor": "wind_area_factor", "thrust_factors": "thrust_factors",
               "feedforward": "feedforward"},
