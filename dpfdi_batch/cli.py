@@ -305,10 +305,10 @@ def fit_wind_cmd(
     out: Annotated[Path | None, typer.Option("--out", "-o", help="Folder for <stem>.windfit.json.")] = None,
     store: Annotated[Path | None, typer.Option("--wind-store", help="Add the fit, if good, to this store of "
                      "wind fits (as `analyze --wind-store` reads it), e.g. from a trial in open water.")] = None,
-    form: Annotated[str, typer.Option(help="Curve form: fourier (5th-order series, what analyze uses) or "
-                                           "blendermann (his 5-parameter shape fitted by Gauss-Newton; "
-                                           "closer to the truth on one-heading spans, see docs/BENCHMARKS.md).")]
-    = "fourier",
+    form: Annotated[str, typer.Option(help="Curve form: blendermann (his 5-parameter shape fitted by "
+                                           "Gauss-Newton, what analyze uses) or fourier (a 5th-order series, "
+                                           "what --method paper uses; see docs/BENCHMARKS.md).")]
+    = "blendermann",
 ) -> None:
     """Identify the wind coefficient curves C_X, C_Y, C_N from a fault-free span and validate them."""
     from .inspection import wind_fit_report

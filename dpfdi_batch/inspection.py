@@ -72,7 +72,7 @@ def describe(log: Path, vessel_path: Path | None, pipeline: str | None) -> str:
 
 
 def wind_fit_report(log: Path, vessel_path: Path | None, pipeline: str | None, span_s: float,
-                    out: Path | None, store: Path | None = None, form: str = "fourier") -> str:
+                    out: Path | None, store: Path | None = None, form: str = DEFAULT.wind.form) -> str:
     if form not in WIND_FORMS:
         raise DpfdiError(f"unknown wind curve form {form!r}: one of {', '.join(WIND_FORMS)}")
     raw = read_log(log)

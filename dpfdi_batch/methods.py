@@ -63,7 +63,8 @@ PAPER = MethodConfig(name="paper")
 DEFAULT = replace(
     PAPER, name="default", window_s=60.0, step_s=10.0, calibration="whole", envelope_median_ratio=2.5,
     residual="bow_metres", threshold="envelope", init="smoothed", bias=True,
-    isolation="posterior", wind=WindFitConfig(bias=True), bias_memory_s=300.0, bias_least_s=60.0, bias_short_margin=1.0,
+    isolation="posterior", wind=WindFitConfig(bias=True, form="blendermann"), bias_memory_s=300.0, bias_least_s=60.0,
+    bias_short_margin=1.0,
     envelope_margin=1.5, cusum_reference=0.7, cusum_limit=0.3, min_explained=0.5,
     later_failures=True, later_unless_back=True, end_after_clean_windows=9, back_ratio=0.8, gain_grid=(1.25, 1.5, 2.0),
 )

@@ -43,9 +43,6 @@ KNOWN_MISSES = {
     "bow1_degraded_from_start": "no onset in the log, and a thruster degraded before it starts cannot be told from "
                                 "the wind and current in steady DP (benchmarks/health/identifiability.py)",
 }
-KNOWN_EFFECTIVENESS_ERRORS = {
-    "bow2_early": "on a hull 6 % heavier and 7 % less damped than its vessel file the loss is put at 0.53, not 0",
-}
 
 
 @pytest.mark.parametrize("sample", SAMPLES, ids=lambda s: s.stem)
@@ -69,8 +66,7 @@ def test_default_method_finds_the_true_episodes(sample, outdir, vessel):
         if ep["thruster"] is None:
             assert ep["group_probability"] > 0.9
         assert sum(ep["probabilities"].values()) == pytest.approx(1.0, abs=1e-5)
-        if sample.stem not in KNOWN_EFFECTIVENESS_ERRORS:
-            assert ep["effectiveness"] == pytest.approx(f.effectiveness, abs=0.3)
+        assert ep["effectiveness"] == pytest.approx(f.effectiveness, abs=0.3)
         if f.end_s is not None:
             assert ep["ended_at_s"] == pytest.approx(f.end_s, abs=120.0)
 

@@ -66,8 +66,11 @@ def test_a_thruster_back_is_not_taken_for_a_second_failure(tmp_path):
     path = tmp_path / "recovery.mcap"
     write_simulated_log(parse_scenario(case.doc, case.name), "", vessel, text, path)
     voyage = build_voyage(read_log(path), vessel)
-    found = [(e.detected_at_s, e.group) for e in analyze_voyage(voyage, METHODS["default"]).episodes]
-    assert any(1558.3 <= t <= 1558.3 + 60.0 and g == "bow" for t, g in found), found
-    assert not any(1558.3 <= t <= 2400.0 and g != "bow" for t, g in found), found
-    before = analyze_voyage(voyage, replace(METHODS["default"], later_unless_back=False)).episodes
+    # with the Fourier-form wind fit (the default when this was found) the episode lasted long enough for the phantom
+    fourier = replace(METHODS["default"], wind=replace(METHODS["default"].wind, form="fourier"))
+    for config in (METHODS["default"], fourier):
+        found = [(e.detected_at_s, e.group) for e in analyze_voyage(voyage, config).episodes]
+        assert any(1558.3 <= t <= 1558.3 + 60.0 and g == "bow" for t, g in found), found
+        assert not any(1558.3 <= t <= 2400.0 and g != "bow" for t, g in found), found
+    before = analyze_voyage(voyage, replace(fourier, later_unless_back=False)).episodes
     assert any(1900.0 <= e.detected_at_s <= 2100.0 and e.group == "stern" for e in before)  # what the rule removes

@@ -101,3 +101,26 @@ def test_a_narrow_wind_fit_is_a_warning_only_where_the_log_leaves_its_angles():
     assert len(warned) == 1 and "of the log lay outside that range" in warned[0]
     share = int(warned[0].split("; ")[-1].split("%")[0])
     assert 45 <= share <= 55  # the veered half
+
+
+@pytest.fixture(scope="module")
+def failure_in_a_wander(tmp_path_factory):
+    """The wandering wind of `wandering`, with bow1 (36 % of its rating) dead from 700 s to 1100 s."""
+    path = make_log(tmp_path_factory.mktemp("wind") / "fail.mcap", scenario={"duration_s": 1800.0, "seed": 8},
+                    wind={"speed_mps": 14.0, "from_deg": 60.0, "wander_deg": 20.0}, wind_coefficients=TRUTH,
+                    failures=[{"thruster": "bow1", "onset_s": 700.0, "effectiveness": 0.0, "end_s": 1100.0}])
+    return load_voyage(path)[0]
+
+
+def test_a_failure_inside_the_fit_span_does_not_bend_the_curves(failure_in_a_wander):
+    """The whole-log calibration fits the wind over the failure too. Blendermann's five parameters cannot take up a
+    bow thruster's missing force at the angles the wind wandered through while it was dead; an order-5 Fourier
+    curve can, and did: its C_N came out off by 65 % of its peak and the failure was never raised."""
+    analysis = analyze_voyage(failure_in_a_wander, DEFAULT)
+    lo, hi = analysis.fit.gamma_range_deg_
+    assert np.all(rms_error(analysis.fit.curve_, lo, hi)[1:] < 0.1)
+    found = [(e.detected_at_s, e.ended_at_s, e.group) for e in analysis.episodes]
+    assert len(found) == 1 and 700.0 < found[0][0] < 760.0 and found[0][2] == "bow", found
+    assert found[0][1] is not None and abs(found[0][1] - 1100.0) < 60.0, found
+    fourier = analyze_voyage(failure_in_a_wander, replace(DEFAULT, wind=replace(DEFAULT.wind, form="fourier")))
+    assert rms_error(fourier.fit.curve_, *fourier.fit.gamma_range_deg_)[2] > 0.3 and not fourier.episodes

@@ -69,7 +69,9 @@ def _case(case) -> dict:
             "failures": [(f.onset_s, f.end_s, f.effectiveness, f.load) for f in failures]}
 
 
-def _score(cases: list[dict], key: str, level: float) -> dict:
+def score_series(cases: list[dict], key: str, level: float) -> dict:
+    """Fault-free excursions of one statistic above `level`, and the share of total and 50 % losses at 15 % load or
+    more it sees within SEEN_S of onset, over cases of {"series": {key: (t, x)}, "failures": [...], "hours"}."""
     excursions, seen = 0, {"total": [], "loss50": []}
     for c in cases:
         t, x = c["series"][key]
@@ -93,8 +95,8 @@ def main() -> int:
               and c.condition.get("severity") != "loss30"]
     with ProcessPoolExecutor(2) as pool:
         cases = list(pool.map(_case, wanted))
-    rows = [_score(cases, "ratio", q) for q in RATIO_LEVELS]
-    rows += [_score(cases, f"force {W:g} s", q) for W in WINDOWS_S for q in FORCE_LEVELS]
+    rows = [score_series(cases, "ratio", q) for q in RATIO_LEVELS]
+    rows += [score_series(cases, f"force {W:g} s", q) for W in WINDOWS_S for q in FORCE_LEVELS]
     out = {"command": "python -m benchmarks.fdi.force_signature", "logs": len(cases), "rows": rows}
     (ROOT / "benchmarks" / "results" / "fdi-force-signature.json").write_text(json.dumps(out, indent=1))
     for r in rows:

@@ -160,12 +160,30 @@ TUNING_SEEDS, REPORTING_SEEDS = (1, 2), (3, 4)
 ALL_WEATHER = ((10.0, "calm"), (15.0, "calm"), (10.0, "current"), (15.0, "current"))
 
 
-def anywhere(seeds, fault_free_hours: float) -> list[Case]:
-    """The matrix of issue 11: onsets anywhere, logs degraded from the start, mismatched hulls, fault-free days."""
+def anywhere(seeds, fault_free_hours: float, fault_free_seeds: int = 1) -> list[Case]:
+    """The matrix of issue 11: onsets anywhere, logs degraded from the start, mismatched hulls, fault-free days
+    (`fault_free_hours` in each weather of ALL_WEATHER on each of the first `fault_free_seeds` seeds)."""
     return (anywhere_cases(OSV, seeds, (10.0, 15.0), tuple(SEAS), tuple(SEVERITIES))
             + anywhere_cases(PSV, seeds, (12.0,), tuple(SEAS), ("total", "loss50"), vessel="psv5")
             + predegraded_cases(("bow1", "stern2", "main_port"), seeds)
-            + mismatched_fault_free(fault_free_hours, seeds[:1], ALL_WEATHER))
+            + mismatched_fault_free(fault_free_hours, seeds[:fault_free_seeds], ALL_WEATHER))
+
+
+DEPARTURE_RANGES = ((0.05, 0.10), (0.05, 0.15), (0.01, 0.03))  # |a|, |b|, |c| of Scenario.wind_departure
+
+
+def departed(cases: list[Case]) -> list[Case]:
+    """The cases on vessels whose true wind curves depart from Blendermann's form by a seeded smooth amount (either
+    sign), so that a fit of his form is not handed the truth's shape; names end in `-shape`."""
+    out = []
+    for c in cases:
+        name = f"{c.name}-shape"
+        rng = np.random.default_rng(50_000 + hash_small(name))
+        departure = [round(float(rng.choice([-1.0, 1.0]) * rng.uniform(lo, hi)), 4) for lo, hi in DEPARTURE_RANGES]
+        doc = {**c.doc, "scenario": {**c.doc["scenario"], "name": name},
+               "wind_coefficients": {**c.doc["wind_coefficients"], "departure": departure}}
+        out.append(Case(name, c.vessel, doc, {**c.condition, "wind shape": "departed"}))
+    return out
 
 
 def hash_small(text: str) -> int:
@@ -195,11 +213,15 @@ def matrix(subset: str) -> list[Case]:
         return failure_cases(OSV, (3,)) + fault_free_cases(4.0, (2,))
     if subset == "long":  # whole days without a failure: false alarms over a nightly log's length
         return fault_free_cases(24.0, (3,), winds=(15.0,), seas=("calm", "current"))
-    if subset == "tune":  # onsets anywhere, on the seeds parameters may be chosen on
-        return anywhere(TUNING_SEEDS, 6.0)
+    if subset == "tune":  # onsets anywhere, on the seeds parameters may be chosen on; 48 h of fault-free logs
+        return anywhere(TUNING_SEEDS, 6.0, fault_free_seeds=2)
+    if subset == "shapes":  # tuning seeds on true wind curves of another shape than Blendermann's
+        return departed(anywhere_cases(("bow1", "stern2", "main_port"), TUNING_SEEDS, (10.0, 15.0), tuple(SEAS),
+                                       ("total", "loss50"))
+                        + mismatched_fault_free(6.0, TUNING_SEEDS[:1], ALL_WEATHER))
     if subset == "report":  # the same on seeds no parameter was chosen on, with 48 h of fault-free logs
         return anywhere(REPORTING_SEEDS, 12.0)
     raise ValueError(f"unknown subset {subset!r}: {', '.join(SUBSETS)}")
 
 
-SUBSETS = ("ci", "full", "holdout", "long", "tune", "report")
+SUBSETS = ("ci", "full", "holdout", "long", "tune", "shapes", "report")

@@ -68,16 +68,20 @@ ABLATION = {
 }
 
 
+# The default until 2026-12-15 (a Fourier-form wind fit); the candidates measured before then derive from it.
+_FOURIER = replace(METHODS["default"], wind=replace(METHODS["default"].wind, form="fourier"),
+                   name="default, Fourier-form fit")
 # The configuration of the default before issue 11 (a leading 1200 s taken as fault-free, 120 s windows every 30 s),
 # run with today's code: its detection time, bias freeze and candidate resumption are today's.
-_D = replace(METHODS["default"], calibration="leading", envelope_median_ratio=0.0, window_s=120.0, step_s=30.0,
+_D = replace(_FOURIER, calibration="leading", envelope_median_ratio=0.0, window_s=120.0, step_s=30.0,
              envelope_margin=1.75, end_after_clean_windows=3, back_ratio=0.0, bias_least_s=0.0, bias_short_margin=0.0,
              later_unless_back=False, name="default until 2026-12-14")
 # Options measured for issue 11 (no fault-free start assumed, faster detection), chosen on the `tune` seeds.
 CANDIDATES = {
     "default until 2026-12-14": _D,
-    "default, gains rejected": replace(METHODS["default"], name="default, gains rejected"),  # the default since
-    "default, gains not rejected": replace(METHODS["default"], gain_grid=(), name="default, gains not rejected"),
+    "default, Fourier-form fit": _FOURIER,  # the default until 2026-12-15
+    "default, gains rejected": replace(_FOURIER, name="default, gains rejected"),  # the default since
+    "default, gains not rejected": replace(_FOURIER, gain_grid=(), name="default, gains not rejected"),
     "whole-log calibration": replace(_D, calibration="whole", name="whole-log calibration"),
     "whole, 10 s step": replace(_D, calibration="whole", step_s=10.0, name="whole, 10 s step"),
     "whole, 60 s windows, 10 s step": replace(_D, calibration="whole", step_s=10.0, window_s=60.0,
@@ -96,21 +100,21 @@ CANDIDATES = {
     "whole robust, 90 s windows, 10 s step": replace(_D, calibration="whole", envelope_median_ratio=2.5,
                                                      step_s=10.0, window_s=90.0,
                                                      name="whole robust, 90 s windows, 10 s step"),
-    **{f"default model_error={e:g}": replace(METHODS["default"], model_error=e, name=f"default model_error={e:g}")
+    **{f"default model_error={e:g}": replace(_FOURIER, model_error=e, name=f"default model_error={e:g}")
        for e in (0.1, 0.25)},
     # measured before the short-past rules and later_unless_back were the default (fdi-tune-least/short.json), so
     # pinned to what the default then was; the short margins then also set the threshold on the first windows
-    **{f"default bias least={m:g} s": replace(METHODS["default"], bias_least_s=m, bias_short_margin=0.0,
+    **{f"default bias least={m:g} s": replace(_FOURIER, bias_least_s=m, bias_short_margin=0.0,
                                               later_unless_back=False, name=f"default bias least={m:g} s")
        for m in (60.0, 120.0)},
     **{f"default bias least=60 s, short margin={b:g}": replace(
-        METHODS["default"], bias_least_s=60.0, bias_short_margin=b, later_unless_back=False,
+        _FOURIER, bias_least_s=60.0, bias_short_margin=b, later_unless_back=False,
         name=f"default bias least=60 s, short margin={b:g}") for b in (0.5, 1.0, 2.0)},
     "default, no second failure where the first is back": replace(
-        METHODS["default"], later_unless_back=True, name="default, no second failure where the first is back"),
-    **{f"default cusum reference={r:g}": replace(METHODS["default"], cusum_reference=r,
+        _FOURIER, later_unless_back=True, name="default, no second failure where the first is back"),
+    **{f"default cusum reference={r:g}": replace(_FOURIER, cusum_reference=r,
                                                  name=f"default cusum reference={r:g}") for r in (0.65, 0.8)},
-    **{f"default cusum limit={c:g}": replace(METHODS["default"], cusum_limit=c, name=f"default cusum limit={c:g}")
+    **{f"default cusum limit={c:g}": replace(_FOURIER, cusum_limit=c, name=f"default cusum limit={c:g}")
        for c in (0.2, 0.5)},
     "leading, 30 s windows, 10 s step": replace(_D, step_s=10.0, window_s=30.0,
                                                 name="leading, 30 s windows, 10 s step"),
