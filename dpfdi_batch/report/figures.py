@@ -23,7 +23,9 @@ GROUP_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple",
                  "tab:gray", "tab:olive", "tab:cyan")
 
 
-def _plt():
+def pyplot():
+    """matplotlib.pyplot on the Agg backend (no display), imported on first use: the reports' and fleet charts' one
+    way in."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -32,10 +34,11 @@ def _plt():
     return plt
 
 
-def _png(fig) -> bytes:
+def png_bytes(fig) -> bytes:
+    """The figure as PNG bytes (110 dpi, tight), and closed."""
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
-    _plt().close(fig)
+    pyplot().close(fig)
     return buf.getvalue()
 
 
@@ -65,7 +68,7 @@ def _window_peaks(ax, analysis: Analysis) -> None:
 def residual_figure(analysis: Analysis, ev: Evidence) -> bytes:
     """The night at a glance: each window's residual peak against the alarm level, episodes shaded; on a log of
     up to LONG_LOG_S also the residual against its threshold in consecutive windows (paper Fig. 5 and 8)."""
-    plt = _plt()
+    plt = pyplot()
     end = float(ev.t_s[-1])
     detail = end <= LONG_LOG_S
     fig, axes = plt.subplots(2 if detail else 1, 1, figsize=(11, 6.4 if detail else 3.6), sharex=True, squeeze=False)
@@ -89,7 +92,7 @@ def residual_figure(analysis: Analysis, ev: Evidence) -> bytes:
         ax.legend(loc="upper left", fontsize=8, ncol=3)
     axes[-1, 0].set_xlabel("time since start of log [s]")
     fig.tight_layout()
-    return _png(fig)
+    return png_bytes(fig)
 
 
 def zoom_targets(analysis: Analysis, span_s: float = ZOOM_S) -> list[tuple[str, float, float]]:
@@ -116,7 +119,7 @@ def zoom_targets(analysis: Analysis, span_s: float = ZOOM_S) -> list[tuple[str, 
 def zoom_figure(analysis: Analysis, ev: Evidence) -> bytes:
     """One row per zoom (see `zoom_targets`): residual against threshold, position off the setpoint (or off
     the median position), heading and the thruster commands, at full resolution."""
-    plt = _plt()
+    plt = pyplot()
     voy = analysis.voyage
     targets = zoom_targets(analysis)
     t, eta, sp = voy.t_s, voy.eta, voy.setpoint
@@ -151,12 +154,12 @@ def zoom_figure(analysis: Analysis, ev: Evidence) -> bytes:
             for ax in axes[row]:
                 ax.legend(fontsize=7, loc="upper left")
     fig.tight_layout()
-    return _png(fig)
+    return png_bytes(fig)
 
 
 def mode_residual_figure(analysis: Analysis, k: int) -> bytes:
     """Residual of each single-thruster failure mode in episode k, mean over its isolation windows (Fig. 6)."""
-    plt = _plt()
+    plt = pyplot()
     e = analysis.episodes[k]
     iso = e.isolation
     names, groups = analysis.voyage.vessel.names, analysis.voyage.vessel.groups
@@ -176,12 +179,12 @@ def mode_residual_figure(analysis: Analysis, k: int) -> bytes:
     ax.set_title(f"Episode {k + 1}: residual of each failure mode (lowest explains the motion best)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, ncol=2)
-    return _png(fig)
+    return png_bytes(fig)
 
 
 def probability_figure(analysis: Analysis) -> bytes:
     """Isolation probabilities per episode, thrusters coloured by group (Fig. 7 and 9)."""
-    plt = _plt()
+    plt = pyplot()
     names, groups = analysis.voyage.vessel.names, analysis.voyage.vessel.groups
     colour = _group_colours(groups)
     n = max(1, len(analysis.episodes))
@@ -198,12 +201,12 @@ def probability_figure(analysis: Analysis) -> bytes:
         ax.grid(axis="y", alpha=0.3)
     handles = [plt.Rectangle((0, 0), 1, 1, color=c) for c in colour.values()]
     axes[0, -1].legend(handles, list(colour), title="group", fontsize=8)
-    return _png(fig)
+    return png_bytes(fig)
 
 
 def wind_fit_figure(analysis: Analysis, true_curve=None) -> bytes:
     """Fitted C_X, C_Y, C_N with 2-sigma bands, the covered angle range shaded, prior dashed (Fig. 4a)."""
-    plt = _plt()
+    plt = pyplot()
     fit = analysis.fit
     g = np.linspace(-np.pi, np.pi, 361)
     deg = np.rad2deg(g)
@@ -231,14 +234,14 @@ def wind_fit_figure(analysis: Analysis, true_curve=None) -> bytes:
     axes[0].legend(fontsize=7)
     fig.suptitle("Wind coefficients identified from the calibration span (gamma_rw = 0: head wind)")
     fig.tight_layout()
-    return _png(fig)
+    return png_bytes(fig)
 
 
 def validation_figure(analysis: Analysis) -> bytes:
     """The fitted model against the measured trajectory on the held-back part of the log: the error at each
     window's end over the whole span, and the first VALIDATION_ZOOM windows drawn in full, each model curve
     re-initialised from the measured state (Fig. 4b)."""
-    plt = _plt()
+    plt = pyplot()
     val, voy = analysis.validation, analysis.voyage
     t, eta = voy.t_s, voy.eta
     S = val.predicted.shape[1]
@@ -275,13 +278,13 @@ def validation_figure(analysis: Analysis) -> bytes:
     axes[1].set_title(f"The first {k} validation windows in full", fontsize=10)
     axes[-1].set_xlabel("time since start of log [s]")
     fig.tight_layout()
-    return _png(fig)
+    return png_bytes(fig)
 
 
 def track_figure(analysis: Analysis, ev: Evidence) -> bytes:
     """Measured track and heading with the DP setpoint where logged, and the healthy model's heading (long logs
 thinned to each pixel column's extremes, so every excursion shows)."""
-    plt = _plt()
+    plt = pyplot()
     voy = analysis.voyage
     eta = voy.eta
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 4), gridspec_kw={"width_ratios": [1, 2]})
@@ -310,12 +313,12 @@ thinned to each pixel column's extremes, so every excursion shows)."""
     a2.set_title("Heading")
     a2.grid(alpha=0.3)
     a2.legend(fontsize=8)
-    return _png(fig)
+    return png_bytes(fig)
 
 
 def thrust_figure(analysis: Analysis) -> bytes:
     """Commanded thrust of every thruster, the isolated ones drawn thick (min/max per pixel column on long logs)."""
-    plt = _plt()
+    plt = pyplot()
     voy = analysis.voyage
     named = {e.thruster for e in analysis.episodes if e.thruster}
     groups = {e.group for e in analysis.episodes if not e.thruster}
@@ -331,13 +334,13 @@ def thrust_figure(analysis: Analysis) -> bytes:
     ax.set_title("Thruster commands")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, ncol=4)
-    return _png(fig)
+    return png_bytes(fig)
 
 
 def health_figure(analysis: Analysis) -> bytes:
     """Each thruster's effectiveness over the log (mean with its standard error, the band of losses detection
     could have missed) beside the load it carried, and its expected effectiveness through the log."""
-    plt = _plt()
+    plt = pyplot()
     h, vessel = analysis.health, analysis.voyage.vessel
     colour = _group_colours(vessel.groups)
     cols = [colour[g] for g in vessel.groups]
@@ -370,13 +373,13 @@ def health_figure(analysis: Analysis) -> bytes:
     axt.set_title("Through the log (episodes shaded)", fontsize=10)
     axt.grid(alpha=0.3)
     axt.legend(fontsize=7, ncol=3, loc="lower left")
-    return _png(fig)
+    return png_bytes(fig)
 
 
 def replay_figure(rep) -> bytes:
     """Counterfactual replay of one episode: track (m from the position at the onset), heading (deg) and residual
     (m) over time, measured against the healthy vessel and each candidate failure run from the onset."""
-    plt = _plt()
+    plt = pyplot()
     fig, (ax, axh, axr) = plt.subplots(1, 3, figsize=(14, 4.4), gridspec_kw={"width_ratios": [1.1, 1, 1]})
     t = rep.t_s - rep.t_s[0]
     x0, y0 = rep.measured[0, 0], rep.measured[0, 1]
@@ -404,7 +407,7 @@ def replay_figure(rep) -> bytes:
     for a in (ax, axh, axr):
         a.grid(alpha=0.3)
     ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=1)
-    return _png(fig)
+    return png_bytes(fig)
 
 
 def all_figures(analysis: Analysis, ev: Evidence, wanted=None, replays=None) -> dict[str, bytes]:

@@ -7,7 +7,7 @@ from datetime import UTC, datetime
 
 import numpy as np
 
-from .figures import _plt, _png
+from .figures import png_bytes, pyplot
 
 
 def _dates(ns) -> list[datetime]:
@@ -17,7 +17,7 @@ def _dates(ns) -> list[datetime]:
 def health_history_figure(history, trends, vessel: str) -> bytes:
     """PNG: one panel per group of `vessel`, effectiveness +- 1 stderr per voyage, Sen's line over the voyages
     tested (red where flagged), 1 = the baseline voyage."""
-    plt = _plt()
+    plt = pyplot()
     hv = history.filter(history["vessel"] == vessel).sort("log_start_ns")
     groups = list(dict.fromkeys(hv["group"].to_list()))
     by_group = {t.group: t for t in trends if t.vessel == vessel}
@@ -49,4 +49,4 @@ def health_history_figure(history, trends, vessel: str) -> bytes:
     axes[-1, 0].set_xlabel("voyage start (UTC)")
     fig.suptitle(f"{vessel}: thruster health against the baseline, by voyage", fontsize=11)
     fig.autofmt_xdate()
-    return _png(fig)
+    return png_bytes(fig)
