@@ -14,7 +14,7 @@ from __future__ import annotations
 import json
 import sys
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 from dpfdi_batch.analysis import analyze_voyage
 from dpfdi_batch.ingest import build_voyage
@@ -31,18 +31,20 @@ MODES = ("vessel file, fitted wind", "true hull, fitted wind", "true thrusters, 
          "vessel file, true wind curves", "all true")
 
 
+@dataclass(frozen=True)
 class _Scaled:
     """A wind curve times a factor (the truth's wind-area factor on the file's areas)."""
 
-    def __init__(self, curve, factor: float):
-        self.curve, self.factor = curve, factor
+    curve: object
+    factor: float
 
     def __call__(self, gamma):
         return self.curve(gamma) * self.factor
 
 
 def _voyage_with_truth(voyage, truth: dict, hull: bool, thrusters: bool):
-    """The voyage with its vessel's M and D (and wind areas) and its thrust commands scaled to the scenario's truth."""
+    """The voyage with its vessel's M and D, or its thrust commands, scaled to the scenario's truth (the truth's
+    wind-area factor goes with the true curves, `_Scaled`)."""
     vessel = voyage.vessel
     if hull:
         vessel = replace(vessel, M=vessel.M * truth["mass_factor"], D=vessel.D * truth["damping_factor"])
