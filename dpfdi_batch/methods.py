@@ -65,7 +65,7 @@ DEFAULT = replace(
     residual="bow_metres", threshold="envelope", init="smoothed", bias=True,
     isolation="posterior", wind=WindFitConfig(bias=True, form="blendermann"), bias_memory_s=300.0, bias_least_s=60.0,
     bias_short_margin=1.0,
-    envelope_margin=1.5, cusum_reference=0.7, cusum_limit=0.3, min_explained=0.5,
+    envelope_margin=1.5, cusum_reference=0.7, cusum_limit=0.3, min_explained=0.6,
     later_failures=True, later_unless_back=True, end_after_clean_windows=9, back_ratio=0.8, gain_grid=(1.25, 1.5, 2.0),
 )
 METHODS: dict[str, MethodConfig] = {"paper": PAPER, "default": DEFAULT}

@@ -66,8 +66,9 @@ def test_a_thruster_back_is_not_taken_for_a_second_failure(tmp_path):
     path = tmp_path / "recovery.mcap"
     write_simulated_log(parse_scenario(case.doc, case.name), "", vessel, text, path)
     voyage = build_voyage(read_log(path), vessel)
-    # with the Fourier-form wind fit (the default when this was found) the episode lasted long enough for the phantom
-    fourier = replace(METHODS["default"], wind=replace(METHODS["default"].wind, form="fourier"))
+    # with the default of when this was found (a Fourier-form wind fit, min_explained 0.5) the episode lasted long
+    # enough for the phantom, and the phantom explained enough to stand
+    fourier = replace(METHODS["default"], wind=replace(METHODS["default"].wind, form="fourier"), min_explained=0.5)
     for config in (METHODS["default"], fourier):
         found = [(e.detected_at_s, e.group) for e in analyze_voyage(voyage, config).episodes]
         assert any(1558.3 <= t <= 1558.3 + 60.0 and g == "bow" for t, g in found), found

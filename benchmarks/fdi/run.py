@@ -68,8 +68,9 @@ ABLATION = {
 }
 
 
-# The default until 2026-12-15 (a Fourier-form wind fit); the candidates measured before then derive from it.
-_FOURIER = replace(METHODS["default"], wind=replace(METHODS["default"].wind, form="fourier"),
+# The default until 2026-12-15 (a Fourier-form wind fit, min_explained 0.5); the candidates measured before then
+# derive from it.
+_FOURIER = replace(METHODS["default"], wind=replace(METHODS["default"].wind, form="fourier"), min_explained=0.5,
                    name="default, Fourier-form fit")
 # The configuration of the default before issue 11 (a leading 1200 s taken as fault-free, 120 s windows every 30 s),
 # run with today's code: its detection time, bias freeze and candidate resumption are today's.
@@ -80,6 +81,8 @@ _D = replace(_FOURIER, calibration="leading", envelope_median_ratio=0.0, window_
 CANDIDATES = {
     "default until 2026-12-14": _D,
     "default, Fourier-form fit": _FOURIER,  # the default until 2026-12-15
+    "default, Blendermann-form fit, min explained=0.5": replace(
+        METHODS["default"], min_explained=0.5, name="default, Blendermann-form fit, min explained=0.5"),
     "default, gains rejected": replace(_FOURIER, name="default, gains rejected"),  # the default since
     "default, gains not rejected": replace(_FOURIER, gain_grid=(), name="default, gains not rejected"),
     "whole-log calibration": replace(_D, calibration="whole", name="whole-log calibration"),
