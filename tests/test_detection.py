@@ -5,6 +5,7 @@ from dataclasses import replace
 import numpy as np
 
 from benchmarks.fdi.matrix import matrix
+from benchmarks.fdi.run import CANDIDATES
 from dpfdi_batch.analysis import analyze_voyage
 from dpfdi_batch.detection import short_past_scale, trailing_bias
 from dpfdi_batch.errors import PipelineFileError
@@ -68,7 +69,7 @@ def test_a_thruster_back_is_not_taken_for_a_second_failure(tmp_path):
     voyage = build_voyage(read_log(path), vessel)
     # with the default of when this was found (a Fourier-form wind fit, min_explained 0.5) the episode lasted long
     # enough for the phantom, and the phantom explained enough to stand
-    fourier = replace(METHODS["default"], wind=replace(METHODS["default"].wind, form="fourier"), min_explained=0.5)
+    fourier = CANDIDATES["default, Fourier-form fit"]
     for config in (METHODS["default"], fourier):
         found = [(e.detected_at_s, e.group) for e in analyze_voyage(voyage, config).episodes]
         assert any(1558.3 <= t <= 1558.3 + 60.0 and g == "bow" for t, g in found), found
