@@ -150,8 +150,8 @@ def analyze(
 
     Exit status: 0 no failure found, 1 failure found, 2 bad input or usage.
     """
+    from .report.summary import verdict_text
     from .runner import analyze_file
-    from .summary import verdict_text
 
     command = _command_line()
     processing, mapping = _pipelines(pipeline, logger)
@@ -221,7 +221,7 @@ def batch(
     """
     import time
 
-    from .batch import error_item, exit_status, find_logs, plan, run_batch, write_index
+    from .fleet.batch import error_item, exit_status, find_logs, plan, run_batch, write_index
     from .runner import check_out_dir
 
     command = _command_line()

@@ -7,17 +7,17 @@ from pathlib import Path
 
 import numpy as np
 
-from .calibration import calibrate_voyage
 from .errors import DpfdiError, LogReadError
-from .fitstore import fit_document, save_voyage_fit
+from .fdi.calibration import calibrate_voyage
+from .fdi.methods import DEFAULT
 from .ingest import build_voyage, detect_pipeline, load_pipeline
 from .ingest.resample import invalid_spans
 from .logio.reader import read_log
-from .methods import DEFAULT
+from .model.windcoef import Blendermann
+from .model.windfit import WIND_FORMS
+from .model.windstore import fit_document, save_voyage_fit
 from .runner import resolve_vessel
 from .safetext import for_terminal
-from .windcoef import Blendermann
-from .windfit import WIND_FORMS
 
 
 def _fields(frame) -> str:

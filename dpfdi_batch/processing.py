@@ -14,10 +14,10 @@ from dataclasses import dataclass, fields, replace
 from pathlib import Path
 
 from .errors import PipelineFileError
-from .methods import MethodConfig, check_config
+from .fdi.methods import MethodConfig, check_config
+from .model.windfit import WindFitConfig
 from .resources import data_dir
 from .tomlfile import read_toml
-from .windfit import WindFitConfig
 
 PROCESSING = ("nightly", "incident", "paper")  # shipped processing pipelines, by name
 DEFAULT_PROCESSING = "nightly"

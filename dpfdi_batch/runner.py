@@ -12,9 +12,15 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from . import __version__
-from .analysis import Analysis, analyze_voyage, with_baseline
 from .errors import DpfdiError, LogReadError, VesselFileError
-from .fitstore import (
+from .fdi.analysis import Analysis, analyze_voyage, with_baseline
+from .fdi.methods import METHODS
+from .ingest import Voyage, build_voyage, load_pipeline
+from .logio.reader import RawLog, read_log
+from .logio.writer import write_bytes_atomic
+from .model.vessel import Vessel, load_vessel, vessel_from_text
+from .model.windfit import WindPrior
+from .model.windstore import (
     baseline_fit,
     fit_document,
     is_good,
@@ -24,15 +30,9 @@ from .fitstore import (
     save_voyage_fit,
     store_path,
 )
-from .ingest import Voyage, build_voyage, load_pipeline
-from .logio.reader import RawLog, read_log
-from .logio.writer import write_bytes_atomic
-from .methods import METHODS
 from .processing import PROCESSING, Processing, is_processing_file, load_processing
+from .report.summary import build_summary, summary_bytes, verdict_text
 from .resources import default_vessel_path
-from .summary import build_summary, summary_bytes, verdict_text
-from .vessel import Vessel, load_vessel, vessel_from_text
-from .windfit import WindPrior
 
 DEFAULT_OUT = Path("dpfdi-out")
 ANALYZE_STAGES = 5  # reading, analysing, report, annotated copy, summary (the stages `progress` hears of)
@@ -203,7 +203,7 @@ def analyze_file(log: Path, out_dir: Path = DEFAULT_OUT, vessel_path: Path | Non
     `evidence_dir`: a folder for the evidence bundle (report.bundle), written after the rest of the set.
     `progress` is told each stage as it starts (ANALYZE_STAGES), for a progress bar. `baseline`: a wind fit file
     whose curves the thruster health against a baseline is measured with (default: the wind store's, see
-    fitstore.baseline_fit)."""
+    windstore.baseline_fit)."""
     step = progress or (lambda _stage: None)
     proc = resolve_processing(method, processing)
     report = proc.outputs.report if report is None else report
@@ -257,11 +257,11 @@ def analyze_file(log: Path, out_dir: Path = DEFAULT_OUT, vessel_path: Path | Non
         html_text = ""
         reps = None
         if evidence_dir is not None or (report and "replay" in proc.outputs.figures):
-            from .replay import replays
+            from .fdi.replay import replays
 
             reps = replays(analysis, proc.outputs.replay_s)
         if report or annotated:
-            from .evidence import evidence
+            from .fdi.evidence import evidence
 
             ev = evidence(analysis)
             sha = facts.sha256

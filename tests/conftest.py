@@ -10,10 +10,10 @@ from pathlib import Path
 
 import pytest
 
+from dpfdi_batch.model.vessel import load_vessel
 from dpfdi_batch.resources import default_vessel_path
 from dpfdi_batch.simulator import parse_scenario, resolve_vessel, write_simulated_log
 from dpfdi_batch.simulator.samples import SAMPLES
-from dpfdi_batch.vessel import load_vessel
 
 ROOT = Path(__file__).resolve().parent.parent
 SAMPLE_DIR = ROOT / "sample_logs"

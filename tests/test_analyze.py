@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from dpfdi_batch.analysis import analyze_voyage
 from dpfdi_batch.cli import app
-from dpfdi_batch.contract import summary_problems
 from dpfdi_batch.evaluation import MATCH_WINDOW_S, TrueFailure, match
-from dpfdi_batch.methods import METHODS, check_config, method_from_parameters
+from dpfdi_batch.fdi.analysis import analyze_voyage
+from dpfdi_batch.fdi.methods import METHODS, check_config, method_from_parameters
+from dpfdi_batch.report.contract import summary_problems
 from dpfdi_batch.resources import scenario_path
 from dpfdi_batch.runner import analyze_file, load_voyage
 from dpfdi_batch.simulator import load_scenario

@@ -10,13 +10,13 @@ import pytest
 from typer.testing import CliRunner
 
 from benchmarks.fleet.fouling import measure_month, simulate_month
-from dpfdi_batch.baseline import instrumented_gains, single_group_gains
 from dpfdi_batch.cli import app
-from dpfdi_batch.fitstore import BASELINE_NAME, baseline_fit
-from dpfdi_batch.fleethealth import TrendRule, merge_history, trends
+from dpfdi_batch.fdi.baseline import instrumented_gains, single_group_gains
+from dpfdi_batch.fleet.health import TrendRule, merge_history, trends
+from dpfdi_batch.model.windcoef import FourierWind
+from dpfdi_batch.model.windstore import BASELINE_NAME, baseline_fit
 from dpfdi_batch.simulator import resolve_vessel
 from dpfdi_batch.simulator.month import month_scenarios
-from dpfdi_batch.windcoef import FourierWind
 
 from .conftest import sample_path
 

@@ -7,8 +7,8 @@ import shutil
 import pytest
 from typer.testing import CliRunner
 
-from dpfdi_batch.batch import BatchItem, exit_status, find_logs
 from dpfdi_batch.cli import app
+from dpfdi_batch.fleet.batch import BatchItem, exit_status, find_logs
 
 from .conftest import sample_path
 
@@ -90,7 +90,7 @@ def test_fifos_and_looping_links_are_passed_over_and_the_good_log_is_analysed(tm
 def test_a_second_run_skips_what_is_up_to_date_and_force_redoes_it(tmp_path):
     import polars as pl
 
-    from dpfdi_batch.batch import FLEET_COLUMNS
+    from dpfdi_batch.fleet.batch import FLEET_COLUMNS
 
     logs, out = tmp_path / "fleet", tmp_path / "out"
     logs.mkdir()

@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from dpfdi_batch.contract import summary_problems
+from dpfdi_batch.report.contract import summary_problems
 
 from .conftest import SHARED
 

@@ -6,13 +6,13 @@ import numpy as np
 
 from benchmarks.fdi.matrix import matrix
 from benchmarks.fdi.run import CANDIDATES
-from dpfdi_batch.analysis import analyze_voyage
-from dpfdi_batch.detection import short_past_scale, trailing_bias
 from dpfdi_batch.errors import PipelineFileError
 from dpfdi_batch.evaluation import TrueFailure, match
+from dpfdi_batch.fdi.analysis import analyze_voyage
+from dpfdi_batch.fdi.detection import short_past_scale, trailing_bias
+from dpfdi_batch.fdi.methods import METHODS
 from dpfdi_batch.ingest import build_voyage
 from dpfdi_batch.logio import read_log
-from dpfdi_batch.methods import METHODS
 from dpfdi_batch.resources import scenario_path
 from dpfdi_batch.simulator import parse_scenario, resolve_vessel, write_simulated_log
 from dpfdi_batch.tomlfile import read_toml

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
-from dpfdi_batch.contract import summary_problems
+from dpfdi_batch.report.contract import summary_problems
 from dpfdi_batch.runner import analyze_file
 
 from .conftest import sample_path, scenario_truth
@@ -93,7 +93,7 @@ def test_health_is_in_the_contract_and_the_report(outputs):
 def test_an_hour_not_judged_is_null_and_every_summary_is_strict_json(outputs):
     import numpy as _np
 
-    from dpfdi_batch.health import ThrusterHealth
+    from dpfdi_batch.fdi.health import ThrusterHealth
 
     h = ThrusterHealth(("a",), _np.ones(1), _np.full(1, 0.1), _np.full(1, 0.2), _np.full(1, 0.5),
                        _np.ones((4, 1)), _np.array([[_np.nan], [1.0]]))

@@ -10,7 +10,7 @@ import pytest
 from typer.testing import CliRunner
 
 from dpfdi_batch.cli import app
-from dpfdi_batch.contract import summary_problems
+from dpfdi_batch.report.contract import summary_problems
 
 from .conftest import make_log
 from .hostile import CORPUS, Hostile

@@ -10,9 +10,9 @@ from dpfdi_batch.ingest import build_voyage, load_pipeline
 from dpfdi_batch.ingest.pipeline import parse_pipeline
 from dpfdi_batch.logio import read_log
 from dpfdi_batch.logio.writer import McapContent, TopicSeries, json_payloads, write_mcap
+from dpfdi_batch.model.vessel import load_vessel
 from dpfdi_batch.processing import PROCESSING
 from dpfdi_batch.resources import data_dir
-from dpfdi_batch.vessel import load_vessel
 
 from .conftest import make_log, sample_path
 from .test_reader import _write_raw

@@ -125,8 +125,8 @@ def test_a_wind_vector_in_any_frame_gives_its_speed_and_where_it_comes_from(fram
 def test_a_dp_datastream_with_one_topic_for_every_thruster_gets_the_same_verdict(unit, contract, tmp_path):
     """Thrust keyed by thruster number in percent (of the rating, or of full rpm: thrust as n|n|), heading in
     degrees, the relative wind off the bow: mapped by the shipped pipeline file, the verdict is the contract log's."""
+    from dpfdi_batch.model.vessel import load_vessel
     from dpfdi_batch.resources import default_vessel_path
-    from dpfdi_batch.vessel import load_vessel
 
     from .conftest import ROOT
     from .loggers import datastream_shape

@@ -8,7 +8,7 @@ from typer.testing import CliRunner
 
 from dpfdi_batch.cli import app
 from dpfdi_batch.errors import PipelineFileError
-from dpfdi_batch.methods import DEFAULT, PAPER
+from dpfdi_batch.fdi.methods import DEFAULT, PAPER
 from dpfdi_batch.processing import PROCESSING, load_processing, processing_path
 from dpfdi_batch.runner import analyze_file
 

@@ -2,8 +2,8 @@ import numpy as np
 import pytest
 
 from dpfdi_batch.errors import VesselFileError
+from dpfdi_batch.model.vessel import vessel_from_text
 from dpfdi_batch.resources import data_dir
-from dpfdi_batch.vessel import vessel_from_text
 
 FIVE = (data_dir("pipelines") / "vessels" / "psv5.toml").read_text()
 
@@ -62,7 +62,7 @@ def test_thrusters_that_cannot_yaw_are_rejected():
 
 
 def test_every_shipped_vessel_loads():
-    from dpfdi_batch.vessel import load_vessel
+    from dpfdi_batch.model.vessel import load_vessel
 
     files = list((data_dir("pipelines") / "vessels").iterdir())
     assert files

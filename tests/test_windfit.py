@@ -5,10 +5,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from dpfdi_batch.analysis import analyze_voyage
-from dpfdi_batch.methods import DEFAULT, PAPER
+from dpfdi_batch.fdi.analysis import analyze_voyage
+from dpfdi_batch.fdi.methods import DEFAULT, PAPER
+from dpfdi_batch.model.windcoef import Blendermann, FourierWind
 from dpfdi_batch.runner import load_voyage
-from dpfdi_batch.windcoef import Blendermann, FourierWind
 
 from .conftest import make_log
 
@@ -86,7 +86,7 @@ def test_a_narrow_wind_fit_is_a_warning_only_where_the_log_leaves_its_angles():
     and the summary says so."""
     import polars as pl
 
-    from dpfdi_batch.calibration import calibrate_voyage, fit_warnings
+    from dpfdi_batch.fdi.calibration import calibrate_voyage, fit_warnings
 
     from .conftest import sample_path
 

@@ -11,13 +11,13 @@ from dataclasses import replace
 
 import numpy as np
 
-from dpfdi_batch.calibration import calibrate_voyage
-from dpfdi_batch.detection import trailing_bias, window_residuals
+from dpfdi_batch.fdi.calibration import calibrate_voyage
+from dpfdi_batch.fdi.detection import trailing_bias, window_residuals
+from dpfdi_batch.fdi.methods import METHODS
 from dpfdi_batch.ingest import build_voyage
 from dpfdi_batch.logio import read_log
-from dpfdi_batch.methods import METHODS
+from dpfdi_batch.model.windows import valid_starts
 from dpfdi_batch.simulator import resolve_vessel
-from dpfdi_batch.windows import valid_starts
 
 from .matrix import matrix
 from .run import ROOT, case_log

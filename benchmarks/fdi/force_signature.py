@@ -15,12 +15,12 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-from dpfdi_batch.analysis import analyze_voyage
-from dpfdi_batch.calibration import bias_samples
-from dpfdi_batch.detection import trailing_bias
+from dpfdi_batch.fdi.analysis import analyze_voyage
+from dpfdi_batch.fdi.calibration import bias_samples
+from dpfdi_batch.fdi.detection import trailing_bias
+from dpfdi_batch.fdi.methods import METHODS
 from dpfdi_batch.ingest import build_voyage
 from dpfdi_batch.logio import read_log
-from dpfdi_batch.methods import METHODS
 from dpfdi_batch.simulator import parse_scenario, resolve_vessel
 
 from .matrix import matrix

@@ -16,11 +16,11 @@ import sys
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 
-from dpfdi_batch.analysis import analyze_voyage
+from dpfdi_batch.fdi.analysis import analyze_voyage
+from dpfdi_batch.fdi.methods import METHODS
 from dpfdi_batch.ingest import build_voyage
 from dpfdi_batch.ingest.voyage import thrust_column
 from dpfdi_batch.logio import read_log
-from dpfdi_batch.methods import METHODS
 from dpfdi_batch.simulator import parse_scenario, resolve_vessel
 
 from .force_signature import RATIO_LEVELS, score_series

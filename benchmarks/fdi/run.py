@@ -22,7 +22,6 @@ from pathlib import Path
 
 import numpy as np
 
-from dpfdi_batch.analysis import analyze_voyage
 from dpfdi_batch.errors import DpfdiError
 from dpfdi_batch.evaluation import (
     CaseResult,
@@ -33,11 +32,12 @@ from dpfdi_batch.evaluation import (
     match,
     reliability,
 )
+from dpfdi_batch.fdi.analysis import analyze_voyage
+from dpfdi_batch.fdi.methods import METHODS
 from dpfdi_batch.ingest import build_voyage
 from dpfdi_batch.logio import read_log
-from dpfdi_batch.methods import METHODS
+from dpfdi_batch.report.summary import build_summary
 from dpfdi_batch.simulator import parse_scenario, resolve_vessel, write_simulated_log
-from dpfdi_batch.summary import build_summary
 
 from .matrix import SUBSETS, Case, matrix
 

@@ -6,7 +6,7 @@ fouling from 100 % to 70 % over 30 voyages, and the same months (same weather, s
 
 Per month, as `batch --wind-store` on a fresh store does it: the baseline is the first voyage whose wind fit is
 good; every voyage's groups are measured against it (baseline.baseline_health) and the trend test of
-fleethealth runs on the 30 voyages. Scored: the bow group flagged in a fouling month (right), any group flagged
+fleet.health runs on the 30 voyages. Scored: the bow group flagged in a fouling month (right), any group flagged
 in a clean month (false flag), any other group flagged in a fouling month (wrong group). Seeds 7 to 10 were
 looked at while the estimator and the rule were designed (a joint estimate of all groups was tried there first,
 and 11 and 12 were seen with it); the report seeds 13 to 16 were not looked at before this run.
@@ -46,16 +46,16 @@ def simulate_month(docs: list[dict], folder: Path) -> list[Path]:
 def measure_month(paths: list[Path], vessel):
     """Every voyage measured against the first one with a good wind fit, as `batch --wind-store` on a fresh store
     does: (the voyages, their BaselineHealth, the index of the baseline voyage, the history frame)."""
-    from dpfdi_batch.baseline import baseline_health
-    from dpfdi_batch.calibration import calibrate_voyage
-    from dpfdi_batch.detection import make_drive
-    from dpfdi_batch.fitstore import is_good
-    from dpfdi_batch.fleethealth import history_rows, merge_history
+    from dpfdi_batch.fdi.baseline import baseline_health
+    from dpfdi_batch.fdi.calibration import calibrate_voyage
+    from dpfdi_batch.fdi.detection import make_drive
+    from dpfdi_batch.fdi.methods import DEFAULT
+    from dpfdi_batch.fleet.health import history_rows, merge_history
     from dpfdi_batch.ingest.voyage import build_voyage
     from dpfdi_batch.logio.reader import read_log
-    from dpfdi_batch.methods import DEFAULT
-    from dpfdi_batch.model import Model
-    from dpfdi_batch.summary import baseline_record
+    from dpfdi_batch.model.dynamics import Model
+    from dpfdi_batch.model.windstore import is_good
+    from dpfdi_batch.report.summary import baseline_record
 
     voyages = [build_voyage(read_log(p), vessel) for p in paths]
     base, cal = next(((k, c) for k, v in enumerate(voyages) if (c := calibrate_voyage(v, DEFAULT)).fit is not None
@@ -75,7 +75,7 @@ def measure_month(paths: list[Path], vessel):
 
 def _month(args) -> dict:
     seed, fouling, hours, data, rule = args
-    from dpfdi_batch.fleethealth import trends
+    from dpfdi_batch.fleet.health import trends
     from dpfdi_batch.simulator import resolve_vessel
     from dpfdi_batch.simulator.month import month_scenarios
 
@@ -125,7 +125,7 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--report-seeds", type=int, nargs="+", default=list(REPORT_SEEDS))
     args = ap.parse_args(argv)
-    from dpfdi_batch.fleethealth import DEFAULT_RULE as rule
+    from dpfdi_batch.fleet.health import DEFAULT_RULE as rule
 
     report_seeds = tuple(args.report_seeds)
     t0 = time.time()

@@ -22,15 +22,15 @@ from pathlib import Path
 
 import numpy as np
 
-from dpfdi_batch.baseline import group_index
-from dpfdi_batch.calibration import calibrate_voyage
-from dpfdi_batch.detection import trailing_bias
+from dpfdi_batch.fdi.baseline import group_index
+from dpfdi_batch.fdi.calibration import calibrate_voyage
+from dpfdi_batch.fdi.detection import trailing_bias
+from dpfdi_batch.fdi.methods import DEFAULT
 from dpfdi_batch.ingest.voyage import build_voyage
 from dpfdi_batch.logio.reader import read_log
-from dpfdi_batch.methods import DEFAULT
-from dpfdi_batch.signals import moving_average, smooth
+from dpfdi_batch.model.signals import moving_average, smooth
+from dpfdi_batch.model.windows import mode_residuals, valid_starts
 from dpfdi_batch.simulator import parse_scenario, resolve_vessel
-from dpfdi_batch.windows import mode_residuals, valid_starts
 
 from ..fdi.matrix import TUNING_SEEDS, mismatched_fault_free, predegraded_cases
 from ..fdi.run import ROOT, case_log

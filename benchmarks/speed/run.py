@@ -38,9 +38,9 @@ t0 = time.perf_counter()
 from dpfdi_batch.logio import read_log
 from dpfdi_batch.ingest import build_voyage
 from dpfdi_batch.runner import resolve_vessel
-from dpfdi_batch.analysis import analyze_voyage
-from dpfdi_batch.methods import METHODS
-from dpfdi_batch.windfit import fit_wind
+from dpfdi_batch.fdi.analysis import analyze_voyage
+from dpfdi_batch.fdi.methods import METHODS
+from dpfdi_batch.model.windfit import fit_wind
 t["import"] = time.perf_counter() - t0
 stage = sys.argv[2]
 t0 = time.perf_counter()
@@ -79,9 +79,9 @@ COPY = """
 import json, shutil, sys, time, tempfile
 from pathlib import Path
 from dpfdi_batch.runner import _read_voyage
-from dpfdi_batch.analysis import analyze_voyage
-from dpfdi_batch.methods import METHODS
-from dpfdi_batch.evidence import evidence
+from dpfdi_batch.fdi.analysis import analyze_voyage
+from dpfdi_batch.fdi.methods import METHODS
+from dpfdi_batch.fdi.evidence import evidence
 from dpfdi_batch.logio.copying import plan_copy
 from dpfdi_batch.report.annotated import write_annotated
 log, out = Path(sys.argv[1]), Path(sys.argv[2])

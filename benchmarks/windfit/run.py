@@ -21,13 +21,13 @@ from pathlib import Path
 
 import numpy as np
 
-from dpfdi_batch.analysis import analyze_voyage
+from dpfdi_batch.fdi.analysis import analyze_voyage
+from dpfdi_batch.fdi.methods import DEFAULT
 from dpfdi_batch.ingest import build_voyage
 from dpfdi_batch.logio import read_log
-from dpfdi_batch.methods import DEFAULT
+from dpfdi_batch.model.windcoef import Blendermann
+from dpfdi_batch.model.windfit import WindFitConfig
 from dpfdi_batch.simulator import parse_scenario, resolve_vessel
-from dpfdi_batch.windcoef import Blendermann
-from dpfdi_batch.windfit import WindFitConfig
 
 from ..fdi.matrix import matrix
 from ..fdi.run import ROOT, case_log

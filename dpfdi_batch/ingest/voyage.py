@@ -14,9 +14,9 @@ from scipy.signal import savgol_filter
 
 from ..errors import LogReadError
 from ..logio.reader import RawLog, TopicData
-from ..model import wrap
+from ..model.dynamics import wrap
+from ..model.vessel import Vessel
 from ..units import command_to_newton, deg_to_rad_wrapped, geodetic_to_ned, knots_to_mps
-from ..vessel import Vessel
 from .conventions import apply_conventions
 from .pipeline import Pipeline, detect_pipeline
 from .resample import SignalQuality, clean, hold, interpolate, invalid_spans

@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 import polars as pl
 
-from ..analysis import Analysis
-from ..evidence import Evidence
+from ..fdi.analysis import Analysis
+from ..fdi.evidence import Evidence
 from ..logio.copying import CopyPlan, copy_log
 from ..logio.records import Payloads, RecordWriter, concat_payloads
 from ..logio.writer import atomic_output, commit_atomic

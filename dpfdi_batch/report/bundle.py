@@ -11,11 +11,11 @@ from pathlib import Path
 import numpy as np
 import polars as pl
 
-from ..analysis import Analysis
-from ..fitstore import save_fit
-from ..replay import Replay
+from ..fdi.analysis import Analysis
+from ..fdi.replay import Replay
+from ..model.windstore import save_fit
 from ..safetext import for_markdown
-from ..summary import summary_bytes
+from .summary import summary_bytes
 
 README = """# Evidence bundle of {input}
 

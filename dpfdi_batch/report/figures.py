@@ -10,9 +10,9 @@ import io
 
 import numpy as np
 
-from ..analysis import Analysis
-from ..evidence import Evidence
-from ..windfit import BLENDERMANN_PRIOR
+from ..fdi.analysis import Analysis
+from ..fdi.evidence import Evidence
+from ..model.windfit import BLENDERMANN_PRIOR
 from .decimate import extremes, minmax
 
 LONG_LOG_S = 2 * 3600.0  # longer logs get an overview per window and zooms instead of every sample
@@ -436,7 +436,7 @@ def all_figures(analysis: Analysis, ev: Evidence, wanted=None, replays=None) -> 
                 figs[f"modes{k + 1}"] = mode_residual_figure(analysis, k)
         if want("replay"):
             if replays is None:
-                from ..replay import replays as replay_all
+                from ..fdi.replay import replays as replay_all
 
                 replays = replay_all(analysis)
             for rep in replays:

@@ -1,5 +1,5 @@
 """The fleet figure: each thruster group's effectiveness against the vessel's baseline, voyage by voyage, with
-the trend test's line (fleethealth). Draws only; the numbers come from the history and the trends."""
+the trend test's line (fleet/health.py). Draws only; the numbers come from the history and the trends."""
 
 from __future__ import annotations
 

@@ -7,8 +7,8 @@ from dataclasses import asdict
 from pathlib import Path
 
 from ..logio.writer import Attachment, McapContent, write_mcap
+from ..model.vessel import Vessel, load_vessel
 from ..resources import data_dir
-from ..vessel import Vessel, load_vessel
 from .run import SimResult, simulate_run
 from .scenario import Failure, Scenario, load_scenario, parse_scenario
 from .sensors import osc_series, vessel_series

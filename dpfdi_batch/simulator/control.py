@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..vessel import Vessel
+from ..model.vessel import Vessel
 
 
 @dataclass(frozen=True)

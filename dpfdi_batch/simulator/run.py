@@ -11,9 +11,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model import wrap
-from ..vessel import Vessel
-from ..windcoef import Blendermann
+from ..model.dynamics import wrap
+from ..model.vessel import Vessel
+from ..model.windcoef import Blendermann
 from .control import allocation_matrix, pole_placement, turning_allocation
 from .environment import gauss_markov, wind_series
 from .scenario import Scenario

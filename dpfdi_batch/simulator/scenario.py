@@ -7,8 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import PipelineFileError
+from ..model.windcoef import Blendermann
 from ..tomlfile import read_toml
-from ..windcoef import Blendermann
 
 
 @dataclass(frozen=True)

@@ -8,9 +8,9 @@ import json
 import numpy as np
 
 from ..logio.writer import TopicSeries, json_payloads
+from ..model.vessel import Vessel
 from ..resources import schema_text
 from ..units import mps_to_knots, ned_to_geodetic, rad_to_deg_360
-from ..vessel import Vessel
 from .environment import gauss_markov, wave_motion
 from .run import SimResult
 from .scenario import Scenario

@@ -16,9 +16,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..model.residual import RESIDUALS
+from ..model.windows import predict, valid_starts
 from .isolation import total_loss_modes
-from .residual import RESIDUALS
-from .windows import predict, valid_starts
 
 MAX_WINDOWS = 240  # windows the detectable loss is measured on, spread over the log
 ESTIMATE_STDERR = 0.05  # an episode's effectiveness to within half a step of the isolation grid

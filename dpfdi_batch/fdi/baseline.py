@@ -21,10 +21,10 @@ from itertools import pairwise
 
 import numpy as np
 
+from ..model.dynamics import Model, wind_load
+from ..model.signals import smooth
+from ..model.windows import Drive
 from .detection import EQUATION_SMOOTH_S, equation_error, smoothed_relative_wind
-from .model import Model, wind_load
-from .signals import smooth
-from .windows import Drive
 
 BLOCK_S = 900.0  # the constants (current, slow error of the curves) are free per axis and block of this length
 FOLDS = 8  # contiguous parts of the log left out in turn for the jackknife standard error

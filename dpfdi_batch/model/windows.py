@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .model import Model, simulate
+from .dynamics import Model, simulate
 from .residual import RESIDUALS
 from .vessel import thrust_force
 

@@ -11,9 +11,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import WindFitFileError
-from .logio.writer import write_bytes_atomic
-from .safetext import file_name
+from ..errors import WindFitFileError
+from ..logio.writer import write_bytes_atomic
+from ..safetext import file_name
 from .windcoef import FourierWind, TabulatedWind
 from .windfit import CoveredCurve, WindFit, WindFitConfig, WindPrior
 

@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from dpfdi_batch.analysis import analyze_voyage
 from dpfdi_batch.cli import app
 from dpfdi_batch.errors import WindFitFileError
-from dpfdi_batch.fitstore import last_good_fit, load_fit
-from dpfdi_batch.methods import DEFAULT
+from dpfdi_batch.fdi.analysis import analyze_voyage
+from dpfdi_batch.fdi.methods import DEFAULT
+from dpfdi_batch.model.windstore import last_good_fit, load_fit
 from dpfdi_batch.runner import analyze_file, load_voyage
 
 from .conftest import make_log

@@ -11,10 +11,10 @@ from dataclasses import replace
 
 import numpy as np
 
+from ..model.dynamics import wrap
+from ..model.windows import mode_residuals
 from .analysis import isolation_windows
 from .calibration import prior_share, relative_wind_angles
-from .model import wrap
-from .windows import mode_residuals
 
 LOW_LOAD = 0.05  # a thruster carrying less than this share of its rating has little to lose
 SATURATED = 0.98  # share of the rating at which a command counts as saturated

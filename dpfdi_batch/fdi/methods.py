@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 
-from .residual import RESIDUALS
-from .windfit import WIND_FORMS, WindFitConfig
+from ..model.residual import RESIDUALS
+from ..model.windfit import WIND_FORMS, WindFitConfig
 
 
 @dataclass(frozen=True)

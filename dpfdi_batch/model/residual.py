@@ -11,7 +11,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from .model import wrap
+from .dynamics import wrap
 
 Residual = Callable[[np.ndarray, np.ndarray, float], np.ndarray]
 

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .model import relative_wind, wrap
+from .dynamics import relative_wind, wrap
 from .signals import moving_average, smooth
 from .vessel import Vessel, thrust_force
 from .windcoef import Blendermann, FourierWind, fourier_basis

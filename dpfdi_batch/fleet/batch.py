@@ -13,10 +13,10 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from . import __version__
-from .errors import DpfdiError
-from .logio.writer import write_bytes_atomic
-from .safetext import file_name, for_html
+from .. import __version__
+from ..errors import DpfdiError
+from ..logio.writer import write_bytes_atomic
+from ..safetext import file_name, for_html
 
 INDEX_FORMAT = "dpfdi.batch/1"
 
@@ -121,7 +121,7 @@ def plan(logs: list[Path], out: Path, **common) -> list[BatchJob]:
     """Outputs mirror the logs' folders below their common parent, so two logs with one name never collide. The
     processing pipeline is read here, once (a bad one stops the batch before any log): `report` None takes its
     choice, `annotated` None is no (a nightly batch does not copy every log unless asked)."""
-    from .runner import resolve_processing
+    from ..runner import resolve_processing
 
     proc = resolve_processing(common.get("method", "default"), common.get("processing"))
     if common.get("report") is None:
@@ -150,8 +150,8 @@ def _item(job: BatchJob, summary: dict, summary_path: Path, out: Path, seconds: 
 def up_to_date(job: BatchJob, out: Path) -> BatchItem | None:
     """The index entry of a log whose outputs an earlier run left whole, for the same input content (sha256) and
     the same configuration (`runner.configuration_sha256`); None when it must be analysed."""
-    from .logio.reader import file_sha256
-    from .runner import configuration_sha256, resolve_processing
+    from ..logio.reader import file_sha256
+    from ..runner import configuration_sha256, resolve_processing
 
     path = job.out_dir / f"{job.log.stem}.summary.json"
     try:
@@ -203,7 +203,7 @@ def run_job(job: BatchJob, out: Path) -> BatchItem:
 
 
 def _analyse(job: BatchJob, out: Path, t0: float) -> BatchItem:
-    from .runner import analyze_file
+    from ..runner import analyze_file
 
     def failed(message: str) -> BatchItem:
         return error_item(str(job.log), message, time.perf_counter() - t0)
@@ -356,7 +356,7 @@ def _health_html(trends: list, out: Path | None) -> str:
     """The trend test per vessel and group, and each vessel's history figure embedded (the page stays whole)."""
     import base64
 
-    from .fleethealth import DEFAULT_RULE
+    from .health import DEFAULT_RULE
 
     e = for_html
     if not trends:
@@ -479,8 +479,8 @@ def update_fleet_health(out: Path, items: list[BatchItem]) -> tuple[list, list[s
     warnings (a history that could not be read is started again from this batch)."""
     import polars as pl
 
-    from .fleethealth import history_rows, merge_history, trends
-    from .report.fleet import health_history_figure
+    from ..report.fleet import health_history_figure
+    from .health import history_rows, merge_history, trends
 
     rows: dict[str, list[dict]] = {}
     for it in items:
@@ -509,7 +509,7 @@ def update_fleet_health(out: Path, items: list[BatchItem]) -> tuple[list, list[s
 def write_index(out: Path, items: list[BatchItem], command: str, started: str) -> tuple[Path, Path]:
     """`batch.json` and `batch.html` in the out folder, the fleet table `fleet.parquet` and `fleet.csv`, and
     each vessel's health history (update_fleet_health), each file written whole or not at all."""
-    from .fleethealth import DEFAULT_RULE
+    from .health import DEFAULT_RULE
 
     table = fleet_table(items)
     write_bytes_atomic(Path(out) / "fleet.parquet", _parquet_bytes(table))

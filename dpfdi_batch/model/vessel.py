@@ -7,8 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import VesselFileError
-from .tomlfile import read_toml
+from ..errors import VesselFileError
+from ..tomlfile import read_toml
 
 THRUSTER_KINDS = ("tunnel", "main", "azimuth")
 

@@ -1,5 +1,5 @@
 """Each vessel's thruster health across voyages: a history of the per-voyage estimates against the vessel's
-baseline (baseline.py), and a trend test that flags a thruster group getting worse before it fails.
+baseline (fdi/baseline.py), and a trend test that flags a thruster group getting worse before it fails.
 
 The test is Mann-Kendall's (Kendall's tau of effectiveness against voyage order, one-sided) with Sen's slope for
 the size of the decline: both rank-based, so one voyage whose estimate is off (weather the baseline curves do not

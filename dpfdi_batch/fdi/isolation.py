@@ -15,9 +15,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..model.dynamics import Model
+from ..model.windows import Drive, mode_residuals
 from .methods import MethodConfig
-from .model import Model
-from .windows import Drive, mode_residuals
 
 
 @dataclass(frozen=True)

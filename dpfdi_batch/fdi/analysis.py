@@ -1,4 +1,4 @@
-"""One voyage analysed end to end: calibration (calibration.py), detection, episodes, isolation.
+"""One voyage analysed end to end: calibration (fdi/calibration.py), detection, episodes, isolation.
 
 Pure: takes a Voyage and a MethodConfig, returns an Analysis; no files, no printing, no clock.
 """
@@ -9,6 +9,11 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ..errors import AnalysisError
+from ..ingest.voyage import Voyage
+from ..model.dynamics import Model
+from ..model.windfit import WindFit, WindPrior
+from ..model.windows import Drive, mode_residuals, valid_starts
 from .baseline import BaselineHealth, baseline_health
 from .calibration import MIN_USABLE_SHARE, Calibration, Validation, bias_samples, calibrate_voyage, fit_warnings
 from .detection import (
@@ -22,14 +27,9 @@ from .detection import (
     trailing_bias,
     window_residuals,
 )
-from .errors import AnalysisError
 from .health import ThrusterHealth, thruster_health
-from .ingest.voyage import Voyage
 from .isolation import Isolation, gain_misfit, mode_misfits, paper_isolation, posterior_isolation
 from .methods import MethodConfig, check_config
-from .model import Model
-from .windfit import WindFit, WindPrior
-from .windows import Drive, mode_residuals, valid_starts
 
 CONTAMINATED_SHARE = 0.05  # more calibration windows than this over the threshold: say the calibration was spoilt
 

@@ -7,8 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..model.windows import mode_residuals
 from .analysis import Analysis
-from .windows import mode_residuals
 
 
 @dataclass(frozen=True)

@@ -6,10 +6,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..model.dynamics import Model, relative_wind, wind_load, wrap
+from ..model.signals import smooth
+from ..model.windows import Drive, mode_residuals
 from .methods import MethodConfig
-from .model import Model, relative_wind, wind_load, wrap
-from .signals import smooth
-from .windows import Drive, mode_residuals
 
 SMOOTH_STATE_S = 10.0
 

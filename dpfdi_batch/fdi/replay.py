@@ -8,8 +8,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .residual import RESIDUALS
-from .windows import predict
+from ..model.residual import RESIDUALS
+from ..model.windows import predict
 
 REPLAY_S = 300.0  # longest replay after the onset
 CANDIDATES = 3  # candidate failures replayed beside the healthy vessel, most probable first...

@@ -13,7 +13,7 @@ from functools import cache
 
 from jsonschema import Draft202012Validator
 
-from .resources import schema_text
+from ..resources import schema_text
 
 SUMMARY_SCHEMA = "dpfdi.Summary"
 

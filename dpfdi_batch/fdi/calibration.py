@@ -11,14 +11,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import AnalysisError
+from ..ingest.voyage import Voyage
+from ..model.dynamics import Model, relative_wind, wrap
+from ..model.windcoef import NoWind
+from ..model.windfit import WindFit, WindPrior, fit_wind
+from ..model.windows import Drive, predict, valid_starts
 from .detection import Threshold, calibrate, equation_error, make_drive, trailing_bias, window_residuals
-from .errors import AnalysisError
-from .ingest.voyage import Voyage
 from .methods import MethodConfig
-from .model import Model, relative_wind, wrap
-from .windcoef import NoWind
-from .windfit import WindFit, WindPrior, fit_wind
-from .windows import Drive, predict, valid_starts
 
 CALIBRATION_ENVELOPE_STEP_S = 5.0
 WHOLE_LOG_ENVELOPE_STEP_S = 10.0  # a whole log has more windows than a leading span: a coarser grid does

@@ -18,8 +18,8 @@ import re
 import tomllib
 from pathlib import Path
 
-from .errors import DpfdiError, VesselFileError
-from .tomlfile import read_toml
+from ..errors import DpfdiError, VesselFileError
+from ..tomlfile import read_toml
 
 MAPPING = "vessels.toml"
 

@@ -8,13 +8,13 @@ from dataclasses import asdict
 
 import numpy as np
 
-from . import __version__
-from .analysis import Analysis
-from .baseline import BASIS as BASELINE_BASIS
-from .baseline import BaselineHealth
-from .explain import caveats
-from .fitstore import STORE_PRIOR
-from .health import BASIS as HEALTH_BASIS
+from .. import __version__
+from ..fdi.analysis import Analysis
+from ..fdi.baseline import BASIS as BASELINE_BASIS
+from ..fdi.baseline import BaselineHealth
+from ..fdi.explain import caveats
+from ..fdi.health import BASIS as HEALTH_BASIS
+from ..model.windstore import STORE_PRIOR
 
 FORMAT = "dpfdi.summary/1"
 
