@@ -10,6 +10,7 @@ benchmarks/results/fdi-<subset>.json and a markdown report docs/benchmarks/fdi-<
 from __future__ import annotations
 
 import argparse
+import functools
 import hashlib
 import json
 import multiprocessing
@@ -312,26 +313,40 @@ HEALTH_LOAD = 0.15  # thrusters carrying at least this share of their rating are
 
 def health_table(rs: list[CaseResult], methods: list[str]) -> list[dict]:
     """Thruster health against the truth, for thrusters carrying HEALTH_LOAD or more: the failed thruster of logs
-    whose failure starts in the log, the failed thruster of logs degraded from the start, every other thruster."""
+    whose failure starts in the log, the failed thruster of logs degraded from the start, every other thruster.
+    The first and last are split by whether the thruster shares its group with another (a close pair, whose loss
+    the isolation splits between both) or is alone in it."""
     rows = []
     for m in methods:
-        groups: dict[str, list[float]] = {"failed in the log": [], "degraded from the start": [], "healthy": []}
+        groups: dict[str, list[float]] = {}
         for r in rs:
             if r.method != m or not r.health:
                 continue
             failed = {f.thruster: f.from_start for f in r.failures}
+            paired = _paired(r.condition["vessel"])
             for nm, h in r.health.items():
                 if h["load"] is None or h["load"] < HEALTH_LOAD:
                     continue
-                key = "healthy" if nm not in failed else ("degraded from the start" if failed[nm] else
-                                                          "failed in the log")
-                groups[key].append(abs(h["estimate"] - h["truth"]))
-        for key, err in groups.items():
-            if err:
-                e = np.asarray(err)
-                rows.append({"method": m, "thrusters": key, "n": len(e), "mae": float(e.mean()),
-                             "within_0.1": float(np.mean(e <= 0.1))})
+                pair = " (shares its group)" if nm in paired else " (alone in its group)"
+                key = ("healthy" + pair if nm not in failed else "degraded from the start" if failed[nm] else
+                       "failed in the log" + pair)
+                groups.setdefault(key, []).append(abs(h["estimate"] - h["truth"]))
+        for key in sorted(groups, key=_HEALTH_ORDER.index):
+            e = np.asarray(groups[key])
+            rows.append({"method": m, "thrusters": key, "n": len(e), "mae": float(e.mean()),
+                         "within_0.1": float(np.mean(e <= 0.1))})
     return rows
+
+
+_HEALTH_ORDER = ("failed in the log (alone in its group)", "failed in the log (shares its group)",
+                 "degraded from the start", "healthy (alone in its group)", "healthy (shares its group)")
+
+
+@functools.cache
+def _paired(vessel: str) -> frozenset[str]:
+    """Thrusters of a shipped vessel that share their group with another."""
+    v, _ = resolve_vessel(vessel)
+    return frozenset(nm for nm, g in zip(v.names, v.groups, strict=True) if v.groups.count(g) > 1)
 
 
 def _fmt(v) -> str:
