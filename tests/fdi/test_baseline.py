@@ -18,7 +18,7 @@ from dpfdi_batch.model.windstore import BASELINE_NAME, baseline_fit
 from dpfdi_batch.simulator import resolve_vessel
 from dpfdi_batch.simulator.month import month_scenarios
 
-from .conftest import sample_path
+from ..conftest import sample_path
 
 MONTH_SEED = 7  # a weather seed of the benchmark's tuning set (benchmarks/fleet/fouling.py)
 SHORT_H = 1 / 3  # 20 min nights

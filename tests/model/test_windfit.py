@@ -10,7 +10,7 @@ from dpfdi_batch.fdi.methods import DEFAULT, PAPER
 from dpfdi_batch.model.windcoef import Blendermann, FourierWind
 from dpfdi_batch.runner import load_voyage
 
-from .conftest import make_log
+from ..conftest import make_log
 
 # A vessel whose true curves are 10 to 30 % off the Blendermann row the fit starts from (its prior)
 TRUTH = {"cdt": 0.78, "cdl_af_bow": 0.45, "cdl_af_stern": 0.70, "delta": 0.65, "sl_over_loa": 0.08}
@@ -88,7 +88,7 @@ def test_a_narrow_wind_fit_is_a_warning_only_where_the_log_leaves_its_angles():
 
     from dpfdi_batch.fdi.calibration import calibrate_voyage, fit_warnings
 
-    from .conftest import sample_path
+    from ..conftest import sample_path
 
     voyage, _ = load_voyage(sample_path("fault_free"))
     fit = calibrate_voyage(voyage, DEFAULT).fit

@@ -10,7 +10,7 @@ from mcap.reader import make_reader
 from dpfdi_batch.report.contract import summary_problems
 from dpfdi_batch.runner import analyze_file
 
-from .conftest import sample_path, scenario_truth
+from ..conftest import sample_path, scenario_truth
 
 
 @pytest.fixture(scope="module")

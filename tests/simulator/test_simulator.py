@@ -10,7 +10,7 @@ from dpfdi_batch.simulator import load_scenario, parse_scenario, resolve_vessel,
 from dpfdi_batch.simulator.control import allocation_matrix
 from dpfdi_batch.simulator.samples import SAMPLES
 
-from .conftest import make_log, sample_path
+from ..conftest import make_log, sample_path
 
 OSC_TOPICS = {"/vessel/pose": "dpfdi.VesselPose", "/vessel/velocity": "dpfdi.VesselVelocity",
               "/thrusters/command": "dpfdi.ThrusterCommand", "/environment/wind": "dpfdi.Wind",

@@ -14,8 +14,8 @@ from dpfdi_batch.model.vessel import load_vessel
 from dpfdi_batch.processing import PROCESSING
 from dpfdi_batch.resources import data_dir
 
-from .conftest import make_log, sample_path
-from .test_reader import _write_raw
+from ..conftest import make_log, sample_path
+from ..logio.test_reader import _write_raw
 
 SCENARIO = {"scenario": {"name": "twin", "duration_s": 900.0, "seed": 21},
             "wind": {"speed_mps": 12.0, "from_deg": 50.0},

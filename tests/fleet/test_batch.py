@@ -10,7 +10,7 @@ from typer.testing import CliRunner
 from dpfdi_batch.cli import app
 from dpfdi_batch.fleet.batch import BatchItem, exit_status, find_logs
 
-from .conftest import sample_path
+from ..conftest import sample_path
 
 
 def test_a_batch_survives_bad_logs_and_indexes_every_one(tmp_path):
@@ -153,7 +153,7 @@ def test_a_batch_on_a_dask_local_cluster_gives_the_process_pools_summaries(tmp_p
 def test_vessel_files_are_picked_per_log_and_an_unresolved_one_is_that_logs_error(tmp_path):
     """--vessels DIR: the vessel a log names (its metadata, here the simulator's `vessel = osv83`), a
     vessels.toml pattern before it, else the log's folder; a log none of these resolve is an error of its own."""
-    from .conftest import ROOT
+    from ..conftest import ROOT
 
     fleet, vessels, out = tmp_path / "fleet", tmp_path / "vessels", tmp_path / "out"
     (fleet / "psv-5").mkdir(parents=True)

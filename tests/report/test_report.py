@@ -11,7 +11,7 @@ from mcap.reader import make_reader
 
 from dpfdi_batch.runner import analyze_file
 
-from .conftest import ROOT, node_read, sample_path
+from ..conftest import ROOT, node_read, sample_path
 
 NEW_TOPICS = {"/dpfdi/residual", "/dpfdi/prediction", "/dpfdi/window", "/dpfdi/mode_residual", "/dpfdi/episodes"}
 

@@ -10,7 +10,7 @@ import pytest
 
 from dpfdi_batch.report.contract import summary_problems
 
-from .conftest import SHARED
+from ..conftest import SHARED
 
 GOOD = {
     "format": "dpfdi.summary/1", "input": "voyage.mcap", "vessel": "OSV-83", "start_ns": 1700000000000000000,

@@ -13,7 +13,7 @@ from dpfdi_batch.fdi.methods import DEFAULT
 from dpfdi_batch.model.windstore import last_good_fit, load_fit
 from dpfdi_batch.runner import analyze_file, load_voyage
 
-from .conftest import make_log
+from ..conftest import make_log
 from .test_windfit import PRIOR_CURVE, TRUTH, rms_error
 
 

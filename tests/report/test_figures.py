@@ -8,7 +8,7 @@ from dpfdi_batch.report.decimate import COLUMNS, extremes, minmax
 from dpfdi_batch.report.figures import LONG_LOG_S, ZOOM_S, zoom_targets
 from dpfdi_batch.runner import analyze_file
 
-from .conftest import make_log
+from ..conftest import make_log
 
 
 def test_minmax_keeps_every_peak_and_gap_of_a_long_series():

@@ -10,8 +10,8 @@ from dpfdi_batch.logio import read_log
 from dpfdi_batch.logio.decoders import DECODERS, DecodeError
 from dpfdi_batch.runner import analyze_file
 
-from .conftest import ROOT, sample_path
-from .loggers import PIPELINE, protobuf_shape, ros2_shape
+from ..conftest import ROOT, sample_path
+from ..loggers import PIPELINE, protobuf_shape, ros2_shape
 
 SHAPES = {"ros2": ros2_shape, "protobuf": protobuf_shape}
 
@@ -28,7 +28,7 @@ def contract(tmp_path_factory):
 
 
 def test_foxglove_protobuf_schemas_get_the_verdict_of_the_contract_log(contract, tmp_path):
-    from .loggers import foxglove_shape
+    from ..loggers import foxglove_shape
 
     log = foxglove_shape(sample_path("stern1_total"), tmp_path / "foxglove.mcap")
     raw = read_log(log)
@@ -61,7 +61,7 @@ def test_the_same_voyage_in_another_encoding_gets_the_same_verdict(shape, contra
 
 
 def test_a_payload_that_does_not_match_its_schema_is_named():
-    from .loggers import ROS2_WIND
+    from ..loggers import ROS2_WIND
 
     with pytest.raises(DecodeError, match="message 1 of the batch does not decode as dpfdi_msgs/msg/Wind"):
         DECODERS["cdr"]([b"\x00\x01\x00\x00" + bytes(16), b"\x00"], "dpfdi_msgs/msg/Wind", ROS2_WIND.encode(),
@@ -76,8 +76,8 @@ def test_an_unparsable_schema_is_named():
 def test_ros2_standard_messages_in_rep103_frames_get_the_same_verdict(contract, tmp_path):
     """ENU map pose with a quaternion, FLU twist and an ENU wind vector, mapped by the shipped pipeline file:
     the frames are converted to NED, so the verdict is the contract log's (to rounding of the conversions)."""
-    from .conftest import ROOT
-    from .loggers import ros2_standard_shape
+    from ..conftest import ROOT
+    from ..loggers import ros2_standard_shape
 
     log = ros2_standard_shape(sample_path("stern1_total"), tmp_path / "stern1_ros2_standard.mcap")
     _same_verdict(log, ROOT / "pipelines" / "loggers" / "ros2_standard.toml", contract, tmp_path, 1.0, 0.02)
@@ -107,7 +107,7 @@ def test_a_wind_vector_in_any_frame_gives_its_speed_and_where_it_comes_from(fram
     from dpfdi_batch.ingest.pipeline import load_pipeline
     from dpfdi_batch.logio.reader import RawLog, TopicData
 
-    from .conftest import ROOT
+    from ..conftest import ROOT
 
     pipe = load_pipeline(ROOT / "pipelines" / "loggers" / "ros2_standard.toml")
     pipe = replace(pipe, wind=replace(pipe.wind, frame=frame))
@@ -128,8 +128,8 @@ def test_a_dp_datastream_with_one_topic_for_every_thruster_gets_the_same_verdict
     from dpfdi_batch.model.vessel import load_vessel
     from dpfdi_batch.resources import default_vessel_path
 
-    from .conftest import ROOT
-    from .loggers import datastream_shape
+    from ..conftest import ROOT
+    from ..loggers import datastream_shape
 
     log = datastream_shape(sample_path("stern1_total"), tmp_path / "stern1_stream.mcap",
                            load_vessel(default_vessel_path()), rpm=unit == "percent_rpm")
@@ -151,7 +151,7 @@ def test_a_keyed_thrust_table_must_name_thrusters(tmp_path):
     from dpfdi_batch.errors import PipelineFileError
     from dpfdi_batch.ingest.pipeline import load_pipeline
 
-    from .conftest import ROOT
+    from ..conftest import ROOT
 
     text = (ROOT / "pipelines" / "loggers" / "dp_datastream.toml").read_text()
     bad = tmp_path / "bad.toml"
@@ -165,7 +165,7 @@ def test_every_topic_a_pipeline_cannot_use_is_named_at_once(tmp_path):
     from dpfdi_batch.errors import LogReadError
     from dpfdi_batch.runner import load_voyage
 
-    from .conftest import ROOT
+    from ..conftest import ROOT
 
     log = ros2_shape(sample_path("bow1_total"), tmp_path / "bow1_ros2.mcap")  # its topics are /nav/..., /env/wind
     with pytest.raises(LogReadError, match=r"2 topics that pipeline ros2-standard needs cannot be used: "
@@ -176,8 +176,8 @@ def test_every_topic_a_pipeline_cannot_use_is_named_at_once(tmp_path):
 def test_nmea_sentences_get_the_same_verdict_and_a_bad_checksum_is_counted(contract, tmp_path):
     """GGA, HDT and MWV sentences in one string field, mapped by the shipped pipeline file: the verdict is the
     contract log's (to the sentences' rounding); the GGA sentences with a damaged checksum are named."""
-    from .conftest import ROOT
-    from .loggers import nmea_shape
+    from ..conftest import ROOT
+    from ..loggers import nmea_shape
 
     log = nmea_shape(sample_path("stern1_total"), tmp_path / "stern1_nmea.mcap")
     pipe = ROOT / "pipelines" / "loggers" / "nmea_bridge.toml"
@@ -212,8 +212,8 @@ def test_an_azimuths_logged_angle_is_used(contract, tmp_path):
     import json as _json
     import math
 
-    from .conftest import ROOT
-    from .hostile import rewrite
+    from ..conftest import ROOT
+    from ..hostile import rewrite
 
     text = (ROOT / "pipelines" / "vessels" / "osv83.toml").read_text()
     blocks = text.split("[[thrusters]]")
@@ -241,13 +241,13 @@ def test_an_azimuths_logged_angle_is_used(contract, tmp_path):
 
 @pytest.fixture(scope="module")
 def arrays_log(tmp_path_factory):
-    from .loggers import arrays_shape
+    from ..loggers import arrays_shape
 
     return arrays_shape(sample_path("stern1_total"), tmp_path_factory.mktemp("arrays") / "arrays.mcap")
 
 
 def test_array_elements_mapped_by_index_get_the_same_verdict(arrays_log, contract, tmp_path):
-    from .loggers import ARRAY_PIPELINE
+    from ..loggers import ARRAY_PIPELINE
 
     mapping = tmp_path / "arrays.toml"
     mapping.write_text(ARRAY_PIPELINE)
@@ -264,7 +264,7 @@ def test_array_elements_mapped_by_index_get_the_same_verdict(arrays_log, contrac
     ('field = "thrust"', 'field = "thrust[0]"', "not an array of thrusts"),
 ])
 def test_a_scalar_mapped_as_an_array_or_the_reverse_says_how_to_map_it(arrays_log, tmp_path, old, new, words):
-    from .loggers import ARRAY_PIPELINE
+    from ..loggers import ARRAY_PIPELINE
 
     mapping = tmp_path / "arrays.toml"
     mapping.write_text(ARRAY_PIPELINE.replace(old, new))

@@ -13,7 +13,7 @@ from mcap.stream_reader import StreamReader
 
 from dpfdi_batch.runner import analyze_file
 
-from .conftest import flip_middle_chunk, node_read, rewrite_log, sample_path
+from ..conftest import flip_middle_chunk, node_read, rewrite_log, sample_path
 
 NEW = ("/dpfdi/residual", "/dpfdi/prediction", "/dpfdi/window", "/dpfdi/mode_residual", "/dpfdi/episodes")
 

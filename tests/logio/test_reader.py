@@ -10,7 +10,7 @@ from dpfdi_batch.errors import LogReadError
 from dpfdi_batch.logio import read_log
 from dpfdi_batch.resources import schema_text
 
-from .conftest import flip_middle_chunk, make_log, rewrite_log, sample_path
+from ..conftest import flip_middle_chunk, make_log, rewrite_log, sample_path
 
 
 @pytest.fixture(scope="module")

@@ -1,0 +1,1 @@
+"""Tests of dpfdi_batch/fleet/: fleet nights."""

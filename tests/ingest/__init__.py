@@ -1,0 +1,1 @@
+"""Tests of dpfdi_batch/ingest/: ingest and logger shapes."""

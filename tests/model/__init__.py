@@ -1,0 +1,1 @@
+"""Tests of dpfdi_batch/model/: the model and its wind fit."""

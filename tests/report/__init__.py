@@ -1,0 +1,1 @@
+"""Tests of dpfdi_batch/report/: the outputs."""
