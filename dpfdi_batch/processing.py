@@ -28,7 +28,7 @@ SECTIONS: dict[str, tuple[str, ...]] = {
     "detection": ("window_s", "step_s", "residual", "threshold", "k", "envelope_quantile", "envelope_median_ratio",
                   "envelope_margin", "envelope_floor_m", "init", "bias", "bias_memory_s", "bias_least_s",
                   "bias_short_margin", "cusum_reference", "cusum_limit", "cusum_min_duration_s", "min_explained",
-                  "end_after_clean_windows", "back_ratio"),
+                  "end_after_clean_windows", "back_ratio", "end_unsettled"),
     "isolation": ("isolation", "isolation_horizon_s", "isolation_windows", "effectiveness_grid", "window_dof",
                   "model_error", "decide_probability", "later_failures", "later_unless_back", "gain_grid"),
 }

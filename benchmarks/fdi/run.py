@@ -69,9 +69,10 @@ ABLATION = {
 }
 
 
-# The default until 2026-12-15 (a Fourier-form wind fit, min_explained 0.5); the candidates measured before then
-# derive from it.
-_FOURIER = replace(METHODS["default"], wind=replace(METHODS["default"].wind, form="fourier"), min_explained=0.5,
+# The default until its episodes could end unsettled (the second change of 2026-12-15), and the default until the
+# first (a Fourier-form wind fit, min_explained 0.5), from which the candidates measured before then derive.
+_SETTLED = replace(METHODS["default"], end_unsettled=False, name="default, ends only once settled")
+_FOURIER = replace(_SETTLED, wind=replace(METHODS["default"].wind, form="fourier"), min_explained=0.5,
                    name="default, Fourier-form fit")
 # The configuration of the default before issue 11 (a leading 1200 s taken as fault-free, 120 s windows every 30 s),
 # run with today's code: its detection time, bias freeze and candidate resumption are today's.
@@ -80,10 +81,12 @@ _D = replace(_FOURIER, calibration="leading", envelope_median_ratio=0.0, window_
              later_unless_back=False, name="default until 2026-12-14")
 # Options measured for issue 11 (no fault-free start assumed, faster detection), chosen on the `tune` seeds.
 CANDIDATES = {
+    "default, ends only once settled": _SETTLED,
+    "default, ends unsettled": replace(METHODS["default"], name="default, ends unsettled"),  # the default since
     "default until 2026-12-14": _D,
     "default, Fourier-form fit": _FOURIER,  # the default until 2026-12-15
     "default, Blendermann-form fit, min explained=0.5": replace(
-        METHODS["default"], min_explained=0.5, name="default, Blendermann-form fit, min explained=0.5"),
+        _SETTLED, min_explained=0.5, name="default, Blendermann-form fit, min explained=0.5"),
     "default, gains rejected": replace(_FOURIER, name="default, gains rejected"),  # the default since
     "default, gains not rejected": replace(_FOURIER, gain_grid=(), name="default, gains not rejected"),
     "whole-log calibration": replace(_D, calibration="whole", name="whole-log calibration"),

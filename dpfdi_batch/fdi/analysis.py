@@ -147,9 +147,18 @@ def _detect(voyage: Voyage, config: MethodConfig, cal: Calibration):
     def residual_fn(st, b):
         return window_residuals(model, drive, st, S, config, L, b)
 
-    def bias_excluding(st, excluded):
-        usable = valid & ~excluded[:n] if len(excluded) >= n else valid & ~np.pad(excluded, (0, n - len(excluded)))
-        return bias_for(st, usable)
+    def usable_outside(excluded):
+        return valid & ~excluded[:n] if len(excluded) >= n else valid & ~np.pad(excluded, (0, n - len(excluded)))
+
+    def bias_excluding(st, excluded, restarted=False):
+        """The bias outside the excluded samples; `restarted`: the past before them is stale, and windows with
+        less than the memory after them learn it from the memory's worth of samples that follow."""
+        if restarted and config.bias:
+            return trailing_bias(err, usable_outside(excluded), st, memory, None)
+        return bias_for(st, usable_outside(excluded))
+
+    def restart_scale(st, excluded):
+        return short_past_scale(usable_outside(excluded), st, memory, config.bias_short_margin)
 
     rule = AlarmRule(config.cusum_reference, config.cusum_limit, config.end_after_clean_windows)
     run = _Run(voyage, config, model, drive, S, step, cal.misfit0)
@@ -175,15 +184,16 @@ def _detect(voyage: Voyage, config: MethodConfig, cal: Calibration):
             return False
         return not (config.gain_grid and config.isolation == "posterior" and _gain_explains(span, verdicts, run, iso))
 
-    def lasting(span: EpisodeSpan, verdicts: WindowVerdicts) -> int | None:
-        """First window after the episode's end from which `end_after` windows in a row fit the healthy model as
-        well as the isolated failure (misfit ratio at least `back_ratio`); None while the failure fits better."""
+    def lasting(span: EpisodeSpan, verdicts: WindowVerdicts, after: int | None = None) -> int | None:
+        """First window after the episode's end (or after window `after`) from which `end_after` windows in a row
+        fit the healthy model as well as the isolated failure (misfit ratio at least `back_ratio`); None while the
+        failure fits better."""
         iso = isolate(span, verdicts)
         k = int(np.argmax(iso.probabilities))
         base = np.ones(len(voyage.vessel.names)) if iso.base is None else iso.base.copy()
         failed = base.copy()
         failed[k] = iso.effectiveness[k] if np.isfinite(iso.effectiveness[k]) else 0.0
-        later = np.arange(span.last + 1, len(verdicts.starts))
+        later = np.arange(span.last + 1 if after is None else after, len(verdicts.starts))
         if not len(later):
             return None
         b = None if not config.bias else np.broadcast_to(verdicts.bias[span.first], (len(later), 3))
@@ -195,10 +205,17 @@ def _detect(voyage: Voyage, config: MethodConfig, cal: Calibration):
         hit = np.flatnonzero(settled)
         return int(later[hit[0]]) if len(hit) else None
 
+    def unsettled(span: EpisodeSpan, verdicts: WindowVerdicts) -> int | None:
+        """Where an episode that never fits the healthy model again ends all the same: the healthy model explains
+        its windows as well as the isolated failure, judged from the first window after those isolation fitted."""
+        return lasting(span, verdicts, span.first + _windows_per_length(S, step) * config.isolation_windows)
+
+    end_anyway = unsettled if config.end_unsettled and config.back_ratio > 0 else None
     scale = short_past_scale(valid, starts, memory, config.bias_short_margin) if config.bias else None
     v, spans = detect_episodes(residual_fn, starts, threshold, step, S, rule, bias_excluding if config.bias else None,
                                confirmed if config.min_explained > 0 or config.cusum_min_duration_s > 0 else None,
-                               lasting if config.back_ratio > 0 else None, scale)
+                               lasting if config.back_ratio > 0 else None, scale, end_anyway,
+                               restart_scale if config.bias else None)
     found = [(span, isolate(span, v)) for span in spans]
     if config.isolation == "posterior" and config.later_failures:
         for span, iso in list(found):

@@ -198,8 +198,8 @@ def first_alarm(ratio: np.ndarray, rule: AlarmRule) -> tuple[int, bool] | None:
 
 
 def detect_episodes(residual_fn, starts: np.ndarray, threshold: Threshold, step: int, length: int,
-                    rule: AlarmRule, bias_fn=None, confirm=None, lasting=None, limit_scale=None
-                    ) -> tuple[WindowVerdicts, list[EpisodeSpan]]:
+                    rule: AlarmRule, bias_fn=None, confirm=None, lasting=None, limit_scale=None,
+                    unsettled=None, restart_scale=None) -> tuple[WindowVerdicts, list[EpisodeSpan]]:
     """Windows judged in order, one episode at a time: the bias (if any) learns only from samples outside
     episodes and is frozen at its value when an episode starts; the episode ends when `rule.end_after`
     windows in a row fit the healthy model again. Vectorised over windows; the loop is over episodes.
@@ -210,7 +210,11 @@ def detect_episodes(residual_fn, starts: np.ndarray, threshold: Threshold, step:
     from the window after the candidate's first as if it had not been raised. `lasting(span, verdicts)`, if given,
     returns the index of the window from which the failure is no longer evident (None: it lasts to the end), so that
     an episode whose motion has settled does not end while its thruster is still down. `limit_scale` (B,) widens
-    each window's limit (short_past_scale).
+    each window's limit (short_past_scale). `unsettled(span, verdicts)`, if given, is asked where an episode whose
+    windows never fit the healthy model again ends all the same (None: it lasts to the end). After such an end the
+    bias its windows were judged with is stale: it restarts from the samples after the end
+    (`bias_fn(starts, excluded, True)`), and the limit of the windows after it is `restart_scale(starts, excluded)`
+    (a short past's wider limit) where given.
     """
     B = len(starts)
     scale = np.ones(B) if limit_scale is None else limit_scale
@@ -271,12 +275,24 @@ def detect_episodes(residual_fn, starts: np.ndarray, threshold: Threshold, step:
             last = last if e is None else max(last, e - 1)
             end_sample = None if e is None else max(int(starts[e]), detected)
             span = EpisodeSpan(a, last if e is not None else max(last, B - 1), detected, end_sample, rise, earliest)
+        restart = False
+        if e is None and unsettled is not None:
+            e = unsettled(span, WindowVerdicts(starts, r, ratio, first, bias, scale))
+            restart = e is not None
+            if e is not None:
+                before_end = busy_idx[busy_idx < e]
+                end_sample = max(int(starts[e]), detected)
+                span = EpisodeSpan(a, int(before_end[-1]) if len(before_end) else a, detected, end_sample, rise,
+                                   earliest)
         spans.append(span)
         if e is None:
             break
         if bias_fn:
-            excluded[int(starts[a]): end_sample] = True
-            nb = bias_fn(starts[e:], excluded)
+            excluded[0 if restart else int(starts[a]): end_sample] = True
+            if restart and restart_scale is not None:
+                scale = scale.copy()
+                scale[e:] = restart_scale(starts[e:], excluded)
+            nb = bias_fn(starts[e:], excluded, True) if restart else bias_fn(starts[e:], excluded)
             ve = verdicts(residual_fn(starts[e:], nb), threshold, starts[e:], nb, scale[e:])
             ratio[e:], first[e:], r[e:], bias[e:] = ve.ratio_max, ve.first_exceed, ve.residual, nb
         pos = e

@@ -76,3 +76,21 @@ def test_a_thruster_back_is_not_taken_for_a_second_failure(tmp_path):
         assert not any(1558.3 <= t <= 2400.0 and g != "bow" for t, g in found), found
     before = analyze_voyage(voyage, replace(fourier, later_unless_back=False)).episodes
     assert any(1900.0 <= e.detected_at_s <= 2100.0 and e.group == "stern" for e in before)  # what the rule removes
+
+
+def test_an_episode_ends_at_the_return_though_its_windows_never_settle(tmp_path):
+    """stern1 dies at 2728 s and is back at 3312 s in 10 m/s wind and current. After the return the healthy model,
+    with the bias frozen at the onset, still does not fit, but no worse than the failure: the episode ends there,
+    and the bias, restarted after the end, raises nothing in the fault-free rest of the log."""
+    case = next(c for c in matrix("tune") if c.name == "osv83-any-stern1-total-w10-current-s1")
+    (failure,) = case.doc["failures"]
+    vessel, text = resolve_vessel(case.vessel)
+    path = tmp_path / "return.mcap"
+    write_simulated_log(parse_scenario(case.doc, case.name), "", vessel, text, path)
+    voyage = build_voyage(read_log(path), vessel)
+    (episode,) = analyze_voyage(voyage, METHODS["default"]).episodes
+    assert episode.group == "stern"
+    assert failure["onset_s"] <= episode.detected_at_s <= failure["onset_s"] + 60.0
+    assert episode.ended_at_s is not None and abs(episode.ended_at_s - failure["end_s"]) <= 120.0
+    settled = analyze_voyage(voyage, replace(METHODS["default"], end_unsettled=False)).episodes
+    assert [e.ended_at_s for e in settled] == [None]  # what the rule changes: it lasted to the log's end
