@@ -29,6 +29,19 @@ def test_every_shipped_processing_pipeline_loads_and_names_its_file():
     assert "replay" in incident.outputs.figures and incident.outputs.replay_s == 600.0
 
 
+def test_the_format_doc_lists_every_key_of_every_section():
+    """docs/PIPELINES.md's table names each key a processing pipeline takes, so a key added to the method is
+    documented where users look it up."""
+    from dpfdi_batch.processing import OTHER, SECTIONS, WIND_FIT_KEYS
+
+    rows = {line.split("|")[1].strip(): line for line in (ROOT / "docs" / "PIPELINES.md").read_text().splitlines()
+            if line.startswith("| `[")}
+    sections = {**SECTIONS, "wind_fit": WIND_FIT_KEYS, **{s: tuple(keys) for s, keys in OTHER.items()}}
+    missing = [f"[{s}] {k}" for s, keys in sections.items() for k in keys
+               if f"`{k}`" not in rows.get(f"`[{s}]`", "")]
+    assert not missing, missing
+
+
 def _copy_with(tmp_path, old: str, new: str):
     text = processing_path("nightly").read_text()
     assert old in text
