@@ -130,7 +130,7 @@ def _detect(voyage: Voyage, config: MethodConfig, cal: Calibration):
     L = voyage.vessel.length_pp_m
     memory, least = bias_samples(config, dt)
 
-    def bias_for(starts, usable=valid):
+    def bias_for(starts, usable=valid, least=least):
         return trailing_bias(err, usable, starts, memory, least) if config.bias else None
 
     def bias_with_failure(starts, effectiveness):
@@ -153,9 +153,7 @@ def _detect(voyage: Voyage, config: MethodConfig, cal: Calibration):
     def bias_excluding(st, excluded, restarted=False):
         """The bias outside the excluded samples; `restarted`: the past before them is stale, and windows with
         less than the memory after them learn it from the memory's worth of samples that follow."""
-        if restarted and config.bias:
-            return trailing_bias(err, usable_outside(excluded), st, memory, None)
-        return bias_for(st, usable_outside(excluded))
+        return bias_for(st, usable_outside(excluded), None if restarted else least)
 
     def restart_scale(st, excluded):
         return short_past_scale(usable_outside(excluded), st, memory, config.bias_short_margin)
@@ -208,7 +206,7 @@ def _detect(voyage: Voyage, config: MethodConfig, cal: Calibration):
     def unsettled(span: EpisodeSpan, verdicts: WindowVerdicts) -> int | None:
         """Where an episode that never fits the healthy model again ends all the same: the healthy model explains
         its windows as well as the isolated failure, judged from the first window after those isolation fitted."""
-        return lasting(span, verdicts, span.first + _windows_per_length(S, step) * config.isolation_windows)
+        return lasting(span, verdicts, _after_isolation_windows(span, S, step, config))
 
     end_anyway = unsettled if config.end_unsettled and config.back_ratio > 0 else None
     scale = short_past_scale(valid, starts, memory, config.bias_short_margin) if config.bias else None
@@ -264,6 +262,11 @@ def _windows_per_length(S: int, step: int) -> int:
     return max(1, int(round((S - 1) / step)))
 
 
+def _after_isolation_windows(span: EpisodeSpan, S: int, step: int, config: MethodConfig) -> int:
+    """Index of the first window after those an episode's posterior isolation fitted."""
+    return span.first + _windows_per_length(S, step) * config.isolation_windows
+
+
 def isolation_windows(lo: int, hi: int, S: int, step: int, limit: int) -> np.ndarray:
     """Indices, among the verdicts' windows lo..hi-1, of the non-overlapping ones isolation uses (at most `limit`)."""
     return np.arange(lo, hi, _windows_per_length(S, step))[:limit]
@@ -304,7 +307,7 @@ def _later_failures(span: EpisodeSpan, iso: Isolation, v: WindowVerdicts, run: _
     best = int(np.argmax(iso.probabilities))
     base = np.ones(len(voyage.vessel.names)) if iso.base is None else iso.base.copy()
     base[best] = iso.effectiveness[best]  # already a fraction of the command, earlier failures included
-    first = span.first + _windows_per_length(S, run.step) * config.isolation_windows  # after the fitted windows
+    first = _after_isolation_windows(span, S, run.step, config)
     end = len(v.starts) if span.end_sample is None else int(np.searchsorted(v.starts, span.end_sample))
     if first >= end:
         return []
