@@ -14,6 +14,8 @@ import numpy as np
 MATCH_WINDOW_S = 300.0  # a detection up to this long after the onset counts for that failure
 CONFIDENT = 0.8  # a wrong thruster stated with at least this probability is a confident error
 END_NEAR_S = 120.0  # an episode that ends this close to its failure's recovery ended on time
+JUDGEABLE_AFTER_S = 300.0  # log left after a recovery for an end to be judged: the default's end rule needs 90 s
+# below the limit and then 90 s of the failure fitting no better, in windows 60 s long
 DP_WARNING_M, DP_WARNING_DEG = 3.0, 3.0
 
 
@@ -115,6 +117,7 @@ class Metrics:
     onset_inside: list[bool] = field(default_factory=list)
     end_errors: list[float] = field(default_factory=list)  # s, |episode end - recovery|, recovered failures
     ended_near: list[bool] = field(default_factory=list)  # the episode ended within END_NEAR_S of the recovery
+    ended_near_judgeable: list[bool] = field(default_factory=list)  # the same, JUDGEABLE_AFTER_S before the end
     held: list[bool] = field(default_factory=list)  # a permanent failure's episode lasted to the log's end
 
     def add(self, r: CaseResult) -> None:
@@ -156,7 +159,10 @@ class Metrics:
                 else:
                     if ended is not None:
                         self.end_errors.append(abs(ended - f.end_s))
-                    self.ended_near.append(ended is not None and abs(ended - f.end_s) <= END_NEAR_S)
+                    near = ended is not None and abs(ended - f.end_s) <= END_NEAR_S
+                    self.ended_near.append(near)
+                    if r.hours * 3600.0 - f.end_s >= JUDGEABLE_AFTER_S:
+                        self.ended_near_judgeable.append(near)
             if e.get("onset_s") is not None:
                 lo, hi = e["onset_interval_s"]
                 self.onset_errors.append(abs(e["onset_s"] - f.onset_s))
@@ -195,6 +201,9 @@ class Metrics:
             "onset_in_interval": float(np.mean(self.onset_inside)) if self.onset_inside else None,
             "recovery_end_error_median_s": float(np.median(self.end_errors)) if self.end_errors else None,
             "recovery_ended_within_120s": float(np.mean(self.ended_near)) if self.ended_near else None,
+            "recoveries_judgeable": len(self.ended_near_judgeable),
+            "judgeable_ended_within_120s": (float(np.mean(self.ended_near_judgeable)) if self.ended_near_judgeable
+                                            else None),
             "permanent_one_episode": float(np.mean(self.held)) if self.held else None,
             "errors": self.errors,
         }

@@ -36,7 +36,8 @@ def test_matching_rules():
 
 def test_episode_ends_are_scored_against_recoveries():
     """A recovered failure whose episode ended 30 s late ended on time; one still going at the log's end did not;
-    a permanent failure whose episode ended did not stay one episode."""
+    a permanent failure whose episode ended did not stay one episode; a recovery 150 s before the log's end is
+    counted, but not among those the log leaves time to judge."""
     from dpfdi_batch.evaluation import CaseResult, Metrics
 
     def episode(detected, ended):
@@ -44,11 +45,13 @@ def test_episode_ends_are_scored_against_recoveries():
                 "probabilities": {"bow1": 1.0}, "effectiveness": 0.0}
 
     failures = (TrueFailure("bow1", "bow", 100.0, 500.0, 0.0), TrueFailure("bow1", "bow", 1000.0, 1400.0, 0.0),
-                TrueFailure("bow1", "bow", 2000.0, None, 0.0))
-    matched = (episode(120.0, 530.0), episode(1020.0, None), episode(2020.0, 2500.0))
+                TrueFailure("bow1", "bow", 2000.0, None, 0.0), TrueFailure("bow1", "bow", 3000.0, 3450.0, 0.0))
+    matched = (episode(120.0, 530.0), episode(1020.0, None), episode(2020.0, 2500.0), episode(3020.0, None))
     metrics = Metrics("m")
     metrics.add(CaseResult("c", "m", {}, 1.0, failures, matched, 0))
     row = metrics.row()
     assert row["recovery_end_error_median_s"] == 30.0
-    assert row["recovery_ended_within_120s"] == 0.5
+    assert row["recovery_ended_within_120s"] == 1 / 3
+    assert row["recoveries_judgeable"] == 2
+    assert row["judgeable_ended_within_120s"] == 0.5
     assert row["permanent_one_episode"] == 0.0

@@ -21,6 +21,7 @@ RESULTS = ROOT / "benchmarks" / "results"
 COLUMNS = ("method", "failures", "detection_rate", "false_alarms_per_hour", "fault_free_hours", "repeats_per_failure",
            "delay_median_s", "delay_p95_s", "group_accuracy", "named_right", "wrong_at_p08", "effectiveness_mae",
            "onset_error_median_s", "onset_in_interval", "recovery_end_error_median_s", "recovery_ended_within_120s",
+           "judgeable_ended_within_120s",
            "permanent_one_episode", "errors")
 TARGET_COLUMNS = ("method", "severity", "failures", "detection_rate", "delay_median_s", "delay_p95_s",
                   "group_accuracy", "named_right", "effectiveness_mae")
