@@ -28,7 +28,7 @@ SECTIONS: dict[str, tuple[str, ...]] = {
     "detection": ("window_s", "step_s", "residual", "threshold", "k", "envelope_quantile", "envelope_median_ratio",
                   "envelope_margin", "envelope_floor_m", "init", "bias", "bias_memory_s", "bias_least_s",
                   "bias_short_margin", "cusum_reference", "cusum_limit", "cusum_min_duration_s", "min_explained",
-                  "end_after_clean_windows", "back_ratio", "end_unsettled"),
+                  "min_duration_s", "confirm_final", "end_after_clean_windows", "back_ratio", "end_unsettled"),
     "isolation": ("isolation", "isolation_horizon_s", "isolation_windows", "effectiveness_grid", "window_dof",
                   "model_error", "decide_probability", "later_failures", "later_unless_back", "gain_grid"),
 }
@@ -50,6 +50,7 @@ RANGES: dict[str, tuple[float, float, bool]] = {
     "bias_memory_s": (0.0, 86400.0, False), "bias_least_s": (0.0, 86400.0, True),
     "bias_short_margin": (0.0, 100.0, True), "cusum_reference": (0.0, 10.0, True), "cusum_limit": (0.0, 100.0, True),
     "cusum_min_duration_s": (0.0, 86400.0, True), "min_explained": (0.0, 1.0, True),
+    "min_duration_s": (0.0, 86400.0, True),
     "end_after_clean_windows": (1, 10_000, True), "back_ratio": (0.0, 10.0, True),
     "isolation_horizon_s": (0.0, 86400.0, False), "isolation_windows": (1, 1000, True),
     "window_dof": (0.0, 100.0, False), "model_error": (0.0, 10.0, True), "decide_probability": (0.0, 1.0, True),

@@ -2,7 +2,8 @@
 
     python -m benchmarks.fdi.docs
 
-Reads benchmarks/results/fdi-report-only.json (the reporting seeds) and fdi-tune-only.json (the tuning seeds) and
+Reads benchmarks/results/fdi-report-only.json (the reporting seeds), fdi-tune-only.json (the tuning seeds) and
+fdi-fresh-only.json (fault-free logs of two further seeds) and
 replaces what stands between the `<!-- fdi-anywhere:begin -->` and `<!-- fdi-anywhere:end -->` markers of
 docs/BENCHMARKS.md and between `<!-- fdi-headline:begin -->` and `<!-- fdi-headline:end -->` of README.md, so that
 every number there is backed by a file in the repository.
@@ -15,6 +16,7 @@ import json
 import re
 from pathlib import Path
 
+from .matrix import FRESH_SEEDS
 from .run import ROOT, _fmt
 
 RESULTS = ROOT / "benchmarks" / "results"
@@ -37,8 +39,31 @@ def _reliability(tables: dict, key: str) -> list[str]:
                                    for r in rows) for m, rows in tables.get(key, {}).items() if rows]
 
 
-def section(report: dict, tune: dict | None, ident: dict | None = None, true_wind: dict | None = None) -> str:
-    """The block of docs/BENCHMARKS.md; `ident` and `true_wind` are the thruster-health identifiability results."""
+def fresh_lines(fresh: dict) -> list[str]:
+    """False alarms on the fault-free logs of seeds no parameter was chosen on and no report was read on."""
+    t = fresh["tables"]
+    rows = []
+    for v in t["by_condition"].get("vessel", []):
+        rows.append({"vessel": v["vessel"], **{k: v[k] for k in ("method", "fault_free_hours",
+                                                                 "false_alarms_per_hour")}})
+    for s_ in t["by_condition"].get("sea", []):
+        rows.append({"vessel": f"both, {s_['sea']}", **{k: s_[k] for k in ("method", "fault_free_hours",
+                                                                          "false_alarms_per_hour")}})
+    for o in t["overall"]:
+        rows.append({"vessel": "both", **{k: o[k] for k in ("method", "fault_free_hours", "false_alarms_per_hour")}})
+    seeds = " and ".join(map(str, FRESH_SEEDS))
+    return ["", f"Fault-free logs of seeds {seeds} (`--subset fresh`), both vessels, 10 and 15 m/s, calm "
+            f"and current, 6 h each (`benchmarks/results/fdi-fresh-only.json`, {fresh['meta']['date']}, "
+            f"`{fresh['meta']['command']}`): no parameter was chosen on them and no false alarm of theirs was read "
+            "before the choice. The `tune` and `report` subsets have fault-free logs of the OSV-83 only; the PSV-5's "
+            "fault-free time there is what comes before its onsets.", "",
+            *_table(rows, ("vessel", "method", "fault_free_hours", "false_alarms_per_hour"))]
+
+
+def section(report: dict, tune: dict | None, ident: dict | None = None, true_wind: dict | None = None,
+            fresh: dict | None = None) -> str:
+    """The block of docs/BENCHMARKS.md; `ident` and `true_wind` are the thruster-health identifiability results,
+    `fresh` the fault-free logs of the `fresh` subset."""
     t = report["tables"]
     lines = ["### Onsets anywhere, on a hull that is not its vessel file (issue 11)", "",
              f"From `benchmarks/results/fdi-report-only.json` ({report['meta']['date']}, "
@@ -51,6 +76,8 @@ def section(report: dict, tune: dict | None, ident: dict | None = None, true_win
              "A method with many false alarms also \"detects\" failures it cannot see: at 5 false alarms an hour,"
              " one falls inside the 300 s after a given onset a third of the time, which is most of the paper's"
              " detections of thrusters at under 5 % load below."]
+    if fresh is not None:
+        lines += fresh_lines(fresh)
     for key, title in (("load", "load of the failed thruster (share of its rating)"),
                        ("lost force", "force lost (the failed thruster's command times its lost share)"),
                        ("kind", "kind of log")):
@@ -94,7 +121,7 @@ def section(report: dict, tune: dict | None, ident: dict | None = None, true_win
     return "\n".join(lines)
 
 
-def headline(report: dict) -> str:
+def headline(report: dict, fresh: dict | None = None) -> str:
     rows = {(r["method"], r["severity"]): r for r in report["tables"]["targets"]}
     overall = {r["method"]: r for r in report["tables"]["overall"]}
     out = [f"Measured on seeds no parameter was chosen on ({report['meta']['cases']} simulated logs, onsets anywhere, "
@@ -107,6 +134,12 @@ def headline(report: dict) -> str:
         out.append(f"| {m} | {_fmt(tot.get('detection_rate'))} | {_fmt(tot.get('delay_median_s'))} s | "
                    f"{_fmt(half.get('detection_rate'))} | {_fmt(o['false_alarms_per_hour'])} | "
                    f"{_fmt(o['group_accuracy'])} |")
+    if fresh is not None:
+        ff = {r["method"]: r for r in fresh["tables"]["overall"]}
+        said = "; ".join(f"{m} {_fmt(ff[m]['false_alarms_per_hour'])}" for m in overall if m in ff)
+        hours = next(iter(ff.values()))["fault_free_hours"] if ff else 0
+        out += ["", f"False alarms per hour on {hours:.0f} h of fault-free logs of two further seeds, both vessels "
+                f"(`fdi-fresh-only.json`, {fresh['meta']['date']}): {said}."]
     return "\n".join(out)
 
 
@@ -137,8 +170,9 @@ def main(argv=None) -> int:
     replace_block(ROOT / "docs" / "BENCHMARKS.md", "fdi-anywhere",
                   section(report, optional_json(results / "fdi-tune-only.json"),
                           optional_json(results / "health-identifiability.json"),
-                          optional_json(results / "health-identifiability-truewind.json")))
-    replace_block(ROOT / "README.md", "fdi-headline", headline(report))
+                          optional_json(results / "health-identifiability-truewind.json"),
+                          optional_json(results / "fdi-fresh-only.json")))
+    replace_block(ROOT / "README.md", "fdi-headline", headline(report, optional_json(results / "fdi-fresh-only.json")))
     return 0
 
 

@@ -152,11 +152,13 @@ def mismatched_fault_free(hours, seeds, conditions, vessel="osv83"):
                    vessel)
         doc["scenario"]["warmup_s"] = WARMUP_S  # the log starts with DP settled, as a logger would
         doc["truth"] = truth_mismatch(rng, len(PSV if vessel == "psv5" else OSV))
+        if vessel == "psv5":  # as in its failure logs
+            doc["dp"] = {"azimuths": "turning"}
         out.append(Case(name, vessel, doc, {"wind": wind, "sea": sea, "vessel": vessel, "kind": "fault_free"}))
     return out
 
 
-TUNING_SEEDS, REPORTING_SEEDS = (1, 2), (3, 4)
+TUNING_SEEDS, REPORTING_SEEDS, FRESH_SEEDS = (1, 2), (3, 4), (5, 6)
 ALL_WEATHER = ((10.0, "calm"), (15.0, "calm"), (10.0, "current"), (15.0, "current"))
 
 
@@ -219,9 +221,12 @@ def matrix(subset: str) -> list[Case]:
         return departed(anywhere_cases(("bow1", "stern2", "main_port"), TUNING_SEEDS, (10.0, 15.0), tuple(SEAS),
                                        ("total", "loss50"))
                         + mismatched_fault_free(6.0, TUNING_SEEDS[:1], ALL_WEATHER))
+    if subset == "fresh":  # fault-free logs on seeds no parameter was chosen on and no report looked at, both vessels
+        return (mismatched_fault_free(6.0, FRESH_SEEDS, ALL_WEATHER)
+                + mismatched_fault_free(6.0, FRESH_SEEDS, ALL_WEATHER, vessel="psv5"))
     if subset == "report":  # the same on seeds no parameter was chosen on, with 48 h of fault-free logs
         return anywhere(REPORTING_SEEDS, 12.0)
     raise ValueError(f"unknown subset {subset!r}: {', '.join(SUBSETS)}")
 
 
-SUBSETS = ("ci", "full", "holdout", "long", "tune", "shapes", "report")
+SUBSETS = ("ci", "full", "holdout", "long", "tune", "shapes", "report", "fresh")

@@ -69,9 +69,11 @@ ABLATION = {
 }
 
 
-# The default until its episodes could end unsettled (the second change of 2026-12-15), and the default until the
-# first (a Fourier-form wind fit, min_explained 0.5), from which the candidates measured before then derive.
-_SETTLED = replace(METHODS["default"], end_unsettled=False, name="default, ends only once settled")
+# The default until an episode had to outlast a window (the third change of 2026-12-15), until its episodes could end
+# unsettled (the second), and until the first (a Fourier-form wind fit, min_explained 0.5), from which the
+# candidates measured before then derive.
+_ANY_LENGTH = replace(METHODS["default"], min_duration_s=0.0, name="default, episodes of any length")
+_SETTLED = replace(_ANY_LENGTH, end_unsettled=False, name="default, ends only once settled")
 _FOURIER = replace(_SETTLED, wind=replace(METHODS["default"].wind, form="fourier"), min_explained=0.5,
                    name="default, Fourier-form fit")
 # The configuration of the default before issue 11 (a leading 1200 s taken as fault-free, 120 s windows every 30 s),
@@ -81,8 +83,12 @@ _D = replace(_FOURIER, calibration="leading", envelope_median_ratio=0.0, window_
              later_unless_back=False, name="default until 2026-12-14")
 # Options measured for issue 11 (no fault-free start assumed, faster detection), chosen on the `tune` seeds.
 CANDIDATES = {
+    "default, episodes of any length": _ANY_LENGTH,  # the default until 2026-12-15, its third change
+    "default, confirmed at the end": replace(_ANY_LENGTH, confirm_final=True, name="default, confirmed at the end"),
+    "default, episodes of 60 s": replace(METHODS["default"], name="default, episodes of 60 s"),  # the default since
+    "default, both end checks": replace(METHODS["default"], confirm_final=True, name="default, both end checks"),
     "default, ends only once settled": _SETTLED,
-    "default, ends unsettled": replace(METHODS["default"], name="default, ends unsettled"),  # the default since
+    "default, ends unsettled": replace(_ANY_LENGTH, name="default, ends unsettled"),  # the default from then
     "default until 2026-12-14": _D,
     "default, Fourier-form fit": _FOURIER,  # the default until 2026-12-15
     "default, Blendermann-form fit, min explained=0.5": replace(
@@ -298,7 +304,7 @@ def aggregate(results: list[dict]) -> dict:
     tables["health"] = health_table(rs, methods)
     for key in ("severity", "load", "lost force", "wind", "sea", "vessel", "kind", "thruster"):
         rows = []
-        values = sorted({str(r.condition.get(key)) for r in rs if r.failures and key in r.condition})
+        values = sorted({str(r.condition.get(key)) for r in rs if key in r.condition})
         for val in values:
             for m in methods:
                 agg = Metrics(m)

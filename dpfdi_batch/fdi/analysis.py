@@ -187,10 +187,7 @@ def _detect(voyage: Voyage, config: MethodConfig, cal: Calibration):
         fit the healthy model as well as the isolated failure (misfit ratio at least `back_ratio`); None while the
         failure fits better."""
         iso = isolate(span, verdicts)
-        k = int(np.argmax(iso.probabilities))
-        base = np.ones(len(voyage.vessel.names)) if iso.base is None else iso.base.copy()
-        failed = base.copy()
-        failed[k] = iso.effectiveness[k] if np.isfinite(iso.effectiveness[k]) else 0.0
+        base, failed = iso.reference(), iso.failure()
         later = np.arange(span.last + 1 if after is None else after, len(verdicts.starts))
         if not len(later):
             return None
@@ -208,12 +205,19 @@ def _detect(voyage: Voyage, config: MethodConfig, cal: Calibration):
         its windows as well as the isolated failure, judged from the first window after those isolation fitted."""
         return lasting(span, verdicts, _after_isolation_windows(span, S, step, config))
 
+    def final(span: EpisodeSpan, verdicts: WindowVerdicts) -> bool:
+        """An episode with its end known: long enough, and still confirmed on the windows it now spans."""
+        if span.end_sample is not None and (span.end_sample - span.detected_sample) * dt < config.min_duration_s:
+            return False
+        return not config.confirm_final or confirmed(span, verdicts)
+
     end_anyway = unsettled if config.end_unsettled and config.back_ratio > 0 else None
     scale = short_past_scale(valid, starts, memory, config.bias_short_margin) if config.bias else None
     v, spans = detect_episodes(residual_fn, starts, threshold, step, S, rule, bias_excluding if config.bias else None,
                                confirmed if config.min_explained > 0 or config.cusum_min_duration_s > 0 else None,
                                lasting if config.back_ratio > 0 else None, scale, end_anyway,
-                               restart_scale if config.bias else None)
+                               restart_scale if config.bias else None,
+                               final if config.min_duration_s > 0 or config.confirm_final else None)
     found = [(span, isolate(span, v)) for span in spans]
     if config.isolation == "posterior" and config.later_failures:
         for span, iso in list(found):
@@ -305,8 +309,7 @@ def _later_failures(span: EpisodeSpan, iso: Isolation, v: WindowVerdicts, run: _
         return []
     voyage, config, S = run.voyage, run.config, run.S
     best = int(np.argmax(iso.probabilities))
-    base = np.ones(len(voyage.vessel.names)) if iso.base is None else iso.base.copy()
-    base[best] = iso.effectiveness[best]  # already a fraction of the command, earlier failures included
+    base = iso.failure()  # already a fraction of the command, earlier failures included
     first = _after_isolation_windows(span, S, run.step, config)
     end = len(v.starts) if span.end_sample is None else int(np.searchsorted(v.starts, span.end_sample))
     if first >= end:

@@ -199,7 +199,7 @@ def first_alarm(ratio: np.ndarray, rule: AlarmRule) -> tuple[int, bool] | None:
 
 def detect_episodes(residual_fn, starts: np.ndarray, threshold: Threshold, step: int, length: int,
                     rule: AlarmRule, bias_fn=None, confirm=None, lasting=None, limit_scale=None,
-                    unsettled=None, restart_scale=None) -> tuple[WindowVerdicts, list[EpisodeSpan]]:
+                    unsettled=None, restart_scale=None, final=None) -> tuple[WindowVerdicts, list[EpisodeSpan]]:
     """Windows judged in order, one episode at a time: the bias (if any) learns only from samples outside
     episodes and is frozen at its value when an episode starts; the episode ends when `rule.end_after`
     windows in a row fit the healthy model again. Vectorised over windows; the loop is over episodes.
@@ -214,7 +214,8 @@ def detect_episodes(residual_fn, starts: np.ndarray, threshold: Threshold, step:
     windows never fit the healthy model again ends all the same (None: it lasts to the end). After such an end the
     bias its windows were judged with is stale: it restarts from the samples after the end
     (`bias_fn(starts, excluded, True)`), and the limit of the windows after it is `restart_scale(starts, excluded)`
-    (a short past's wider limit) where given.
+    (a short past's wider limit) where given. `final(span, verdicts)`, if given, may still reject an episode once its
+    end is known, as `confirm` does.
     """
     B = len(starts)
     scale = np.ones(B) if limit_scale is None else limit_scale
@@ -248,7 +249,7 @@ def detect_episodes(residual_fn, starts: np.ndarray, threshold: Threshold, step:
         else:
             peaks = np.argmax(threshold.ratio(r[earliest: a + 1], scale[earliest: a + 1]), axis=1)
             detected = int(np.max(starts[earliest: a + 1] + peaks))
-        before = (ratio[a:].copy(), first[a:].copy(), r[a:].copy(), bias[a:].copy()) if confirm else None
+        before = (ratio[a:].copy(), first[a:].copy(), r[a:].copy(), bias[a:].copy()) if confirm or final else None
         if bias_fn:
             frozen = np.broadcast_to(bias[earliest], (B - a, 3)).copy()
             va = verdicts(residual_fn(starts[a:], frozen), threshold, starts[a:], frozen, scale[a:])
@@ -284,6 +285,10 @@ def detect_episodes(residual_fn, starts: np.ndarray, threshold: Threshold, step:
                 end_sample = max(int(starts[e]), detected)
                 span = EpisodeSpan(a, int(before_end[-1]) if len(before_end) else a, detected, end_sample, rise,
                                    earliest)
+        if final is not None and not final(span, WindowVerdicts(starts, r, ratio, first, bias, scale)):
+            ratio[a:], first[a:], r[a:], bias[a:] = before
+            pos = a + 1
+            continue
         spans.append(span)
         if e is None:
             break

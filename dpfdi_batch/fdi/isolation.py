@@ -32,6 +32,18 @@ class Isolation:
     t_offsets_s: np.ndarray  # (S,)
     base: np.ndarray | None = None  # effectiveness of an earlier, still lasting failure the modes started from
 
+    def reference(self) -> np.ndarray:
+        """(N,) the effectiveness the modes started from: all 1, or an earlier failure's that still lasts."""
+        return np.ones(len(self.probabilities)) if self.base is None else self.base.copy()
+
+    def failure(self) -> np.ndarray:
+        """(N,) the reference with the most probable thruster at its estimated effectiveness (0, a total loss, where
+        none was estimated): the failure this isolation names, as a mode."""
+        k = int(np.argmax(self.probabilities))
+        out = self.reference()
+        out[k] = self.effectiveness[k] if np.isfinite(self.effectiveness[k]) else 0.0
+        return out
+
     @property
     def explained(self) -> float:
         """Share of the healthy model's misfit that the best failure mode removes (0: none, 1: all)."""

@@ -46,6 +46,10 @@ class MethodConfig:
     decide_probability: float = 0.6  # name a thruster only when its probability reaches this
     min_explained: float = 0.0  # reject an alarm unless the best failure mode removes this share of the misfit
     cusum_min_duration_s: float = 0.0  # reject an alarm raised by CUSUM alone that is over sooner than this
+    min_duration_s: float = 0.0  # reject any episode over sooner than this after its detection (end known, lasting
+    # applied): a window or two over the limit and gone is a passing disturbance
+    confirm_final: bool = False  # check an episode's confirmation (min_explained, gain_grid) again on its final span,
+    # whose isolation is the one reported, not only on the windows of the first alarm
     later_failures: bool = False  # look for a second failure while an episode lasts (posterior isolation only)
     later_unless_back: bool = False  # ...and take none where the first thruster back explains the windows as well
     gain_grid: tuple[float, ...] = ()  # posterior: reject an alarm that a thruster delivering these multiples of
@@ -69,7 +73,7 @@ DEFAULT = replace(
     bias_short_margin=1.0,
     envelope_margin=1.5, cusum_reference=0.7, cusum_limit=0.3, min_explained=0.6,
     later_failures=True, later_unless_back=True, end_after_clean_windows=9, back_ratio=0.8, end_unsettled=True,
-    gain_grid=(1.25, 1.5, 2.0),
+    gain_grid=(1.25, 1.5, 2.0), min_duration_s=60.0,
 )
 METHODS: dict[str, MethodConfig] = {"paper": PAPER, "default": DEFAULT}
 

@@ -94,3 +94,30 @@ def test_an_episode_ends_at_the_return_though_its_windows_never_settle(tmp_path)
     assert episode.ended_at_s is not None and abs(episode.ended_at_s - failure["end_s"]) <= 120.0
     settled = analyze_voyage(voyage, replace(METHODS["default"], end_unsettled=False)).episodes
     assert [e.ended_at_s for e in settled] == [None]  # what the rule changes: it lasted to the log's end
+
+
+def test_an_episode_rejected_once_its_end_is_known_leaves_the_scan_to_find_the_next():
+    """The `final` check sees each episode with its end: a blip one window long is dropped there, and the scan goes
+    on to find the lasting excursion after it (the windows of a blip and of a failure look alike at their first
+    alarm)."""
+    from dpfdi_batch.fdi.detection import AlarmRule, Threshold, detect_episodes
+
+    S, step = 5, 5
+    starts = np.arange(0, 500, step)
+    level = np.zeros(len(starts))
+    level[10] = 2.0  # one window over the limit, then clean
+    level[50:] = 2.0  # over the limit from window 50 to the end
+    threshold = Threshold(0.0, 1.0, 1.0, 1.0, np.ones(S))
+
+    def residual_fn(st, bias):
+        return np.repeat(level[np.searchsorted(starts, st)][:, None], S, axis=1)
+
+    rule = AlarmRule(reference=0.7, cusum_limit=0.3, end_after=3)
+    _, kept = detect_episodes(residual_fn, starts, threshold, step, S, rule)
+    assert [sp.first for sp in kept] == [10, 50] and kept[0].end_sample is not None
+
+    def final(span, verdicts):
+        return span.end_sample is None or span.end_sample - span.detected_sample >= 30
+
+    _, spans = detect_episodes(residual_fn, starts, threshold, step, S, rule, final=final)
+    assert [sp.first for sp in spans] == [50] and spans[0].end_sample is None
