@@ -55,8 +55,7 @@ def fresh_lines(fresh: dict) -> list[str]:
     return ["", f"Fault-free logs of seeds {seeds} (`--subset fresh`), both vessels, 10 and 15 m/s, calm "
             f"and current, 6 h each (`benchmarks/results/fdi-fresh-only.json`, {fresh['meta']['date']}, "
             f"`{fresh['meta']['command']}`): no parameter was chosen on them and no false alarm of theirs was read "
-            "before the choice. The `tune` and `report` subsets have fault-free logs of the OSV-83 only; the PSV-5's "
-            "fault-free time there is what comes before its onsets.", "",
+            "before the choice (the `tune` and `report` subsets had fault-free logs of the OSV-83 only then).", "",
             *_table(rows, ("vessel", "method", "fault_free_hours", "false_alarms_per_hour"))]
 
 

@@ -164,11 +164,13 @@ ALL_WEATHER = ((10.0, "calm"), (15.0, "calm"), (10.0, "current"), (15.0, "curren
 
 def anywhere(seeds, fault_free_hours: float, fault_free_seeds: int = 1) -> list[Case]:
     """The matrix of issue 11: onsets anywhere, logs degraded from the start, mismatched hulls, fault-free days
-    (`fault_free_hours` in each weather of ALL_WEATHER on each of the first `fault_free_seeds` seeds)."""
+    (`fault_free_hours` in each weather of ALL_WEATHER on each of the first `fault_free_seeds` seeds, for each
+    vessel; the PSV-5's since 2026-12-15)."""
     return (anywhere_cases(OSV, seeds, (10.0, 15.0), tuple(SEAS), tuple(SEVERITIES))
             + anywhere_cases(PSV, seeds, (12.0,), tuple(SEAS), ("total", "loss50"), vessel="psv5")
             + predegraded_cases(("bow1", "stern2", "main_port"), seeds)
-            + mismatched_fault_free(fault_free_hours, seeds[:fault_free_seeds], ALL_WEATHER))
+            + mismatched_fault_free(fault_free_hours, seeds[:fault_free_seeds], ALL_WEATHER)
+            + mismatched_fault_free(fault_free_hours, seeds[:fault_free_seeds], ALL_WEATHER, vessel="psv5"))
 
 
 DEPARTURE_RANGES = ((0.05, 0.10), (0.05, 0.15), (0.01, 0.03))  # |a|, |b|, |c| of Scenario.wind_departure

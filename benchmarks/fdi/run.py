@@ -87,6 +87,8 @@ CANDIDATES = {
     "default, confirmed at the end": replace(_ANY_LENGTH, confirm_final=True, name="default, confirmed at the end"),
     "default, episodes of 60 s": replace(METHODS["default"], name="default, episodes of 60 s"),  # the default since
     "default, both end checks": replace(METHODS["default"], confirm_final=True, name="default, both end checks"),
+    **{f"default, episodes of {d:g} s": replace(METHODS["default"], min_duration_s=d,
+                                               name=f"default, episodes of {d:g} s") for d in (120.0, 180.0, 240.0)},
     "default, ends only once settled": _SETTLED,
     "default, ends unsettled": replace(_ANY_LENGTH, name="default, ends unsettled"),  # the default from then
     "default until 2026-12-14": _D,
