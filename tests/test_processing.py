@@ -25,7 +25,8 @@ def test_every_shipped_processing_pipeline_loads_and_names_its_file():
     assert load_processing("nightly").method == DEFAULT  # the default method, every field
     assert load_processing("paper").method == PAPER
     incident = load_processing("incident")
-    assert incident.method == DEFAULT.__class__(**{**DEFAULT.__dict__, "name": "incident"})  # detection as nightly
+    # detection as nightly, but an episode of one window is kept: an investigator wants a short dropout shown
+    assert incident.method == DEFAULT.__class__(**{**DEFAULT.__dict__, "name": "incident", "min_duration_s": 60.0})
     assert "replay" in incident.outputs.figures and incident.outputs.replay_s == 600.0
 
 

@@ -85,10 +85,11 @@ _D = replace(_FOURIER, calibration="leading", envelope_median_ratio=0.0, window_
 CANDIDATES = {
     "default, episodes of any length": _ANY_LENGTH,  # the default until 2026-12-15, its third change
     "default, confirmed at the end": replace(_ANY_LENGTH, confirm_final=True, name="default, confirmed at the end"),
-    "default, episodes of 60 s": replace(METHODS["default"], name="default, episodes of 60 s"),  # the default since
-    "default, both end checks": replace(METHODS["default"], confirm_final=True, name="default, both end checks"),
+    "default, both end checks": replace(METHODS["default"], min_duration_s=60.0, confirm_final=True,
+                                        name="default, both end checks"),
+    # 60 s: the default for a few hours of 2026-12-15 (and the incident pipeline's since); 240 s: the default since
     **{f"default, episodes of {d:g} s": replace(METHODS["default"], min_duration_s=d,
-                                               name=f"default, episodes of {d:g} s") for d in (120.0, 180.0, 240.0)},
+                                               name=f"default, episodes of {d:g} s") for d in (60.0, 120.0, 180.0)},
     "default, ends only once settled": _SETTLED,
     "default, ends unsettled": replace(_ANY_LENGTH, name="default, ends unsettled"),  # the default from then
     "default until 2026-12-14": _D,

@@ -90,14 +90,24 @@ def analyze_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind_p
     so that a failure just before the window is left out of the calibration and the bias there as for a whole log."""
     check_config(config)
     n = voyage.frame.height
-    cal = calibrate_voyage(voyage, config, wind_curve, wind_prior)
-    v, found, S, step = _detect(voyage, config, cal)
     passes = config.calibration_passes if config.calibration == "whole" else 1
-    for _ in range(passes - 1):
+    # An episode too short to report still marks a span the next calibration leaves out (a failure's first windows
+    # may come back below the limit before it shows for good): the passes before the last keep every episode.
+    relaxed = replace(config, min_duration_s=0.0) if passes > 1 and config.min_duration_s > 0 else config
+    cal = calibrate_voyage(voyage, config, wind_curve, wind_prior)
+    v, found, S, step = _detect(voyage, relaxed, cal)
+    final = relaxed is config
+    for k in range(passes - 1):
         excluded = episode_mask(n, [sp for sp, _ in found], v.starts)
-        if not excluded.any() or (voyage.valid & ~excluded).mean() < MIN_USABLE_SHARE:
-            break  # nothing to leave out, or too little left to calibrate on: the first pass stands
+        if not excluded.any():
+            final = True  # no episode even of any length: none with the least length either
+            break
+        if (voyage.valid & ~excluded).mean() < MIN_USABLE_SHARE:
+            break  # too little left to calibrate on: the first calibration stands
         cal = calibrate_voyage(voyage, config, wind_curve, wind_prior, excluded)
+        final = k == passes - 2
+        v, found, S, step = _detect(voyage, config if final else relaxed, cal)
+    if not final:
         v, found, S, step = _detect(voyage, config, cal)
     warnings = [*voyage.warnings, *([] if cal.fit is None else fit_warnings(cal.fit, voyage))]
     if cal.trimmed > CONTAMINATED_SHARE * (cal.windows + cal.trimmed):
