@@ -42,21 +42,16 @@ def _reliability(tables: dict, key: str) -> list[str]:
 def fresh_lines(fresh: dict) -> list[str]:
     """False alarms on the fault-free logs of seeds no parameter was chosen on and no report was read on."""
     t = fresh["tables"]
-    rows = []
-    for v in t["by_condition"].get("vessel", []):
-        rows.append({"vessel": v["vessel"], **{k: v[k] for k in ("method", "fault_free_hours",
-                                                                 "false_alarms_per_hour")}})
-    for s_ in t["by_condition"].get("sea", []):
-        rows.append({"vessel": f"both, {s_['sea']}", **{k: s_[k] for k in ("method", "fault_free_hours",
-                                                                          "false_alarms_per_hour")}})
-    for o in t["overall"]:
-        rows.append({"vessel": "both", **{k: o[k] for k in ("method", "fault_free_hours", "false_alarms_per_hour")}})
+    cols = ("vessel", "method", "fault_free_hours", "false_alarms_per_hour")
+    rows = (list(t["by_condition"].get("vessel", []))
+            + [{**r, "vessel": f"both, {r['sea']}"} for r in t["by_condition"].get("sea", [])]
+            + [{**r, "vessel": "both"} for r in t["overall"]])
     seeds = " and ".join(map(str, FRESH_SEEDS))
     return ["", f"Fault-free logs of seeds {seeds} (`--subset fresh`), both vessels, 10 and 15 m/s, calm "
             f"and current, 6 h each (`benchmarks/results/fdi-fresh-only.json`, {fresh['meta']['date']}, "
             f"`{fresh['meta']['command']}`): no parameter was chosen on them and no false alarm of theirs was read "
             "before the choice (the `tune` and `report` subsets had fault-free logs of the OSV-83 only then).", "",
-            *_table(rows, ("vessel", "method", "fault_free_hours", "false_alarms_per_hour"))]
+            *_table(rows, cols)]
 
 
 def section(report: dict, tune: dict | None, ident: dict | None = None, true_wind: dict | None = None,

@@ -104,6 +104,19 @@ def sequential_cases(pairs, winds, seas, seeds):
 ANYWHERE_DURATION_S = 3600.0
 ONSET_EARLIEST_S, ONSET_LATEST_BEFORE_END_S = 120.0, 300.0
 WARMUP_S = 300.0
+
+
+def _as_logged(doc: dict, rng, vessel: str) -> dict:
+    """A scenario as the issue-11 matrix runs it: DP settled when the log starts (a 300 s warm-up not written, as a
+    logger would), a hull and controller that do not match the vessel file, and the PSV-5's forward azimuth turning
+    where the allocation wants it, the log saying where."""
+    doc["scenario"]["warmup_s"] = WARMUP_S
+    doc["truth"] = truth_mismatch(rng, len(PSV if vessel == "psv5" else OSV))
+    if vessel == "psv5":
+        doc["dp"] = {"azimuths": "turning"}
+    return doc
+
+
 def anywhere_cases(thrusters, seeds, winds, seas, severities, vessel="osv83", duration=ANYWHERE_DURATION_S):
     """Failures with onsets drawn uniformly over the log (120 s after its start to 300 s before its end), one in
     three recovering after 300 to 900 s, on a hull and controller that do not match the vessel file."""
@@ -116,11 +129,8 @@ def anywhere_cases(thrusters, seeds, winds, seas, severities, vessel="osv83", du
         if rng.uniform() < 1 / 3:
             fail["end_s"] = round(min(duration - 120.0, onset + float(rng.uniform(300.0, 900.0))), 1)
         direction = float(rng.choice(DIRECTIONS)) if not th.startswith("main") else float(rng.uniform(10.0, 40.0))
-        doc = _doc(name, int(rng.integers(1, 2**31)), duration, wind, direction, sea, vessel, [fail])
-        doc["scenario"]["warmup_s"] = WARMUP_S  # the log starts with DP settled, as a logger would
-        doc["truth"] = truth_mismatch(rng, len(PSV if vessel == "psv5" else OSV))
-        if vessel == "psv5":  # its forward azimuth turns where the allocation wants it, and the log says where
-            doc["dp"] = {"azimuths": "turning"}
+        doc = _as_logged(_doc(name, int(rng.integers(1, 2**31)), duration, wind, direction, sea, vessel, [fail]),
+                         rng, vessel)
         out.append(Case(name, vessel, doc, {"thruster": th, "severity": sev, "wind": wind, "sea": sea,
                                             "vessel": vessel, "kind": "anywhere"}))
     return out
@@ -133,10 +143,8 @@ def predegraded_cases(thrusters, seeds, wind=12.0, sea="current", effectiveness=
         name = f"osv83-predegraded-{th}-w{wind:g}-{sea}-s{seed}"
         rng = np.random.default_rng(30_000 + seed * 7919 + hash_small(name))
         direction = float(rng.choice(DIRECTIONS)) if not th.startswith("main") else float(rng.uniform(10.0, 40.0))
-        doc = _doc(name, int(rng.integers(1, 2**31)), duration, wind, direction, sea, "osv83",
-                   [{"thruster": th, "onset_s": 0.0, "effectiveness": effectiveness}])
-        doc["scenario"]["warmup_s"] = WARMUP_S  # the log starts with DP settled, as a logger would
-        doc["truth"] = truth_mismatch(rng, len(OSV))
+        doc = _as_logged(_doc(name, int(rng.integers(1, 2**31)), duration, wind, direction, sea, "osv83",
+                              [{"thruster": th, "onset_s": 0.0, "effectiveness": effectiveness}]), rng, "osv83")
         out.append(Case(name, "osv83", doc, {"thruster": th, "severity": f"from start {effectiveness:g}",
                                              "wind": wind, "sea": sea, "vessel": "osv83", "kind": "predegraded"}))
     return out
@@ -148,12 +156,8 @@ def mismatched_fault_free(hours, seeds, conditions, vessel="osv83"):
     for (wind, sea), seed in itertools.product(conditions, seeds):
         name = f"{vessel}-any-faultfree-w{wind:g}-{sea}-s{seed}"
         rng = np.random.default_rng(40_000 + seed * 104729 + hash_small(name))
-        doc = _doc(name, int(rng.integers(1, 2**31)), hours * 3600.0, wind, float(rng.choice(DIRECTIONS)), sea,
-                   vessel)
-        doc["scenario"]["warmup_s"] = WARMUP_S  # the log starts with DP settled, as a logger would
-        doc["truth"] = truth_mismatch(rng, len(PSV if vessel == "psv5" else OSV))
-        if vessel == "psv5":  # as in its failure logs
-            doc["dp"] = {"azimuths": "turning"}
+        doc = _as_logged(_doc(name, int(rng.integers(1, 2**31)), hours * 3600.0, wind, float(rng.choice(DIRECTIONS)),
+                              sea, vessel), rng, vessel)
         out.append(Case(name, vessel, doc, {"wind": wind, "sea": sea, "vessel": vessel, "kind": "fault_free"}))
     return out
 

@@ -96,18 +96,18 @@ def analyze_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind_p
     relaxed = replace(config, min_duration_s=0.0) if passes > 1 and config.min_duration_s > 0 else config
     cal = calibrate_voyage(voyage, config, wind_curve, wind_prior)
     v, found, S, step = _detect(voyage, relaxed, cal)
-    final = relaxed is config
+    as_configured = relaxed is config  # the last detection ran with the method as given
     for k in range(passes - 1):
         excluded = episode_mask(n, [sp for sp, _ in found], v.starts)
         if not excluded.any():
-            final = True  # no episode even of any length: none with the least length either
+            as_configured = True  # no episode even of any length: none with the least length either
             break
         if (voyage.valid & ~excluded).mean() < MIN_USABLE_SHARE:
             break  # too little left to calibrate on: the first calibration stands
         cal = calibrate_voyage(voyage, config, wind_curve, wind_prior, excluded)
-        final = k == passes - 2
-        v, found, S, step = _detect(voyage, config if final else relaxed, cal)
-    if not final:
+        as_configured = k == passes - 2
+        v, found, S, step = _detect(voyage, config if as_configured else relaxed, cal)
+    if not as_configured:
         v, found, S, step = _detect(voyage, config, cal)
     warnings = [*voyage.warnings, *([] if cal.fit is None else fit_warnings(cal.fit, voyage))]
     if cal.trimmed > CONTAMINATED_SHARE * (cal.windows + cal.trimmed):
