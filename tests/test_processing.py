@@ -10,6 +10,8 @@ from dpfdi_batch.cli import app
 from dpfdi_batch.errors import PipelineFileError
 from dpfdi_batch.fdi.methods import DEFAULT, PAPER
 from dpfdi_batch.processing import PROCESSING, load_processing, processing_path
+from dpfdi_batch.report.contract import summary_problems
+from dpfdi_batch.report.summary import verdict_text
 from dpfdi_batch.runner import analyze_file
 
 from .conftest import ROOT, sample_path
@@ -86,6 +88,24 @@ def test_a_users_pipeline_changes_the_run_and_is_recorded(tmp_path):
     assert mine["parameters"]["envelope_margin"] == 3.0
     assert mine["threshold"]["delta"] > 1.6 * base["threshold"]["delta"]  # margin x 2, the 0.5 m floor kept
     assert mine["processing"]["file"] == str(path) and mine["configuration_sha256"] != base["configuration_sha256"]
+
+
+def test_an_episode_shorter_than_the_least_length_is_listed_as_a_transient(tmp_path):
+    """bow_two_episodes: bow1 down 1500-1900 s and again from 2300 s. With a least episode length of 420 s the
+    first is no episode but is listed, with its group, in the summary and the report; the second stays."""
+    path = _copy_with(tmp_path, "min_duration_s = 240.0", "min_duration_s = 420.0")
+    run = analyze_file(sample_path("bow_two_episodes"), tmp_path / "out", processing=str(path), annotated=False)
+    doc = run.summary
+    assert [e["group"] for e in doc["episodes"]] == ["bow"] and 2300 <= doc["episodes"][0]["detected_at_s"] <= 2400
+    assert len(doc["transients"]) == 1, doc["transients"]
+    short = doc["transients"][0]
+    assert short["group"] == "bow" and 1500 <= short["detected_at_s"] <= 1560
+    assert 1850 <= short["ended_at_s"] <= short["detected_at_s"] + 420 and short["explained"] >= 0.6
+    assert summary_problems(doc) == [] and "1 shorter alarm(s), over within 420 s: bow at 15" in verdict_text(doc)
+    html = (tmp_path / "out" / "bow_two_episodes.report.html").read_text()
+    assert "Shorter alarms, not reported as episodes" in html and f"{short['detected_at_s']:.1f} s" in html
+    nightly = analyze_file(sample_path("bow_two_episodes"), tmp_path / "n", report=False, annotated=False).summary
+    assert [e["group"] for e in nightly["episodes"]] == ["bow", "bow"] and nightly["transients"] == []
 
 
 def test_cli_takes_a_processing_pipeline_with_the_style_recognised_or_a_mapping(tmp_path):

@@ -14,13 +14,10 @@ import numpy as np
 from dpfdi_batch.fdi.calibration import calibrate_voyage
 from dpfdi_batch.fdi.detection import trailing_bias, window_residuals
 from dpfdi_batch.fdi.methods import METHODS
-from dpfdi_batch.ingest import build_voyage
-from dpfdi_batch.logio import read_log
 from dpfdi_batch.model.windows import valid_starts
-from dpfdi_batch.simulator import resolve_vessel
 
 from .matrix import matrix
-from .run import ROOT, case_log
+from .run import ROOT, load_case
 
 OFFSETS_S = (5.0, 15.0, 30.0, 45.0, 60.0)
 
@@ -29,8 +26,7 @@ def main() -> int:
     config = METHODS["default"]
     rows = []
     for case in [c for c in matrix("tune") if c.condition["kind"] == "fault_free"]:
-        vessel, _ = resolve_vessel(case.vessel)
-        voyage = build_voyage(read_log(case_log(case, ROOT / "benchmarks" / "data" / "fdi")), vessel)
+        vessel, _, voyage = load_case(case)
         cal = calibrate_voyage(voyage, replace(config, calibration_passes=1))
         S = int(round(config.window_s / voyage.dt)) + 1
         starts = valid_starts(voyage.valid, S, int(round(10.0 / voyage.dt)))

@@ -19,12 +19,9 @@ from dpfdi_batch.fdi.analysis import analyze_voyage
 from dpfdi_batch.fdi.calibration import bias_samples
 from dpfdi_batch.fdi.detection import trailing_bias
 from dpfdi_batch.fdi.methods import METHODS
-from dpfdi_batch.ingest import build_voyage
-from dpfdi_batch.logio import read_log
-from dpfdi_batch.simulator import parse_scenario, resolve_vessel
 
 from .matrix import matrix
-from .run import ROOT, case_log, true_failures
+from .run import ROOT, load_case, true_failures
 
 WINDOWS_S = (60.0, 120.0)
 FORCE_LEVELS = (3.0, 4.0, 5.0, 6.0, 8.0, 10.0, 12.0, 15.0, 20.0)
@@ -57,10 +54,9 @@ def force_evidence(analysis, window_s: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _case(case) -> dict:
-    vessel, _ = resolve_vessel(case.vessel)
-    voyage = build_voyage(read_log(case_log(case, ROOT / "benchmarks" / "data" / "fdi")), vessel)
+    vessel, sc, voyage = load_case(case)
     analysis = analyze_voyage(voyage, METHODS["default"])
-    failures = true_failures(case, vessel, parse_scenario(case.doc, case.name), voyage)
+    failures = true_failures(case, vessel, sc, voyage)
     v = analysis.verdicts
     series = {"ratio": (voyage.t_s[v.starts], v.ratio_max)}
     for W in WINDOWS_S:

@@ -18,14 +18,11 @@ from dataclasses import dataclass, replace
 
 from dpfdi_batch.fdi.analysis import analyze_voyage
 from dpfdi_batch.fdi.methods import METHODS
-from dpfdi_batch.ingest import build_voyage
 from dpfdi_batch.ingest.voyage import thrust_column
-from dpfdi_batch.logio import read_log
-from dpfdi_batch.simulator import parse_scenario, resolve_vessel
 
 from .force_signature import RATIO_LEVELS, score_series
 from .matrix import matrix
-from .run import ROOT, case_log, true_failures
+from .run import ROOT, load_case, true_failures
 
 MODES = ("vessel file, fitted wind", "true hull, fitted wind", "true thrusters, fitted wind",
          "vessel file, true wind curves", "all true")
@@ -58,9 +55,7 @@ def _voyage_with_truth(voyage, truth: dict, hull: bool, thrusters: bool):
 
 def _case(args) -> dict:
     case, form = args
-    vessel, _ = resolve_vessel(case.vessel)
-    voyage = build_voyage(read_log(case_log(case, ROOT / "benchmarks" / "data" / "fdi")), vessel)
-    sc = parse_scenario(case.doc, case.name)
+    vessel, sc, voyage = load_case(case)
     truth = case.doc["truth"]
     curve = _Scaled(sc.wind_curve(vessel.frontal_area_m2, vessel.lateral_area_m2), truth["wind_area_factor"])
     default = METHODS["default"]

@@ -169,6 +169,16 @@ def case_log(case: Case, data_dir: Path) -> Path:
     return path
 
 
+DATA_DIR = ROOT / "benchmarks" / "data" / "fdi"
+
+
+def load_case(case: Case, data_dir: Path = DATA_DIR):
+    """A case's vessel, scenario and voyage (its log simulated first if missing): what every probe of the matrix
+    starts from."""
+    vessel, _ = resolve_vessel(case.vessel)
+    return vessel, parse_scenario(case.doc, case.name), build_voyage(read_log(case_log(case, data_dir)), vessel)
+
+
 LOAD_BINS = (0.05, 0.15, 0.30)  # share of the failed thruster's rating it was commanded
 LOST_FORCE_BINS_KN = (10.0, 30.0, 100.0)
 
@@ -327,7 +337,8 @@ def health_table(rs: list[CaseResult], methods: list[str]) -> list[dict]:
     """Thruster health against the truth, for thrusters carrying HEALTH_LOAD or more: the failed thruster of logs
     whose failure starts in the log, the failed thruster of logs degraded from the start, every other thruster.
     The first and last are split by whether the thruster shares its group with another (a close pair, whose loss
-    the isolation splits between both) or is alone in it."""
+    the isolation splits between both) or is alone in it. A failed thruster of a close pair is also scored as its
+    pair's mean against the pair's true mean: what the motion can tell, as the commands of a pair are alike."""
     rows = []
     for m in methods:
         groups: dict[str, list[float]] = {}
@@ -335,14 +346,18 @@ def health_table(rs: list[CaseResult], methods: list[str]) -> list[dict]:
             if r.method != m or not r.health:
                 continue
             failed = {f.thruster: f.from_start for f in r.failures}
-            paired = _paired(r.condition["vessel"])
+            group_of = _group_of(r.condition["vessel"])
             for nm, h in r.health.items():
                 if h["load"] is None or h["load"] < HEALTH_LOAD:
                     continue
-                pair = " (shares its group)" if nm in paired else " (alone in its group)"
-                key = ("healthy" + pair if nm not in failed else "degraded from the start" if failed[nm] else
-                       "failed in the log" + pair)
+                pair = [x for x in r.health if group_of[x] == group_of[nm]]
+                shares = " (shares its group)" if len(pair) > 1 else " (alone in its group)"
+                key = ("healthy" + shares if nm not in failed else "degraded from the start" if failed[nm] else
+                       "failed in the log" + shares)
                 groups.setdefault(key, []).append(abs(h["estimate"] - h["truth"]))
+                if nm in failed and not failed[nm] and len(pair) > 1:
+                    mean = np.mean([[r.health[x]["estimate"], r.health[x]["truth"]] for x in pair], axis=0)
+                    groups.setdefault(PAIR_MEAN, []).append(abs(float(mean[0] - mean[1])))
         for key in sorted(groups, key=_HEALTH_ORDER.index):
             e = np.asarray(groups[key])
             rows.append({"method": m, "thrusters": key, "n": len(e), "mae": float(e.mean()),
@@ -350,15 +365,16 @@ def health_table(rs: list[CaseResult], methods: list[str]) -> list[dict]:
     return rows
 
 
-_HEALTH_ORDER = ("failed in the log (alone in its group)", "failed in the log (shares its group)",
+PAIR_MEAN = "failed in the log (shares its group): the pair's mean"
+_HEALTH_ORDER = ("failed in the log (alone in its group)", "failed in the log (shares its group)", PAIR_MEAN,
                  "degraded from the start", "healthy (alone in its group)", "healthy (shares its group)")
 
 
 @functools.cache
-def _paired(vessel: str) -> frozenset[str]:
-    """Thrusters of a shipped vessel that share their group with another."""
+def _group_of(vessel: str) -> dict[str, str]:
+    """Each thruster's group on a shipped vessel."""
     v, _ = resolve_vessel(vessel)
-    return frozenset(nm for nm, g in zip(v.names, v.groups, strict=True) if v.groups.count(g) > 1)
+    return dict(zip(v.names, v.groups, strict=True))
 
 
 def _fmt(v) -> str:
@@ -427,7 +443,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--subset", default="ci", choices=SUBSETS)
     ap.add_argument("--jobs", type=int, default=2)
-    ap.add_argument("--data", type=Path, default=ROOT / "benchmarks" / "data" / "fdi")
+    ap.add_argument("--data", type=Path, default=DATA_DIR)
     ap.add_argument("--results", type=Path, default=ROOT / "benchmarks" / "results")
     ap.add_argument("--report", type=Path, default=ROOT / "docs" / "benchmarks")
     ap.add_argument("--sweep", action="store_true", help="also run the threshold sweep variants of both methods")

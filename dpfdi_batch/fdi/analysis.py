@@ -71,6 +71,8 @@ class Analysis:
     health: ThrusterHealth | None = None
     detect_between: tuple[float, float] | None = None  # s since the log's start: the window detection looked at
     baseline: BaselineHealth | None = None  # effectiveness against the vessel's baseline wind curves
+    transients: tuple[Episode, ...] = ()  # alarms confirmed as failures but over within min_duration_s of their
+    # detection, so not episodes: a passing disturbance, or a thruster that tripped and came back that soon
 
 
 def episode_mask(n: int, spans, starts: np.ndarray) -> np.ndarray:
@@ -95,7 +97,7 @@ def analyze_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind_p
     # may come back below the limit before it shows for good): the passes before the last keep every episode.
     relaxed = replace(config, min_duration_s=0.0) if passes > 1 and config.min_duration_s > 0 else config
     cal = calibrate_voyage(voyage, config, wind_curve, wind_prior)
-    v, found, S, step = _detect(voyage, relaxed, cal)
+    v, found, short, S, step = _detect(voyage, relaxed, cal)
     as_configured = relaxed is config  # the last detection ran with the method as given
     for k in range(passes - 1):
         excluded = episode_mask(n, [sp for sp, _ in found], v.starts)
@@ -106,19 +108,25 @@ def analyze_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind_p
             break  # too little left to calibrate on: the first calibration stands
         cal = calibrate_voyage(voyage, config, wind_curve, wind_prior, excluded)
         as_configured = k == passes - 2
-        v, found, S, step = _detect(voyage, config if as_configured else relaxed, cal)
+        v, found, short, S, step = _detect(voyage, config if as_configured else relaxed, cal)
     if not as_configured:
-        v, found, S, step = _detect(voyage, config, cal)
+        v, found, short, S, step = _detect(voyage, config, cal)
     warnings = [*voyage.warnings, *([] if cal.fit is None else fit_warnings(cal.fit, voyage))]
     if cal.trimmed > CONTAMINATED_SHARE * (cal.windows + cal.trimmed):
         warnings.append(f"calibration looked contaminated: {cal.trimmed} of {cal.windows + cal.trimmed} calibration "
                         "windows exceeded the threshold set on the others and were left out of it")
     episodes = tuple(_episode(span, iso, config, voyage, v.starts) for span, iso in found)
+    transients = tuple(_episode(span, iso, config, voyage, v.starts) for span, iso in short)
     if detect_between is not None:
         lo, hi = detect_between
-        episodes = tuple(e for e in episodes if e.detected_at_s <= hi and (e.ended_at_s is None or e.ended_at_s > lo))
+
+        def inside(e: Episode) -> bool:
+            return e.detected_at_s <= hi and (e.ended_at_s is None or e.ended_at_s > lo)
+
+        episodes, transients = tuple(filter(inside, episodes)), tuple(filter(inside, transients))
     analysis = Analysis(voyage, config, cal.fit, cal.validation, cal.threshold, v, S, step, episodes, cal.end_s,
-                        tuple(warnings), cal.model, cal.drive, cal.curve_source, cal, detect_between=detect_between)
+                        tuple(warnings), cal.model, cal.drive, cal.curve_source, cal, detect_between=detect_between,
+                        transients=transients)
     return replace(analysis, health=thruster_health(analysis))
 
 
@@ -130,7 +138,8 @@ def with_baseline(analysis: Analysis, curve) -> Analysis:
 
 
 def _detect(voyage: Voyage, config: MethodConfig, cal: Calibration):
-    """Detection and isolation on a calibration: the window verdicts, the episodes with their isolation, the window
+    """Detection and isolation on a calibration: the window verdicts, the episodes with their isolation, the
+    confirmed alarms rejected as too short (one per disturbance, none inside an episode) with theirs, the window
     length and spacing in samples."""
     dt, n = voyage.dt, voyage.frame.height
     S = int(round(config.window_s / dt)) + 1
@@ -215,9 +224,14 @@ def _detect(voyage: Voyage, config: MethodConfig, cal: Calibration):
         its windows as well as the isolated failure, judged from the first window after those isolation fitted."""
         return lasting(span, verdicts, _after_isolation_windows(span, S, step, config))
 
+    too_short: list[EpisodeSpan] = []
+
     def final(span: EpisodeSpan, verdicts: WindowVerdicts) -> bool:
         """An episode with its end known: long enough, and still confirmed on the windows it now spans."""
         if span.end_sample is not None and (span.end_sample - span.detected_sample) * dt < config.min_duration_s:
+            isolate(span, verdicts)  # as it was confirmed: what the summary says of it
+            if not too_short or too_short[-1].end_sample < span.detected_sample:  # the scan raises one again
+                too_short.append(span)  # from the next window while the disturbance lasts: keep the first
             return False
         return not config.confirm_final or confirmed(span, verdicts)
 
@@ -233,7 +247,10 @@ def _detect(voyage: Voyage, config: MethodConfig, cal: Calibration):
         for span, iso in list(found):
             found += _later_failures(span, iso, v, run, threshold, rule, bias_with_failure)
     found.sort(key=lambda si: si[0].detected_sample)
-    return v, found, S, step
+    short = [(sp, isolations[sp]) for sp in too_short
+             if not any(sp.detected_sample < (f.end_sample if f.end_sample is not None else np.inf)
+                        and sp.end_sample > f.detected_sample for f, _ in found)]
+    return v, found, short, S, step
 
 
 @dataclass(frozen=True)

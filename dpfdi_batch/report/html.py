@@ -92,6 +92,7 @@ def render(summary: dict, verdict: str, figures: dict[str, bytes], command: str,
             if e.get("caveats"):
                 parts.append(f"<p><b>What else could explain episode {k}:</b></p><ul>"
                              + "".join(f"<li>{_e(c)}</li>" for c in e["caveats"]) + "</ul>")
+    parts += _transients_table(summary)
     parts += _health_table(summary)
     parts.append("<h2>Evidence</h2>")
     for key, png in figures.items():
@@ -141,6 +142,28 @@ def render(summary: dict, verdict: str, figures: dict[str, bytes], command: str,
         "</body></html>",
     ]
     return "\n".join(parts)
+
+
+def _transients_table(summary: dict) -> list[str]:
+    """Confirmed alarms over too soon to be episodes (min_duration_s): where a short trip would be."""
+    short = summary.get("transients")
+    if not short:
+        return []
+    least = (summary.get("parameters") or {}).get("min_duration_s", 0.0)
+    rows = ["<h3>Shorter alarms, not reported as episodes</h3>",
+            f"<p>Confirmed as thruster failures, but over within {least:.0f} s of their detection (the method's "
+            "least episode length): a passing disturbance such as wave drift, or a thruster that tripped and came "
+            "back that soon.</p>",
+            "<table><tr><th>detected</th><th>ended</th><th>group (p)</th><th>thruster</th><th>effectiveness</th>"
+            "<th>misfit explained</th></tr>"]
+    for e in short:
+        eff = "-" if e["effectiveness"] is None else f"{e['effectiveness']:.0%}"
+        rows.append(f"<tr><td>{e['detected_at_s']:.1f} s<br><small>{_e(_utc(summary['start_ns'], e['detected_at_s']))}"
+                    f"</small></td><td>{e['ended_at_s']:.1f} s</td><td>{_e(e['group'])} "
+                    f"({e['group_probability'] or 0:.2f})</td><td>{_e(e['thruster'] or 'undecided')}</td>"
+                    f"<td>{_e(eff)}</td><td>{e['explained']:.0%}</td></tr>")
+    rows.append("</table>")
+    return rows
 
 
 def _health_table(summary: dict) -> list[str]:

@@ -64,6 +64,12 @@ def build_summary(analysis: Analysis, input_name: str, vessel_source: str, basel
         "warnings": warnings,
         "threshold": {"k": _num(th.k), "mu": _num(th.mu), "sigma": _num(th.sigma), "delta": _num(th.delta)},
         "episodes": episodes,
+        # Confirmed alarms over within min_duration_s of their detection: not episodes, listed so an investigator
+        # sees a thruster that tripped and came back that soon (or a disturbance that passed)
+        "transients": [{"detected_at_s": _num(e.detected_at_s, 3), "ended_at_s": _num(e.ended_at_s, 3),
+                        "group": e.group, "group_probability": _num(e.group_probability), "thruster": e.thruster,
+                        "effectiveness": _num(e.effectiveness, 3), "explained": _num(e.isolation.explained, 3)}
+                       for e in analysis.transients],
         "method": analysis.method.name,
         "parameters": asdict(analysis.method),  # every field of the method: a run can be repeated from it
         "probabilities_kind": probabilities_kind(analysis),
@@ -142,6 +148,11 @@ def verdict_text(doc: dict) -> str:
             eff = "" if e["effectiveness"] is None else f", delivering about {e['effectiveness']:.0%} of command"
             parts.append(f"{who} from {e['detected_at_s']:.1f} s {end} (p = {p:.2f}{eff})")
         text = head + f"{len(eps)} episode(s): " + "; ".join(parts) + "."
+    if doc.get("transients"):
+        least = doc.get("parameters", {}).get("min_duration_s", 0.0)
+        text += (f" {len(doc['transients'])} shorter alarm(s), over within {least:.0f} s: "
+                 + "; ".join(f"{t['group']} at {t['detected_at_s']:.0f} s" for t in doc["transients"])
+                 + " (see `transients`).")
     prior = doc.get("wind_fit", {}).get("prior", "")
     if prior.startswith(STORE_PRIOR):
         text += f" Wind curves start from the {prior.rsplit(',', 1)[0]}."
