@@ -64,6 +64,8 @@ class CaseResult:
     fault_free_hours: float | None = None  # time outside every failure; None: the whole log if it has none
     error: str | None = None  # the analysis failed: counted as such, never as "no episodes"
     health: dict | None = None  # per thruster: {"estimate", "truth", "load"} of its mean effectiveness over the log
+    transients: tuple[dict | None, ...] = ()  # per true failure: the shorter alarm (summary `transients`) matching it
+    transient_alarms: int = 0  # shorter alarms no failure explains
 
 
 def match(episodes: Sequence[dict], failures: Sequence[TrueFailure]) -> tuple[list[dict | None], int, int]:

@@ -2,7 +2,9 @@
 default method exactly, and the CLI takes a processing pipeline and a logger mapping together."""
 
 import json
+import shutil
 
+import polars as pl
 import pytest
 from typer.testing import CliRunner
 
@@ -106,6 +108,15 @@ def test_an_episode_shorter_than_the_least_length_is_listed_as_a_transient(tmp_p
     assert "Shorter alarms, not reported as episodes" in html and f"{short['detected_at_s']:.1f} s" in html
     nightly = analyze_file(sample_path("bow_two_episodes"), tmp_path / "n", report=False, annotated=False).summary
     assert [e["group"] for e in nightly["episodes"]] == ["bow", "bow"] and nightly["transients"] == []
+    logs = tmp_path / "logs"  # a fleet night with that pipeline: the fleet table says it too
+    logs.mkdir()
+    shutil.copy(sample_path("bow_two_episodes"), logs / "night.mcap")
+    result = CliRunner().invoke(app, ["batch", str(logs), "--out", str(tmp_path / "fleet"), "--pipeline", str(path),
+                                      "--no-report"])
+    assert result.exit_code == 1, result.output
+    row = pl.read_csv(tmp_path / "fleet" / "fleet.csv").row(0, named=True)
+    assert row["episodes"] == 1
+    assert row["shorter_alarms"] == f"bow {short['detected_at_s']:.0f}-{short['ended_at_s']:.0f} s"
 
 
 def test_cli_takes_a_processing_pipeline_with_the_style_recognised_or_a_mapping(tmp_path):

@@ -3,7 +3,8 @@
     python -m benchmarks.fdi.docs
 
 Reads benchmarks/results/fdi-report-only.json (the reporting seeds), fdi-tune-only.json (the tuning seeds) and
-fdi-fresh-only.json (fault-free logs of two further seeds) and
+fdi-fresh-only.json (fault-free logs of two further seeds), fdi-trips-only.json (thrusters back within four
+minutes) and fdi-window-length.json (longer windows, other bias memories), and
 replaces what stands between the `<!-- fdi-anywhere:begin -->` and `<!-- fdi-anywhere:end -->` markers of
 docs/BENCHMARKS.md and between `<!-- fdi-headline:begin -->` and `<!-- fdi-headline:end -->` of README.md, so that
 every number there is backed by a file in the repository.
@@ -54,10 +55,41 @@ def fresh_lines(fresh: dict) -> list[str]:
             *_table(rows, cols)]
 
 
+def trips_lines(trips: dict) -> list[str]:
+    """Thrusters back within four minutes: reported as episodes, or listed as shorter alarms."""
+    seeds = " and ".join(map(str, FRESH_SEEDS))
+    rows = trips["tables"]["trips"]
+    return ["", f"Thrusters that trip and are back after 60 to 240 s (`--subset trips`, total losses with onsets "
+            f"anywhere in 1 h logs, seeds {seeds}, both vessels; `benchmarks/results/fdi-trips-only.json`, "
+            f"{trips['meta']['date']}, `{trips['meta']['command']}`): no parameter was chosen on them. `episode`: "
+            "reported as an episode; `shorter_alarm_only`: listed only among the summary's `transients` (over within "
+            "the least episode length); `unexplained_shorter_alarms_per_hour`: shorter alarms no failure explains, "
+            "over all of the subset's hours.", "", *_table(rows, tuple(rows[0]))]
+
+
+WINDOW_COLUMNS = ("variant", "false_alarms", "total_detected", "loss50_detected", "total_delay_median_s",
+                  "total_delay_p95_s")
+
+
+def window_lines(windows: dict) -> list[str]:
+    """Longer windows and other bias memories, tried and not adopted."""
+    rows = [{**r, **{f"ratio {k}": v for k, v in next(x for x in r["ratio"] if x["level"] == 1.0).items()
+                     if k != "level"}} for r in windows["rows"]]
+    ratio_cols = ("ratio fault_free_excursions", "ratio total_seen_120s", "ratio loss50_seen_600s")
+    return ["", f"Tried, not adopted: longer windows and other bias memories (`{windows['command']}`, "
+            f"`benchmarks/results/fdi-window-length.json`, {windows['date']}, tuning seeds: {windows['logs']} logs, "
+            f"{windows['fault_free_log_hours']} h of them fault-free logs). Each is the default with that one change. "
+            "The method's episodes: false alarms (an episode no failure explains), total and 50 % losses at 15 % "
+            "load or more detected, delays of the total losses; and its window ratio before any confirmation at "
+            "the limit (1.0), by the time a window ends: fault-free excursions, total losses seen within 120 s and "
+            "50 % losses within 600 s.", "", *_table(rows, (*WINDOW_COLUMNS, *ratio_cols))]
+
+
 def section(report: dict, tune: dict | None, ident: dict | None = None, true_wind: dict | None = None,
-            fresh: dict | None = None) -> str:
+            fresh: dict | None = None, trips: dict | None = None, windows: dict | None = None) -> str:
     """The block of docs/BENCHMARKS.md; `ident` and `true_wind` are the thruster-health identifiability results,
-    `fresh` the fault-free logs of the `fresh` subset."""
+    `fresh` the fault-free logs of the `fresh` subset, `trips` the `trips` subset, `windows` the window-length
+    probe."""
     t = report["tables"]
     lines = ["### Onsets anywhere, on a hull that is not its vessel file (issue 11)", "",
              f"From `benchmarks/results/fdi-report-only.json` ({report['meta']['date']}, "
@@ -72,6 +104,10 @@ def section(report: dict, tune: dict | None, ident: dict | None = None, true_win
              " detections of thrusters at under 5 % load below."]
     if fresh is not None:
         lines += fresh_lines(fresh)
+    if trips is not None:
+        lines += trips_lines(trips)
+    if windows is not None:
+        lines += window_lines(windows)
     for key, title in (("load", "load of the failed thruster (share of its rating)"),
                        ("lost force", "force lost (the failed thruster's command times its lost share)"),
                        ("kind", "kind of log")):
@@ -165,7 +201,9 @@ def main(argv=None) -> int:
                   section(report, optional_json(results / "fdi-tune-only.json"),
                           optional_json(results / "health-identifiability.json"),
                           optional_json(results / "health-identifiability-truewind.json"),
-                          optional_json(results / "fdi-fresh-only.json")))
+                          optional_json(results / "fdi-fresh-only.json"),
+                          optional_json(results / "fdi-trips-only.json"),
+                          optional_json(results / "fdi-window-length.json")))
     replace_block(ROOT / "README.md", "fdi-headline", headline(report, optional_json(results / "fdi-fresh-only.json")))
     return 0
 

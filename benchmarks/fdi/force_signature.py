@@ -10,7 +10,6 @@ detection rate, before any confirmation, of total and 50 % losses at 15 % load o
 
 from __future__ import annotations
 
-import json
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
@@ -21,7 +20,7 @@ from dpfdi_batch.fdi.detection import trailing_bias
 from dpfdi_batch.fdi.methods import METHODS
 
 from .matrix import matrix
-from .run import ROOT, load_case, true_failures
+from .run import load_case, true_failures, write_probe_results
 
 WINDOWS_S = (60.0, 120.0)
 FORCE_LEVELS = (3.0, 4.0, 5.0, 6.0, 8.0, 10.0, 12.0, 15.0, 20.0)
@@ -94,10 +93,7 @@ def main() -> int:
     rows = [score_series(cases, "ratio", q) for q in RATIO_LEVELS]
     rows += [score_series(cases, f"force {W:g} s", q) for W in WINDOWS_S for q in FORCE_LEVELS]
     out = {"command": "python -m benchmarks.fdi.force_signature", "logs": len(cases), "rows": rows}
-    (ROOT / "benchmarks" / "results" / "fdi-force-signature.json").write_text(json.dumps(out, indent=1))
-    for r in rows:
-        print(json.dumps(r))
-    return 0
+    return write_probe_results("fdi-force-signature.json", out)
 
 
 if __name__ == "__main__":

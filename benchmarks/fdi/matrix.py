@@ -136,6 +136,33 @@ def anywhere_cases(thrusters, seeds, winds, seas, severities, vessel="osv83", du
     return out
 
 
+TRIP_S = (60.0, 240.0)  # how long a tripped thruster stays down before it is back: under the default's least
+# episode length (240 s), so that what the nightly run lists as shorter alarms is measured
+
+
+def trip_length_bin(length_s: float) -> str:
+    lo = 60.0 * int(length_s // 60.0)
+    return f"{lo:.0f}-{lo + 60.0:.0f} s"
+
+
+def trip_cases(thrusters, seeds, winds, seas, vessel="osv83", duration=ANYWHERE_DURATION_S):
+    """A thruster that trips and is back after 60 to 240 s (a total loss, onsets drawn as for `anywhere_cases`, the
+    last 600 s of the log left for it to end)."""
+    out = []
+    for th, wind, sea, seed in itertools.product(thrusters, winds, seas, seeds):
+        name = f"{vessel}-trip-{th}-w{wind:g}-{sea}-s{seed}"
+        rng = np.random.default_rng(60_000 + seed * 7919 + hash_small(name))
+        onset = round(float(rng.uniform(ONSET_EARLIEST_S, duration - 600.0)), 1)
+        length = float(rng.uniform(*TRIP_S))
+        fail = {"thruster": th, "onset_s": onset, "effectiveness": 0.0, "end_s": round(onset + length, 1)}
+        direction = float(rng.choice(DIRECTIONS)) if not th.startswith("main") else float(rng.uniform(10.0, 40.0))
+        doc = _as_logged(_doc(name, int(rng.integers(1, 2**31)), duration, wind, direction, sea, vessel, [fail]),
+                         rng, vessel)
+        out.append(Case(name, vessel, doc, {"thruster": th, "severity": "total", "wind": wind, "sea": sea,
+                                            "vessel": vessel, "kind": "trip", "trip": trip_length_bin(length)}))
+    return out
+
+
 def predegraded_cases(thrusters, seeds, wind=12.0, sea="current", effectiveness=0.5, duration=ANYWHERE_DURATION_S):
     """Logs that begin with a thruster already delivering only part of its command."""
     out = []
@@ -230,9 +257,12 @@ def matrix(subset: str) -> list[Case]:
     if subset == "fresh":  # fault-free logs on seeds no parameter was chosen on and no report looked at, both vessels
         return (mismatched_fault_free(6.0, FRESH_SEEDS, ALL_WEATHER)
                 + mismatched_fault_free(6.0, FRESH_SEEDS, ALL_WEATHER, vessel="psv5"))
+    if subset == "trips":  # thrusters back within four minutes, on the fresh seeds: what the least length costs
+        return (trip_cases(OSV, FRESH_SEEDS, (10.0, 15.0), tuple(SEAS))
+                + trip_cases(PSV, FRESH_SEEDS, (12.0,), tuple(SEAS), vessel="psv5"))
     if subset == "report":  # the same on seeds no parameter was chosen on, with 48 h of fault-free logs
         return anywhere(REPORTING_SEEDS, 12.0)
     raise ValueError(f"unknown subset {subset!r}: {', '.join(SUBSETS)}")
 
 
-SUBSETS = ("ci", "full", "holdout", "long", "tune", "shapes", "report", "fresh")
+SUBSETS = ("ci", "full", "holdout", "long", "tune", "shapes", "report", "fresh", "trips")

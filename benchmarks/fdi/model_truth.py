@@ -11,7 +11,6 @@ against fault-free excursions, before any confirmation, at the same ratio levels
 
 from __future__ import annotations
 
-import json
 import sys
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
@@ -22,7 +21,7 @@ from dpfdi_batch.ingest.voyage import thrust_column
 
 from .force_signature import RATIO_LEVELS, score_series
 from .matrix import matrix
-from .run import ROOT, load_case, true_failures
+from .run import load_case, true_failures, write_probe_results
 
 MODES = ("vessel file, fitted wind", "true hull, fitted wind", "true thrusters, fitted wind",
          "vessel file, true wind curves", "all true")
@@ -84,11 +83,7 @@ def main(argv=None) -> int:
     rows = [score_series(cases, mode, q) for mode in MODES for q in RATIO_LEVELS]
     out = {"command": "python -m benchmarks.fdi.model_truth" + (" --fourier" if fourier else ""), "logs": len(cases),
            "fault_free_hours": round(float(sum(c["hours"] for c in cases if not c["failures"])), 1), "rows": rows}
-    name = "fdi-model-truth-fourier.json" if fourier else "fdi-model-truth.json"
-    (ROOT / "benchmarks" / "results" / name).write_text(json.dumps(out, indent=1))
-    for r in rows:
-        print(json.dumps(r))
-    return 0
+    return write_probe_results("fdi-model-truth-fourier.json" if fourier else "fdi-model-truth.json", out)
 
 
 if __name__ == "__main__":

@@ -172,6 +172,14 @@ def case_log(case: Case, data_dir: Path) -> Path:
 DATA_DIR = ROOT / "benchmarks" / "data" / "fdi"
 
 
+def write_probe_results(name: str, doc: dict) -> int:
+    """A probe's results written to benchmarks/results/<name>, its rows printed a line each; the exit status."""
+    (ROOT / "benchmarks" / "results" / name).write_text(json.dumps(doc, indent=1))
+    for r in doc["rows"]:
+        print(json.dumps(r))
+    return 0
+
+
 def load_case(case: Case, data_dir: Path = DATA_DIR):
     """A case's vessel, scenario and voyage (its log simulated first if missing): what every probe of the matrix
     starts from."""
@@ -257,13 +265,15 @@ def run_case(case: Case, data_dir: Path, methods: dict) -> list[dict]:
             curve = truth_curve if cfg.wind_model == "true" else None
             summary = build_summary(analyze_voyage(voyage, cfg, curve), path.name, "benchmark")
             episodes = [{**e, "groups": groups} for e in summary["episodes"]]
+            transients = [{**e, "groups": groups} for e in summary["transients"]]
             health = _health(summary, health_truth, vessel.names)
         except DpfdiError as err:
             print(f"{case.name} {name}: {err}", file=sys.stderr)
-            episodes, error = [], str(err)
+            episodes, transients, error = [], [], str(err)
         matched, false, repeats = match(episodes, failures)
+        short, short_false, _ = match(transients, failures)
         out.append(asdict(CaseResult(case.name, name, condition, hours, failures, tuple(matched), false, exc,
-                                     repeats, ff_hours, error, health)))
+                                     repeats, ff_hours, error, health, tuple(short), short_false)))
     matched, false, repeats = match(excursion_episodes(voyage.t_s, voyage.eta, setpoint), failures)
     out.append(asdict(CaseResult(case.name, "dp warning 3 m/3 deg", condition, hours, failures,
                                  tuple(matched), false, exc, repeats, ff_hours)))
@@ -274,7 +284,7 @@ def _result(d: dict) -> CaseResult:
     return CaseResult(d["case"], d["method"], d["condition"], d["hours"],
                       tuple(TrueFailure(**f) for f in d["failures"]), tuple(d["matched"]), d["false_alarms"],
                       tuple(d["excursion_s"]), d["repeats"], d.get("fault_free_hours"), d.get("error"),
-                      d.get("health"))
+                      d.get("health"), tuple(d.get("transients", ())), d.get("transient_alarms", 0))
 
 
 def replace_failures(r: CaseResult, keep: list[int]) -> CaseResult:
@@ -315,6 +325,8 @@ def aggregate(results: list[dict]) -> dict:
                                                                  "group_accuracy", "named_right",
                                                                  "effectiveness_mae")}})
     tables["health"] = health_table(rs, methods)
+    if any(r.condition.get("kind") == "trip" for r in rs):
+        tables["trips"] = trip_table(rs, methods)
     for key in ("severity", "load", "lost force", "wind", "sea", "vessel", "kind", "thruster"):
         rows = []
         values = sorted({str(r.condition.get(key)) for r in rs if key in r.condition})
@@ -331,6 +343,36 @@ def aggregate(results: list[dict]) -> dict:
 
 
 HEALTH_LOAD = 0.15  # thrusters carrying at least this share of their rating are scored
+
+
+def trip_table(rs: list[CaseResult], methods: list[str]) -> list[dict]:
+    """Thrusters back within four minutes (kind `trip`), per method and time down, those at HEALTH_LOAD or more
+    apart: the share reported as an episode, listed only as a shorter alarm (`transients`), either, and the group
+    right among those; with every method's shorter alarms that no failure explains, per hour of log."""
+    rows = []
+    for m in methods:
+        mine = [r for r in rs if r.method == m and r.condition.get("kind") == "trip"]
+        spare = sum(r.transient_alarms for r in rs if r.method == m)
+        hours = sum(r.hours for r in rs if r.method == m)
+        for length in ["all", *sorted({r.condition["trip"] for r in mine})]:
+            for loaded in (False, True):
+                found = [(f, e, t) for r in mine if length in ("all", r.condition["trip"])
+                         for f, e, t in zip(r.failures, r.matched, r.transients or (None,) * len(r.failures),
+                                            strict=True)
+                         if not loaded or (f.load is not None and f.load >= HEALTH_LOAD)]
+                if not found:
+                    continue
+                either = [(f, e or t) for f, e, t in found if e or t]
+                as_episode = float(np.mean([e is not None for _, e, _ in found]))
+                rows.append({"method": m, "down": length, "load": "15 % or more" if loaded else "any",
+                             "trips": len(found), "episode": round(as_episode, 3),
+                             "shorter_alarm_only": round(float(np.mean([e is None and t is not None
+                                                                        for _, e, t in found])), 3),
+                             "either": round(len(either) / len(found), 3),
+                             "group_right": (round(float(np.mean([x["group"] == f.group for f, x in either])), 3)
+                                             if either else None),
+                             "unexplained_shorter_alarms_per_hour": round(spare / hours, 4) if hours else None})
+    return rows
 
 
 def health_table(rs: list[CaseResult], methods: list[str]) -> list[dict]:
@@ -411,6 +453,11 @@ def markdown(tables: dict, subset: str, cases: int, seconds: float, command: str
         lines += ["", "## Thruster health over the log (thrusters carrying 15 % of their rating or more)", "",
                   "| " + " | ".join(hc) + " |", "|" + "---|" * len(hc)]
         lines += ["| " + " | ".join(_fmt(r.get(c)) for c in hc) + " |" for r in tables["health"]]
+    if tables.get("trips"):
+        tc = list(tables["trips"][0])
+        lines += ["", "## Thrusters back within four minutes (kind `trip`)", "",
+                  "| " + " | ".join(tc) + " |", "|" + "---|" * len(tc)]
+        lines += ["| " + " | ".join(_fmt(r.get(c)) for c in tc) + " |" for r in tables["trips"]]
     for key, title in (("reliability", "every thruster of every detected episode"),
                        ("reliability_within_group", "within the true group: p_i / p_group of its members"),
                        ("reliability_across_groups", "each group's probability")):

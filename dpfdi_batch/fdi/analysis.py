@@ -362,6 +362,8 @@ def _later_failures(span: EpisodeSpan, iso: Isolation, v: WindowVerdicts, run: _
     over = ratio[onset[0]] > 1.0
     detected = int(v.starts[k] + (int(over.argmax()) if onset[1] else S - 1))
     new_span = EpisodeSpan(k, span.last if span.last >= k else end - 1, detected, span.end_sample)
+    if span.end_sample is not None and (span.end_sample - detected) * voyage.dt < config.min_duration_s:
+        return []  # over too soon to be an episode, as for the main scan: most often the first thruster back
     frozen = None if bias is None else bias[onset[0]]  # learnt up to the new onset, with the first failure
     new_iso = _posterior(v, k, end, run, base, frozen)
     if new_iso.explained < config.min_explained:

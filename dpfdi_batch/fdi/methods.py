@@ -47,8 +47,8 @@ class MethodConfig:
     min_explained: float = 0.0  # reject an alarm unless the best failure mode removes this share of the misfit
     cusum_min_duration_s: float = 0.0  # reject an alarm raised by CUSUM alone that is over sooner than this
     min_duration_s: float = 0.0  # reject any episode over sooner than this after its detection (end known, lasting
-    # applied): a passing excursion (wave drift, a gust), not a thruster that is down; earlier calibration passes
-    # keep such episodes all the same, to leave them out of the next calibration
+    # applied; a later failure's too): a passing excursion (wave drift, a gust), not a thruster that is down; earlier
+    # calibration passes keep such episodes all the same, to leave them out of the next calibration
     confirm_final: bool = False  # check an episode's confirmation (min_explained, gain_grid) again on its final span,
     # whose isolation is the one reported, not only on the windows of the first alarm
     later_failures: bool = False  # look for a second failure while an episode lasts (posterior isolation only)

@@ -68,6 +68,7 @@ class BatchItem:
     skipped: bool = False  # up to date from an earlier run: not analysed again
     health: dict | None = None  # the summary's thruster_health
     baseline: dict | None = None  # the summary's thruster_health_baseline
+    transients: tuple[dict, ...] = ()  # the summary's shorter alarms (over within the least episode length)
 
 
 def _not_a_log(p: Path) -> str | None:
@@ -144,7 +145,7 @@ def _item(job: BatchJob, summary: dict, summary_path: Path, out: Path, seconds: 
                      _relative(report, out) if job.report else None, summary["vessel"], summary["duration_s"],
                      summary["episodes"], summary["warnings"], None, seconds, summary.get("start_ns"),
                      summary.get("tool_version"), skipped, summary.get("thruster_health"),
-                     summary.get("thruster_health_baseline"))
+                     summary.get("thruster_health_baseline"), tuple(summary.get("transients", ())))
 
 
 def up_to_date(job: BatchJob, out: Path) -> BatchItem | None:
@@ -427,13 +428,14 @@ def index_html(items: list[BatchItem], command: str, started: str, trends: list 
 
 
 FLEET_COLUMNS = ("log", "vessel", "start_utc", "duration_h", "status", "episodes", "thrusters", "probabilities",
-                 "effectiveness", "health", "baseline_health", "warnings", "error", "runtime_s", "tool_version",
-                 "skipped")
+                 "effectiveness", "shorter_alarms", "health", "baseline_health", "warnings", "error", "runtime_s",
+                 "tool_version", "skipped")
 
 
 def fleet_table(items: list[BatchItem]):
     """One row per log, for polars or a spreadsheet: the episodes' thrusters (the group where undecided), their
-    top probability and effectiveness, each joined by "; " in episode order; each thruster's health over the log
+    top probability and effectiveness, each joined by "; " in episode order; the shorter alarms ("group from-to s");
+    each thruster's health over the log
     ("name effectiveness+-stderr", "; " between thrusters) and each group's against the vessel's baseline
     ("group effectiveness+-stderr", empty where the log was not measured against one)."""
     import polars as pl
@@ -453,6 +455,8 @@ def fleet_table(items: list[BatchItem]):
             "thrusters": joined(e["thruster"] or f"{e['group']} group" for e in eps),
             "probabilities": joined(f"{max(e['probabilities'].values()):.2f}" for e in eps),
             "effectiveness": joined("" if e.get("effectiveness") is None else f"{e['effectiveness']:.2f}" for e in eps),
+            "shorter_alarms": joined(f"{t['group']} {t['detected_at_s']:.0f}-{t['ended_at_s']:.0f} s"
+                                     for t in it.transients),
             "health": joined(f"{nm} {h['effectiveness']:.2f}+-{h.get('stderr') or 0:.2f}"
                              for nm, h in (it.health or {}).items()),
             "baseline_health": joined(f"{g} {v['effectiveness']:.2f}+-{v.get('stderr') or 0:.2f}"

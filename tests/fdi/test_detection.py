@@ -18,6 +18,14 @@ from dpfdi_batch.simulator import parse_scenario, resolve_vessel, write_simulate
 from dpfdi_batch.tomlfile import read_toml
 
 
+def simulated_voyage(case, folder):
+    """A benchmark matrix case simulated into `folder` and read back as the tool reads a log."""
+    vessel, text = resolve_vessel(case.vessel)
+    path = folder / f"{case.name}.mcap"
+    write_simulated_log(parse_scenario(case.doc, case.name), "", vessel, text, path)
+    return build_voyage(read_log(path), vessel)
+
+
 def test_an_early_window_does_not_learn_the_bias_from_a_failure_after_it():
     err = np.zeros((1000, 3))
     err[100:, 1] = 1.0  # a missing force from sample 100 on
@@ -63,10 +71,7 @@ def test_a_thruster_back_is_not_taken_for_a_second_failure(tmp_path):
     """bow2 dies at 1558 s and comes back at 1969 s in 15 m/s wind and current; the episode's end lags the return,
     and the second-failure search, with bow2 still dead in its model, took the return for a stern failure."""
     case = next(c for c in matrix("tune") if c.name == "osv83-any-bow2-total-w15-current-s1")
-    vessel, text = resolve_vessel(case.vessel)
-    path = tmp_path / "recovery.mcap"
-    write_simulated_log(parse_scenario(case.doc, case.name), "", vessel, text, path)
-    voyage = build_voyage(read_log(path), vessel)
+    voyage = simulated_voyage(case, tmp_path)
     # with the default of when this was found (a Fourier-form wind fit, min_explained 0.5) the episode lasted long
     # enough for the phantom, and the phantom explained enough to stand
     fourier = CANDIDATES["default, Fourier-form fit"]
@@ -84,10 +89,7 @@ def test_an_episode_ends_at_the_return_though_its_windows_never_settle(tmp_path)
     and the bias, restarted after the end, raises nothing in the fault-free rest of the log."""
     case = next(c for c in matrix("tune") if c.name == "osv83-any-stern1-total-w10-current-s1")
     (failure,) = case.doc["failures"]
-    vessel, text = resolve_vessel(case.vessel)
-    path = tmp_path / "return.mcap"
-    write_simulated_log(parse_scenario(case.doc, case.name), "", vessel, text, path)
-    voyage = build_voyage(read_log(path), vessel)
+    voyage = simulated_voyage(case, tmp_path)
     (episode,) = analyze_voyage(voyage, METHODS["default"]).episodes
     assert episode.group == "stern"
     assert failure["onset_s"] <= episode.detected_at_s <= failure["onset_s"] + 60.0
@@ -121,3 +123,16 @@ def test_an_episode_rejected_once_its_end_is_known_leaves_the_scan_to_find_the_n
 
     _, spans = detect_episodes(residual_fn, starts, threshold, step, S, rule, final=final)
     assert [sp.first for sp in spans] == [50] and spans[0].end_sample is None
+
+
+def test_a_trip_is_one_episode_and_a_later_failure_over_too_soon_is_none(tmp_path):
+    """stern2 trips at 314.5 s and is back at 541 s (10 m/s wind, current; a `trips` case). The episode outlasts the
+    return, and the second-failure search took the return for a bow failure from 688 s to the episode's end at
+    840 s: 151 s, under the least episode length that the main scan's episodes must outlast, so no episode."""
+    case = next(c for c in matrix("trips") if c.name == "osv83-trip-stern2-w10-current-s6")
+    (failure,) = case.doc["failures"]
+    voyage = simulated_voyage(case, tmp_path)
+    (episode,) = analyze_voyage(voyage, METHODS["default"]).episodes
+    assert episode.group == "stern" and failure["onset_s"] <= episode.detected_at_s <= failure["onset_s"] + 60.0
+    incident = analyze_voyage(voyage, replace(METHODS["default"], min_duration_s=60.0)).episodes
+    assert [e.group for e in incident] == ["stern", "bow"]  # what the rule removes, where 60 s is the least
