@@ -319,3 +319,7 @@ def fit_wind_cmd(
 
 def main() -> None:
     app()
+
+
+if __name__ == "__main__":  # python -m dpfdi_batch.cli, as well as python -m dpfdi_batch
+    main()

@@ -48,3 +48,12 @@ def test_installed_wheel_loads_them_through_importlib_resources(wheel, tmp_path)
     assert CONTRACT_SCHEMAS <= set(eval(lines[0]))
     assert eval(lines[1]) == ("x", "y", "psi")
     assert lines[2] == "1"
+
+
+def test_both_module_entry_points_run_the_cli():
+    """`python -m dpfdi_batch` and `python -m dpfdi_batch.cli` are the same command line as `dpfdi-batch`."""
+    for module in ("dpfdi_batch", "dpfdi_batch.cli"):
+        done = subprocess.run([sys.executable, "-m", module, "analyze", "--help"], capture_output=True, text=True,
+                              check=False)
+        assert done.returncode == 0, (module, done.stderr)
+        assert "--pipeline" in done.stdout, module
