@@ -354,7 +354,7 @@ def trip_table(rs: list[CaseResult], methods: list[str]) -> list[dict]:
         mine = [r for r in rs if r.method == m and r.condition.get("kind") == "trip"]
         spare = sum(r.transient_alarms for r in rs if r.method == m)
         hours = sum(r.hours for r in rs if r.method == m)
-        for length in ["all", *sorted({r.condition["trip"] for r in mine})]:
+        for length in ["all", *sorted({r.condition["trip"] for r in mine}, key=lambda b: int(b.split("-")[0]))]:
             for loaded in (False, True):
                 found = [(f, e, t) for r in mine if length in ("all", r.condition["trip"])
                          for f, e, t in zip(r.failures, r.matched, r.transients or (None,) * len(r.failures),
