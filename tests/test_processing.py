@@ -159,3 +159,15 @@ def test_analyze_reports_its_stages_in_order(tmp_path):
     res = runner.invoke(app, ["analyze", str(sample_path("fault_free")), "--out", str(tmp_path / "b"), "--no-report",
                               "--no-mcap"])
     assert res.exit_code == 0 and "%" not in res.output  # no bar where stderr is not a terminal
+
+
+def test_an_undecided_episode_states_its_groups_probability_as_such():
+    """Where isolation names no thruster, the p in the verdict is the group's (the pair's sum), said so."""
+    episode = {"thruster": None, "group": "main", "probabilities": {"main_port": 0.5, "main_stbd": 0.4, "bow": 0.1},
+               "group_probability": 0.9, "detected_at_s": 10.0, "ended_at_s": None, "effectiveness": 0.0}
+    doc = {"input": "x.mcap", "vessel": "V", "duration_s": 100.0, "method": "default", "episodes": [episode],
+           "status": "ok", "warnings": []}
+    assert ("main group (thruster undecided) from 10.0 s to the end of the log (the group's p = 0.90, delivering "
+            "about 0% of command)") in verdict_text(doc)
+    named = {**episode, "thruster": "main_port"}
+    assert "main_port from 10.0 s to the end of the log (p = 0.50," in verdict_text({**doc, "episodes": [named]})

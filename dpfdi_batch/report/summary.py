@@ -146,7 +146,8 @@ def verdict_text(doc: dict) -> str:
                 e.get("group_probability")
             end = "to the end of the log" if e["ended_at_s"] is None else f"until {e['ended_at_s']:.0f} s"
             eff = "" if e["effectiveness"] is None else f", delivering about {e['effectiveness']:.0%} of command"
-            parts.append(f"{who} from {e['detected_at_s']:.1f} s {end} (p = {p:.2f}{eff})")
+            said = "p" if e["thruster"] else "the group's p"  # undecided: the pair's probability, not one thruster's
+            parts.append(f"{who} from {e['detected_at_s']:.1f} s {end} ({said} = {p:.2f}{eff})")
         text = head + f"{len(eps)} episode(s): " + "; ".join(parts) + "."
     if doc.get("transients"):
         least = doc.get("parameters", {}).get("min_duration_s", 0.0)
