@@ -23,6 +23,7 @@ LOOK_S = 300.0  # the part of the episode looked at
 WIND_CHANGE_MPS, WIND_CHANGE_DEG = 2.0, 20.0  # a change of mean wind at the onset worth saying
 WIND_LOAD_ERROR = 0.25  # wind-load error tried as an explanation (the fit's coefficients are rarely better)
 AS_WELL = 1.0  # an alternative explains "as well" when its misfit is at most this multiple of the failure's
+ALIKE = 0.98  # two thrusters push alike when their force columns (yaw over Lpp) are this close in cosine
 
 
 def caveats(analysis, k: int) -> list[str]:
@@ -49,6 +50,16 @@ def caveats(analysis, k: int) -> list[str]:
             out.append(f"{who} pushed alike during the episode, though in different groups: the evidence cannot "
                        f"tell them apart (p = {odds}), so the group named ({groups[best]}, p = "
                        f"{ep.group_probability:.2f}) is as uncertain as the thruster")
+    elif rivals:  # named, but a thruster of another group that pushed alike takes a real share
+        cos = {i: _alike(voyage, during, best, i) for i in rivals if groups[i] != groups[best]}
+        alike = [i for i, c in cos.items() if c >= ALIKE]
+        if alike:
+            who = " and ".join(names[i] for i in [best, *alike])
+            odds = " / ".join(f"{p[i]:.2f}" for i in [best, *alike])
+            out.append(f"{who} pushed alike during the episode, though in different groups (their force and "
+                       f"moment per newton agree to a cosine of {min(cos[i] for i in alike):.3f}): the evidence "
+                       f"leans to {names[best]} without settling it (p = {odds}), and the group named "
+                       f"({groups[best]}) is as uncertain as the thruster")
     rating = vessel.max_thrust_n
     cmd = np.abs(voyage.thrust)
     ref = before if before.any() else during
@@ -69,6 +80,17 @@ def caveats(analysis, k: int) -> list[str]:
     out += _wind_change(voyage, before, during)
     out += _alternatives(analysis, ep)
     return out
+
+
+def _alike(voyage, during: np.ndarray, i: int, j: int) -> float:
+    """Mean cosine between thrusters i's and j's force columns over `during` (the logged azimuth angles where there
+    are some), the yaw row over Lpp so that a metre of lever arm counts as a share of the hull."""
+    cols = voyage.thrust_columns
+    cols = voyage.vessel.T[None] if cols is None or not during.any() else cols[during]
+    scale = np.array([1.0, 1.0, 1.0 / voyage.vessel.length_pp_m])[None, :]
+    a, b = cols[:, :, i] * scale, cols[:, :, j] * scale
+    cos = np.sum(a * b, axis=1) / (np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1))
+    return float(np.mean(cos))
 
 
 def _wind_coverage(analysis, during: np.ndarray) -> list[str]:
