@@ -435,9 +435,8 @@ FLEET_COLUMNS = ("log", "vessel", "start_utc", "duration_h", "status", "episodes
 def fleet_table(items: list[BatchItem]):
     """One row per log, for polars or a spreadsheet: the episodes' thrusters (the group where undecided), their
     top probability and effectiveness, each joined by "; " in episode order; the shorter alarms ("group from-to s");
-    each thruster's health over the log
-    ("name effectiveness+-stderr", "; " between thrusters) and each group's against the vessel's baseline
-    ("group effectiveness+-stderr", empty where the log was not measured against one)."""
+    each thruster's health over the log ("name effectiveness+-stderr", "; " between thrusters) and each group's
+    against the vessel's baseline ("group effectiveness+-stderr", empty where the log was not measured against one)."""
     import polars as pl
 
     def joined(values) -> str:
