@@ -18,7 +18,7 @@ import re
 from pathlib import Path
 
 from .matrix import FRESH_SEEDS
-from .run import ROOT, _fmt
+from .run import ROOT, _fmt, md_table
 
 RESULTS = ROOT / "benchmarks" / "results"
 COLUMNS = ("method", "failures", "detection_rate", "false_alarms_per_hour", "fault_free_hours", "repeats_per_failure",
@@ -28,11 +28,6 @@ COLUMNS = ("method", "failures", "detection_rate", "false_alarms_per_hour", "fau
            "permanent_one_episode", "errors")
 TARGET_COLUMNS = ("method", "severity", "failures", "detection_rate", "delay_median_s", "delay_p95_s",
                   "group_accuracy", "named_right", "effectiveness_mae")
-
-
-def _table(rows: list[dict], cols) -> list[str]:
-    return ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols),
-            *["| " + " | ".join(_fmt(r.get(c)) for c in cols) + " |" for r in rows]]
 
 
 def _reliability(tables: dict, key: str) -> list[str]:
@@ -52,7 +47,7 @@ def fresh_lines(fresh: dict) -> list[str]:
             f"and current, 6 h each (`benchmarks/results/fdi-fresh-only.json`, {fresh['meta']['date']}, "
             f"`{fresh['meta']['command']}`): no parameter was chosen on them and no false alarm of theirs was read "
             "before the choice (the `tune` and `report` subsets had fault-free logs of the OSV-83 only then).", "",
-            *_table(rows, cols)]
+            *md_table(rows, cols)]
 
 
 def trips_lines(trips: dict) -> list[str]:
@@ -64,7 +59,7 @@ def trips_lines(trips: dict) -> list[str]:
             f"{trips['meta']['date']}, `{trips['meta']['command']}`): no parameter was chosen on them. `episode`: "
             "reported as an episode; `shorter_alarm_only`: listed only among the summary's `transients` (over within "
             "the least episode length); `unexplained_shorter_alarms_per_hour`: shorter alarms no failure explains, "
-            "over all of the subset's hours.", "", *_table(rows, tuple(rows[0]))]
+            "over all of the subset's hours.", "", *md_table(rows, tuple(rows[0]))]
 
 
 WINDOW_COLUMNS = ("variant", "false_alarms", "total_detected", "loss50_detected", "total_delay_median_s",
@@ -82,7 +77,7 @@ def window_lines(windows: dict) -> list[str]:
             "The method's episodes: false alarms (an episode no failure explains), total and 50 % losses at 15 % "
             "load or more detected, delays of the total losses; and its window ratio before any confirmation at "
             "the limit (1.0), by the time a window ends: fault-free excursions, total losses seen within 120 s and "
-            "50 % losses within 600 s.", "", *_table(rows, (*WINDOW_COLUMNS, *ratio_cols))]
+            "50 % losses within 600 s.", "", *md_table(rows, (*WINDOW_COLUMNS, *ratio_cols))]
 
 
 def section(report: dict, tune: dict | None, ident: dict | None = None, true_wind: dict | None = None,
@@ -96,9 +91,9 @@ def section(report: dict, tune: dict | None, ident: dict | None = None, true_win
              f"{report['meta']['cases']} logs, `{report['meta']['command']}`), written by "
              "`python -m benchmarks.fdi.docs`. Seeds 3 and 4: no parameter was chosen on them.", "",
              "Thrusters carrying 15 % of their rating or more (mean |command| over the 60 s after onset):", "",
-             *_table(t["targets"], TARGET_COLUMNS), "", "All failures, false alarms over every fault-free hour "
+             *md_table(t["targets"], TARGET_COLUMNS), "", "All failures, false alarms over every fault-free hour "
              "(before onsets, after recoveries and on the fault-free logs):", "",
-             *_table(t["overall"], COLUMNS), "",
+             *md_table(t["overall"], COLUMNS), "",
              "A method with many false alarms also \"detects\" failures it cannot see: at 5 false alarms an hour,"
              " one falls inside the 300 s after a given onset a third of the time, which is most of the paper's"
              " detections of thrusters at under 5 % load below."]
@@ -113,11 +108,11 @@ def section(report: dict, tune: dict | None, ident: dict | None = None, true_win
                        ("kind", "kind of log")):
         rows = t["by_condition"].get(key, [])
         if rows:
-            lines += ["", f"By {title}:", "", *_table(rows, (key, *COLUMNS[:8]))]
+            lines += ["", f"By {title}:", "", *md_table(rows, (key, *COLUMNS[:8]))]
     if t.get("health"):
         lines += ["", "Thruster health (`thruster_health`, mean effectiveness over the log, relative to the healthy "
                   "thrust) against the truth, thrusters carrying 15 % of their rating or more; `within_0.1`: share "
-                  "within 0.1 of the truth:", "", *_table(t["health"], ("method", "thrusters", "n", "mae",
+                  "within 0.1 of the truth:", "", *md_table(t["health"], ("method", "thrusters", "n", "mae",
                                                                          "within_0.1"))]
         if ident is not None:
             d = ident
@@ -147,7 +142,8 @@ def section(report: dict, tune: dict | None, ident: dict | None = None, true_win
     if tune is not None:
         lines += ["", f"The same matrix on the tuning seeds 1 and 2 (`benchmarks/results/fdi-tune-only.json`, "
                   f"{tune['meta']['date']}), where the window length, step and robust envelope were chosen:", "",
-                  *_table(tune["tables"]["targets"], TARGET_COLUMNS), "", *_table(tune["tables"]["overall"], COLUMNS)]
+                  *md_table(tune["tables"]["targets"], TARGET_COLUMNS), "",
+                  *md_table(tune["tables"]["overall"], COLUMNS)]
     return "\n".join(lines)
 
 

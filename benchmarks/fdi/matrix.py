@@ -106,6 +106,12 @@ ONSET_EARLIEST_S, ONSET_LATEST_BEFORE_END_S = 120.0, 300.0
 WARMUP_S = 300.0
 
 
+def _wind_direction(rng, thruster: str) -> float:
+    """Wind direction of a failure scenario: one of DIRECTIONS, or drawn from 10 to 40 deg where a main propeller
+    fails (one draw of `rng` either way, so every case keeps its numbers)."""
+    return float(rng.choice(DIRECTIONS)) if not thruster.startswith("main") else float(rng.uniform(10.0, 40.0))
+
+
 def _as_logged(doc: dict, rng, vessel: str) -> dict:
     """A scenario as the issue-11 matrix runs it: DP settled when the log starts (a 300 s warm-up not written, as a
     logger would), a hull and controller that do not match the vessel file, and the PSV-5's forward azimuth turning
@@ -128,7 +134,7 @@ def anywhere_cases(thrusters, seeds, winds, seas, severities, vessel="osv83", du
         fail = {"thruster": th, "onset_s": onset, "effectiveness": SEVERITIES[sev]}
         if rng.uniform() < 1 / 3:
             fail["end_s"] = round(min(duration - 120.0, onset + float(rng.uniform(300.0, 900.0))), 1)
-        direction = float(rng.choice(DIRECTIONS)) if not th.startswith("main") else float(rng.uniform(10.0, 40.0))
+        direction = _wind_direction(rng, th)
         doc = _as_logged(_doc(name, int(rng.integers(1, 2**31)), duration, wind, direction, sea, vessel, [fail]),
                          rng, vessel)
         out.append(Case(name, vessel, doc, {"thruster": th, "severity": sev, "wind": wind, "sea": sea,
@@ -155,7 +161,7 @@ def trip_cases(thrusters, seeds, winds, seas, vessel="osv83", duration=ANYWHERE_
         onset = round(float(rng.uniform(ONSET_EARLIEST_S, duration - 600.0)), 1)
         length = float(rng.uniform(*TRIP_S))
         fail = {"thruster": th, "onset_s": onset, "effectiveness": 0.0, "end_s": round(onset + length, 1)}
-        direction = float(rng.choice(DIRECTIONS)) if not th.startswith("main") else float(rng.uniform(10.0, 40.0))
+        direction = _wind_direction(rng, th)
         doc = _as_logged(_doc(name, int(rng.integers(1, 2**31)), duration, wind, direction, sea, vessel, [fail]),
                          rng, vessel)
         out.append(Case(name, vessel, doc, {"thruster": th, "severity": "total", "wind": wind, "sea": sea,
@@ -169,7 +175,7 @@ def predegraded_cases(thrusters, seeds, wind=12.0, sea="current", effectiveness=
     for th, seed in itertools.product(thrusters, seeds):
         name = f"osv83-predegraded-{th}-w{wind:g}-{sea}-s{seed}"
         rng = np.random.default_rng(30_000 + seed * 7919 + hash_small(name))
-        direction = float(rng.choice(DIRECTIONS)) if not th.startswith("main") else float(rng.uniform(10.0, 40.0))
+        direction = _wind_direction(rng, th)
         doc = _as_logged(_doc(name, int(rng.integers(1, 2**31)), duration, wind, direction, sea, "osv83",
                               [{"thruster": th, "onset_s": 0.0, "effectiveness": effectiveness}]), rng, "osv83")
         out.append(Case(name, "osv83", doc, {"thruster": th, "severity": f"from start {effectiveness:g}",

@@ -427,6 +427,12 @@ def _fmt(v) -> str:
     return str(v)
 
 
+def md_table(rows: list[dict], cols) -> list[str]:
+    """A markdown table of `rows` in the columns `cols`, values through _fmt."""
+    return ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols),
+            *["| " + " | ".join(_fmt(r.get(c)) for c in cols) + " |" for r in rows]]
+
+
 def markdown(tables: dict, subset: str, cases: int, seconds: float, command: str) -> str:
     cols = ["method", "failures", "detection_rate", "false_alarms_per_hour", "fault_free_hours", "repeats_per_failure",
             "delay_median_s",
@@ -434,30 +440,22 @@ def markdown(tables: dict, subset: str, cases: int, seconds: float, command: str
             "effectiveness_mae", "brier", "wrong_at_p08", "onset_error_median_s", "onset_in_interval", "errors"]
     lines = [f"# FDI benchmark, subset `{subset}`", "", f"Command: `{command}`  ",
              f"Date: {time.strftime('%Y-%m-%d')}; {cases} logs; {seconds:.0f} s on this machine.", "",
-             "## Overall", "", "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
-    lines += ["| " + " | ".join(_fmt(r.get(c)) for c in cols) + " |" for r in tables["overall"]]
+             "## Overall", "", *md_table(tables["overall"], cols)]
     for key, rows in tables["by_condition"].items():
         if not rows:
             continue
-        kc = [key, *cols]
-        lines += ["", f"## By {key}", "", "| " + " | ".join(kc) + " |", "|" + "---|" * len(kc)]
-        lines += ["| " + " | ".join(_fmt(r.get(c)) for c in kc) + " |" for r in rows]
+        lines += ["", f"## By {key}", "", *md_table(rows, [key, *cols])]
     if tables.get("targets"):
         tc = ["method", "severity", "failures", "detection_rate", "delay_median_s", "delay_p95_s", "group_accuracy",
               "named_right", "effectiveness_mae"]
         lines += ["", "## Failures of thrusters carrying 15 % of their rating or more", "",
-                  "| " + " | ".join(tc) + " |", "|" + "---|" * len(tc)]
-        lines += ["| " + " | ".join(_fmt(r.get(c)) for c in tc) + " |" for r in tables["targets"]]
+                  *md_table(tables["targets"], tc)]
     if tables.get("health"):
-        hc = ["method", "thrusters", "n", "mae", "within_0.1"]
         lines += ["", "## Thruster health over the log (thrusters carrying 15 % of their rating or more)", "",
-                  "| " + " | ".join(hc) + " |", "|" + "---|" * len(hc)]
-        lines += ["| " + " | ".join(_fmt(r.get(c)) for c in hc) + " |" for r in tables["health"]]
+                  *md_table(tables["health"], ["method", "thrusters", "n", "mae", "within_0.1"])]
     if tables.get("trips"):
-        tc = list(tables["trips"][0])
         lines += ["", "## Thrusters back within four minutes (kind `trip`)", "",
-                  "| " + " | ".join(tc) + " |", "|" + "---|" * len(tc)]
-        lines += ["| " + " | ".join(_fmt(r.get(c)) for c in tc) + " |" for r in tables["trips"]]
+                  *md_table(tables["trips"], list(tables["trips"][0]))]
     for key, title in (("reliability", "every thruster of every detected episode"),
                        ("reliability_within_group", "within the true group: p_i / p_group of its members"),
                        ("reliability_across_groups", "each group's probability")):
