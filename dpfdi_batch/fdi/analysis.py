@@ -189,9 +189,8 @@ def _detect(voyage: Voyage, config: MethodConfig, cal: Calibration):
     def persistent(span: EpisodeSpan, verdicts: WindowVerdicts) -> bool:
         """An alarm from accumulated evidence alone (no window over the limit) that is over within
         `config.cusum_min_duration_s` is a passing disturbance, not a failure."""
-        if span.end_sample is None or np.any(verdicts.ratio_max[span.first: span.last + 1] > 1.0):
-            return True
-        return (span.end_sample - span.detected_sample) * dt >= config.cusum_min_duration_s
+        return (bool(np.any(verdicts.ratio_max[span.first: span.last + 1] > 1.0))
+                or not _over_within(span.detected_sample, span.end_sample, dt, config.cusum_min_duration_s))
 
     def confirmed(span: EpisodeSpan, verdicts: WindowVerdicts) -> bool:
         if not persistent(span, verdicts):
@@ -228,7 +227,7 @@ def _detect(voyage: Voyage, config: MethodConfig, cal: Calibration):
 
     def final(span: EpisodeSpan, verdicts: WindowVerdicts) -> bool:
         """An episode with its end known: long enough, and still confirmed on the windows it now spans."""
-        if span.end_sample is not None and (span.end_sample - span.detected_sample) * dt < config.min_duration_s:
+        if _over_within(span.detected_sample, span.end_sample, dt, config.min_duration_s):
             isolate(span, verdicts)  # as it was confirmed: what the summary says of it
             if not too_short or too_short[-1].end_sample < span.detected_sample:  # the scan raises one again
                 too_short.append(span)  # from the next window while the disturbance lasts: keep the first
@@ -251,6 +250,11 @@ def _detect(voyage: Voyage, config: MethodConfig, cal: Calibration):
              if not any(sp.detected_sample < (f.end_sample if f.end_sample is not None else np.inf)
                         and sp.end_sample > f.detected_sample for f, _ in found)]
     return v, found, short, S, step
+
+
+def _over_within(detected_sample: int, end_sample: int | None, dt: float, least_s: float) -> bool:
+    """An episode (or alarm) whose end is known and came sooner than `least_s` after its detection."""
+    return end_sample is not None and (end_sample - detected_sample) * dt < least_s
 
 
 @dataclass(frozen=True)
@@ -362,7 +366,7 @@ def _later_failures(span: EpisodeSpan, iso: Isolation, v: WindowVerdicts, run: _
     over = ratio[onset[0]] > 1.0
     detected = int(v.starts[k] + (int(over.argmax()) if onset[1] else S - 1))
     new_span = EpisodeSpan(k, span.last if span.last >= k else end - 1, detected, span.end_sample)
-    if span.end_sample is not None and (span.end_sample - detected) * voyage.dt < config.min_duration_s:
+    if _over_within(detected, span.end_sample, voyage.dt, config.min_duration_s):
         return []  # over too soon to be an episode, as for the main scan: most often the first thruster back
     frozen = None if bias is None else bias[onset[0]]  # learnt up to the new onset, with the first failure
     new_iso = _posterior(v, k, end, run, base, frozen)

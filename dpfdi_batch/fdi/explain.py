@@ -40,9 +40,12 @@ def caveats(analysis, k: int) -> list[str]:
     best = int(np.argmax(p))
     out = []
     rivals = [i for i in range(len(names)) if i != best and p[i] >= 0.2]
+
+    def who_and_odds(others: list[int]) -> tuple[str, str]:
+        return (" and ".join(names[i] for i in [best, *others]), " / ".join(f"{p[i]:.2f}" for i in [best, *others]))
+
     if rivals and p[best] < analysis.method.decide_probability:
-        who = " and ".join(names[i] for i in [best, *rivals])
-        odds = " / ".join(f"{p[i]:.2f}" for i in [best, *rivals])
+        who, odds = who_and_odds(rivals)
         if all(groups[i] == groups[best] for i in rivals):
             out.append(f"{who} sit close together and push the same way: the evidence cannot tell them apart "
                        f"(p = {odds}); the group is certain (p = {ep.group_probability:.2f})")
@@ -54,8 +57,7 @@ def caveats(analysis, k: int) -> list[str]:
         cos = {i: _alike(voyage, during, best, i) for i in rivals if groups[i] != groups[best]}
         alike = [i for i, c in cos.items() if c >= ALIKE]
         if alike:
-            who = " and ".join(names[i] for i in [best, *alike])
-            odds = " / ".join(f"{p[i]:.2f}" for i in [best, *alike])
+            who, odds = who_and_odds(alike)
             out.append(f"{who} pushed alike during the episode, though in different groups (their force and "
                        f"moment per newton agree to a cosine of {min(cos[i] for i in alike):.3f}): the evidence "
                        f"leans to {names[best]} without settling it (p = {odds}), and the group named "

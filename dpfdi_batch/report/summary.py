@@ -142,11 +142,11 @@ def verdict_text(doc: dict) -> str:
         parts = []
         for e in eps:
             who = e["thruster"] or f"{e['group']} group (thruster undecided)"
-            p = e["probabilities"].get(e["thruster"], e.get("group_probability")) if e["thruster"] else \
-                e.get("group_probability")
+            # undecided: the group's probability (the pair's sum), said so, not one thruster's
+            said, p = (("p", e["probabilities"].get(e["thruster"], e.get("group_probability"))) if e["thruster"]
+                       else ("the group's p", e.get("group_probability")))
             end = "to the end of the log" if e["ended_at_s"] is None else f"until {e['ended_at_s']:.0f} s"
             eff = "" if e["effectiveness"] is None else f", delivering about {e['effectiveness']:.0%} of command"
-            said = "p" if e["thruster"] else "the group's p"  # undecided: the pair's probability, not one thruster's
             parts.append(f"{who} from {e['detected_at_s']:.1f} s {end} ({said} = {p:.2f}{eff})")
         text = head + f"{len(eps)} episode(s): " + "; ".join(parts) + "."
     if doc.get("transients"):
