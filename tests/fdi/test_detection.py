@@ -5,7 +5,7 @@ from dataclasses import replace
 import numpy as np
 
 from benchmarks.fdi.matrix import matrix
-from benchmarks.fdi.run import CANDIDATES
+from benchmarks.fdi.run import CANDIDATES, load_case
 from dpfdi_batch.errors import PipelineFileError
 from dpfdi_batch.evaluation import TrueFailure, match
 from dpfdi_batch.fdi.analysis import analyze_voyage
@@ -16,14 +16,6 @@ from dpfdi_batch.logio import read_log
 from dpfdi_batch.resources import scenario_path
 from dpfdi_batch.simulator import parse_scenario, resolve_vessel, write_simulated_log
 from dpfdi_batch.tomlfile import read_toml
-
-
-def simulated_voyage(case, folder):
-    """A benchmark matrix case simulated into `folder` and read back as the tool reads a log."""
-    vessel, text = resolve_vessel(case.vessel)
-    path = folder / f"{case.name}.mcap"
-    write_simulated_log(parse_scenario(case.doc, case.name), "", vessel, text, path)
-    return build_voyage(read_log(path), vessel)
 
 
 def test_an_early_window_does_not_learn_the_bias_from_a_failure_after_it():
@@ -71,7 +63,7 @@ def test_a_thruster_back_is_not_taken_for_a_second_failure(tmp_path):
     """bow2 dies at 1558 s and comes back at 1969 s in 15 m/s wind and current; the episode's end lags the return,
     and the second-failure search, with bow2 still dead in its model, took the return for a stern failure."""
     case = next(c for c in matrix("tune") if c.name == "osv83-any-bow2-total-w15-current-s1")
-    voyage = simulated_voyage(case, tmp_path)
+    _, _, voyage = load_case(case, tmp_path)  # simulated into tmp_path
     # with the default of when this was found (a Fourier-form wind fit, min_explained 0.5) the episode lasted long
     # enough for the phantom, and the phantom explained enough to stand
     fourier = CANDIDATES["default, Fourier-form fit"]
@@ -89,7 +81,7 @@ def test_an_episode_ends_at_the_return_though_its_windows_never_settle(tmp_path)
     and the bias, restarted after the end, raises nothing in the fault-free rest of the log."""
     case = next(c for c in matrix("tune") if c.name == "osv83-any-stern1-total-w10-current-s1")
     (failure,) = case.doc["failures"]
-    voyage = simulated_voyage(case, tmp_path)
+    _, _, voyage = load_case(case, tmp_path)  # simulated into tmp_path
     (episode,) = analyze_voyage(voyage, METHODS["default"]).episodes
     assert episode.group == "stern"
     assert failure["onset_s"] <= episode.detected_at_s <= failure["onset_s"] + 60.0
@@ -131,7 +123,7 @@ def test_a_trip_is_one_episode_and_a_later_failure_over_too_soon_is_none(tmp_pat
     840 s: 151 s, under the least episode length that the main scan's episodes must outlast, so no episode."""
     case = next(c for c in matrix("trips") if c.name == "osv83-trip-stern2-w10-current-s6")
     (failure,) = case.doc["failures"]
-    voyage = simulated_voyage(case, tmp_path)
+    _, _, voyage = load_case(case, tmp_path)  # simulated into tmp_path
     (episode,) = analyze_voyage(voyage, METHODS["default"]).episodes
     assert episode.group == "stern" and failure["onset_s"] <= episode.detected_at_s <= failure["onset_s"] + 60.0
     incident = analyze_voyage(voyage, replace(METHODS["default"], min_duration_s=60.0)).episodes

@@ -6,12 +6,11 @@ from types import SimpleNamespace
 import numpy as np
 
 from benchmarks.fdi.matrix import matrix
+from benchmarks.fdi.run import load_case
 from dpfdi_batch.fdi.analysis import analyze_voyage
 from dpfdi_batch.fdi.explain import ALIKE, _alike, caveats
 from dpfdi_batch.fdi.methods import METHODS
 from dpfdi_batch.simulator import resolve_vessel
-
-from .test_detection import simulated_voyage
 
 
 def test_a_forward_azimuth_turned_athwartships_pushes_like_the_bow_tunnel_and_unlike_the_stern_one():
@@ -33,7 +32,7 @@ def test_a_named_thruster_with_a_look_alike_in_another_group_says_the_group_is_u
     too, pushes alike. Whichever of the two the isolation leans to, the caveats say that the evidence does not
     settle it, so that a named thruster at p = 0.6 is not read as a settled group."""
     case = next(c for c in matrix("report") if c.name == "psv5-any-azi_fwd-total-w12-current-s4")
-    analysis = analyze_voyage(simulated_voyage(case, tmp_path), METHODS["default"])
+    analysis = analyze_voyage(load_case(case, tmp_path)[2], METHODS["default"])  # simulated into tmp_path
     ep = analysis.episodes[0]
     p = dict(zip(analysis.voyage.vessel.names, ep.isolation.probabilities, strict=True))
     assert ep.detected_at_s > 1107.0 and p["bow"] + p["azi_fwd"] > 0.95 and min(p["bow"], p["azi_fwd"]) > 0.2
