@@ -74,10 +74,10 @@ def window_lines(windows: dict) -> list[str]:
     return ["", f"Tried, not adopted: longer windows and other bias memories (`{windows['command']}`, "
             f"`benchmarks/results/fdi-window-length.json`, {windows['date']}, tuning seeds: {windows['logs']} logs, "
             f"{windows['fault_free_log_hours']} h of them fault-free logs). Each is the default with that one change. "
-            "The method's episodes: false alarms (an episode no failure explains), total and 50 % losses at 15 % "
-            "load or more detected, delays of the total losses; and its window ratio before any confirmation at "
-            "the limit (1.0), by the time a window ends: fault-free excursions, total losses seen within 120 s and "
-            "50 % losses within 600 s.", "", *md_table(rows, (*WINDOW_COLUMNS, *ratio_cols))]
+            "The method's episodes, matched to the failures as in the tables above: false alarms, total and 50 % "
+            "losses at 15 % load or more detected, delays of the total losses; and its window ratio before any "
+            "confirmation at the limit (1.0), by the time a window ends: fault-free excursions, total losses seen "
+            "within 120 s and 50 % losses within 600 s.", "", *md_table(rows, (*WINDOW_COLUMNS, *ratio_cols))]
 
 
 def section(report: dict, tune: dict | None, ident: dict | None = None, true_wind: dict | None = None,

@@ -21,6 +21,7 @@ from datetime import date
 
 import numpy as np
 
+from dpfdi_batch.evaluation import match
 from dpfdi_batch.fdi.analysis import analyze_voyage
 from dpfdi_batch.fdi.methods import METHODS
 
@@ -39,7 +40,6 @@ VARIANTS = {
     "bias memory 600 s": replace(DEFAULT, bias_memory_s=600.0),
 }
 TOTAL_SEEN_S, LOSS50_SEEN_S = 120.0, 600.0
-MATCH_BEFORE_S = 60.0  # an episode detected this long before an onset, or after it while the failure lasts, is its
 LOAD = 0.15
 
 
@@ -52,7 +52,7 @@ def _case(case) -> dict:
         t0 = voyage.t_s[a.verdicts.starts]
         runs[name] = {"start": t0, "end": t0 + config.window_s, "ratio": a.verdicts.ratio_max,
                       "episodes": [(e.detected_at_s, e.ended_at_s) for e in a.episodes]}
-    return {"case": case.name, "hours": voyage.duration_s / 3600.0, "runs": runs,
+    return {"case": case.name, "hours": voyage.duration_s / 3600.0, "runs": runs, "true": failures,
             "failures": [(f.onset_s, f.end_s, f.effectiveness, f.load) for f in failures]}
 
 
@@ -81,20 +81,18 @@ def score_ratio(cases: list[dict], name: str, level: float) -> dict:
 
 
 def score_episodes(cases: list[dict], name: str) -> dict:
-    """The method's episodes: false alarms (an episode no failure explains), detections and total-loss delays."""
+    """The method's episodes, matched to the failures as the benchmark matches them (`evaluation.match`): false
+    alarms, detections and total-loss delays."""
     false_alarms, found, delays = 0, {"total": [], "loss50": []}, []
     for c in cases:
-        episodes = c["runs"][name]["episodes"]
-        explained = set()
-        for onset, stop, eff, load in c["failures"]:
-            hits = [i for i, (d, _) in enumerate(episodes)
-                    if d >= onset - MATCH_BEFORE_S and (stop is None or d <= stop + 300.0)]
-            explained |= set(hits)
-            if onset > 0 and load is not None and load >= LOAD:
-                found[_kind(eff)].append(bool(hits))
-                if hits and _kind(eff) == "total":
-                    delays.append(episodes[hits[0]][0] - onset)
-        false_alarms += len(episodes) - len(explained)
+        episodes = [{"detected_at_s": d, "ended_at_s": e} for d, e in c["runs"][name]["episodes"]]
+        matched, false, _ = match(episodes, c["true"])
+        false_alarms += false
+        for f, e in zip(c["true"], matched, strict=True):
+            if f.onset_s > 0 and f.load is not None and f.load >= LOAD:
+                found[_kind(f.effectiveness)].append(e is not None)
+                if e is not None and _kind(f.effectiveness) == "total":
+                    delays.append(e["detected_at_s"] - f.onset_s)
     return {"false_alarms": false_alarms, "total_detected": round(float(np.mean(found["total"])), 3),
             "loss50_detected": round(float(np.mean(found["loss50"])), 3),
             "total_delay_median_s": round(float(np.median(delays)), 1),
