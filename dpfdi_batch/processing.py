@@ -29,8 +29,9 @@ SECTIONS: dict[str, tuple[str, ...]] = {
                   "envelope_margin", "envelope_floor_m", "init", "bias", "bias_memory_s", "bias_least_s",
                   "bias_short_margin", "cusum_reference", "cusum_limit", "cusum_min_duration_s", "min_explained",
                   "min_duration_s", "confirm_final", "end_after_clean_windows", "back_ratio", "end_unsettled"),
-    "isolation": ("isolation", "isolation_horizon_s", "isolation_windows", "effectiveness_grid", "window_dof",
-                  "model_error", "decide_probability", "later_failures", "later_unless_back", "gain_grid"),
+    "isolation": ("isolation", "isolation_horizon_s", "isolation_windows", "episode_isolation_windows",
+                  "effectiveness_grid", "window_dof", "model_error", "decide_probability", "later_failures",
+                  "later_unless_back", "gain_grid"),
 }
 WIND_FIT_KEYS = tuple(f.name for f in fields(WindFitConfig))
 OTHER = {
@@ -53,6 +54,7 @@ RANGES: dict[str, tuple[float, float, bool]] = {
     "min_duration_s": (0.0, 86400.0, True),
     "end_after_clean_windows": (1, 10_000, True), "back_ratio": (0.0, 10.0, True),
     "isolation_horizon_s": (0.0, 86400.0, False), "isolation_windows": (1, 1000, True),
+    "episode_isolation_windows": (0, 10_000, True),
     "window_dof": (0.0, 100.0, False), "model_error": (0.0, 10.0, True), "decide_probability": (0.0, 1.0, True),
     "calibration_passes": (1, 10, True), "calibration_s": (0.0, 86400.0, False), "fit_fraction": (0.0, 1.0, False),
     "rate_hz": (0.0, 1000.0, False), "replay_s": (0.0, 86400.0, False), "max_gap_s": (0.0, 86400.0, False),

@@ -196,6 +196,8 @@ def mismatched_fault_free(hours, seeds, conditions, vessel="osv83"):
 
 
 TUNING_SEEDS, REPORTING_SEEDS, FRESH_SEEDS = (1, 2), (3, 4), (5, 6)
+UNSEEN_SEEDS = {"unseen": (7, 8), "unseen2": (9, 10)}  # failures only: checks of a choice whose first trials the
+# reporting seeds, and then seeds 7 and 8, had already seen
 ALL_WEATHER = ((10.0, "calm"), (15.0, "calm"), (10.0, "current"), (15.0, "current"))
 
 
@@ -268,7 +270,13 @@ def matrix(subset: str) -> list[Case]:
                 + trip_cases(PSV, FRESH_SEEDS, (12.0,), tuple(SEAS), vessel="psv5"))
     if subset == "report":  # the same on seeds no parameter was chosen on, with 48 h of fault-free logs
         return anywhere(REPORTING_SEEDS, 12.0)
+    if subset in UNSEEN_SEEDS:  # the failures of `report` on two seeds no report had looked at, no fault-free logs:
+        # for a choice that leaves detection as it is (where the false alarms are those of the runs before)
+        seeds = UNSEEN_SEEDS[subset]
+        return (anywhere_cases(OSV, seeds, (10.0, 15.0), tuple(SEAS), tuple(SEVERITIES))
+                + anywhere_cases(PSV, seeds, (12.0,), tuple(SEAS), ("total", "loss50"), vessel="psv5")
+                + predegraded_cases(("bow1", "stern2", "main_port"), seeds))
     raise ValueError(f"unknown subset {subset!r}: {', '.join(SUBSETS)}")
 
 
-SUBSETS = ("ci", "full", "holdout", "long", "tune", "shapes", "report", "fresh", "trips")
+SUBSETS = ("ci", "full", "holdout", "long", "tune", "shapes", "report", "fresh", "trips", *UNSEEN_SEEDS)

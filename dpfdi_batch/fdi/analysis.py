@@ -28,7 +28,14 @@ from .detection import (
     window_residuals,
 )
 from .health import ThrusterHealth, thruster_health
-from .isolation import Isolation, gain_misfit, mode_misfits, paper_isolation, posterior_isolation
+from .isolation import (
+    Isolation,
+    gain_misfit,
+    mode_misfits,
+    paper_isolation,
+    posterior_isolation,
+    posterior_modes,
+)
 from .methods import MethodConfig, check_config
 
 CONTAMINATED_SHARE = 0.05  # more calibration windows than this over the threshold: say the calibration was spoilt
@@ -152,13 +159,6 @@ def _detect(voyage: Voyage, config: MethodConfig, cal: Calibration):
     def bias_for(starts, usable=valid, least=least):
         return trailing_bias(err, usable, starts, memory, least) if config.bias else None
 
-    def bias_with_failure(starts, effectiveness):
-        """The bias learnt with a failure in the model (thrusters delivering `effectiveness` of their command)."""
-        if not config.bias:
-            return None
-        missing = drive.force(1.0 - effectiveness)
-        return trailing_bias(err + missing, valid, starts, memory, least)
-
     starts = valid_starts(valid, S, step)
     if not len(starts):
         raise AnalysisError(f"{voyage.path}: no stretch of {config.window_s:.0f} s without gaps to analyse")
@@ -178,7 +178,12 @@ def _detect(voyage: Voyage, config: MethodConfig, cal: Calibration):
         return short_past_scale(usable_outside(excluded), st, memory, config.bias_short_margin)
 
     rule = AlarmRule(config.cusum_reference, config.cusum_limit, config.end_after_clean_windows)
-    run = _Run(voyage, config, model, drive, S, step, cal.misfit0)
+    run = _Run(voyage, config, model, drive, S, step, cal.misfit0, err)
+
+    def bias_with_failure(starts, effectiveness):
+        """The bias learnt with a failure in the model (thrusters delivering `effectiveness` of their command)."""
+        return mode_biases(run, starts, effectiveness[None])[:, 0] if config.bias else None
+
     isolations: dict[EpisodeSpan, Isolation] = {}
 
     def isolate(span: EpisodeSpan, verdicts: WindowVerdicts) -> Isolation:
@@ -246,6 +251,8 @@ def _detect(voyage: Voyage, config: MethodConfig, cal: Calibration):
         for span, iso in list(found):
             found += _later_failures(span, iso, v, run, threshold, rule, bias_with_failure)
     found.sort(key=lambda si: si[0].detected_sample)
+    if config.isolation == "posterior" and config.episode_isolation_windows > config.isolation_windows:
+        found = [(sp, _whole_isolation(sp, iso, found, v, run)) for sp, iso in found]
     short = [(sp, isolations[sp]) for sp in too_short
              if not any(sp.detected_sample < (f.end_sample if f.end_sample is not None else np.inf)
                         and sp.end_sample > f.detected_sample for f, _ in found)]
@@ -269,6 +276,7 @@ class _Run:
     S: int
     step: int
     misfit0: float
+    err: np.ndarray | None = None  # (n, 3) equation error the bias learns from (None without a bias)
 
 
 def _isolation(span: EpisodeSpan, v: WindowVerdicts, run: _Run) -> Isolation:
@@ -305,6 +313,46 @@ def _after_isolation_windows(span: EpisodeSpan, S: int, step: int, config: Metho
 def isolation_windows(lo: int, hi: int, S: int, step: int, limit: int) -> np.ndarray:
     """Indices, among the verdicts' windows lo..hi-1, of the non-overlapping ones isolation uses (at most `limit`)."""
     return np.arange(lo, hi, _windows_per_length(S, step))[:limit]
+
+
+def _whole_isolation(span: EpisodeSpan, iso: Isolation, found, v: WindowVerdicts, run: _Run) -> Isolation:
+    """The isolation of a main-scan episode that lasts to the log's end over its windows up to a later failure's
+    first window, at most `episode_isolation_windows` of them: all its evidence, where detection judged it on its
+    first windows. The first `isolation_windows` keep the bias frozen at the onset; on the later ones that bias has
+    gone stale (the current and the wave drift have moved on), so each mode takes the bias learnt with it in the
+    model instead. An episode that ended keeps its first windows: its stated end may come minutes after the thruster
+    is back (or before), and windows of a thruster back would be taken for another's loss."""
+    config = run.config
+    if iso.base is not None or span.end_sample is not None:
+        return iso
+    hi = span.last + 1
+    for other, _ in found:
+        if span.first < other.first < hi:
+            hi = other.first
+    idx = isolation_windows(span.first, hi, run.S, run.step, config.episode_isolation_windows)
+    if len(idx) <= config.isolation_windows:
+        return iso
+    N = len(run.voyage.vessel.names)
+    modes = posterior_modes(np.ones(N), config)
+    bias = None
+    early, later = idx[: config.isolation_windows], idx[config.isolation_windows:]
+    if config.bias:
+        frozen = np.broadcast_to(v.bias[early][:, None], (len(early), len(modes), 3))
+        bias = np.concatenate([frozen, mode_biases(run, v.starts[later], modes)])
+    segments = np.repeat([0, 1], [len(early), len(later)])  # frozen bias, then each mode's own
+    return posterior_isolation(run.model, run.drive, v.starts[idx], run.S, config, run.voyage.vessel.length_pp_m,
+                               bias, run.misfit0, segments=segments)
+
+
+def mode_biases(run: _Run, starts: np.ndarray, modes: np.ndarray) -> np.ndarray:
+    """(B, M, 3) the bias each window learns over its trailing memory with each mode (M, N) in the model: linear in
+    the missing force, so one trailing mean of the equation error and one of each thruster's force suffice."""
+    memory, least = bias_samples(run.config, run.voyage.dt)
+    valid, N = run.voyage.valid, len(run.voyage.vessel.names)
+    b0 = trailing_bias(run.err, valid, starts, memory, least)  # (B, 3)
+    per = np.stack([trailing_bias(run.drive.force(np.eye(N)[j]), valid, starts, memory, least) for j in range(N)],
+                   axis=1)  # (B, N, 3)
+    return b0[:, None] + np.einsum("mj,bjk->bmk", 1.0 - modes, per)
 
 
 def _posterior(v: WindowVerdicts, lo: int, hi: int, run: _Run, base: np.ndarray | None = None,

@@ -125,8 +125,9 @@ def _wind_change(voyage, before: np.ndarray, during: np.ndarray) -> list[str]:
 
 
 def _alternatives(analysis, ep) -> list[str]:
-    """Healthy-model misfit on the episode's isolation windows with the wind load off by +-WIND_LOAD_ERROR, and
-    with a steady extra force (a change of current) fitted to them, against the isolated failure's misfit."""
+    """Healthy-model misfit on the episode's first isolation windows (the bias frozen at the onset) with the wind
+    load off by +-WIND_LOAD_ERROR, and with a steady extra force (a change of current) fitted to them, against the
+    isolated failure's misfit on the same windows."""
     iso, v = ep.isolation, analysis.verdicts
     span = ep.span
     if analysis.method.isolation != "posterior":  # the paper's scores are mean residuals, not misfits
@@ -140,7 +141,11 @@ def _alternatives(analysis, ep) -> list[str]:
     N = len(analysis.voyage.vessel.names)
     healthy = np.ones((1, N)) if iso.base is None else np.asarray(iso.base, dtype=float)[None]
     bias = v.bias[idx] if analysis.method.bias else np.zeros((len(idx), 3))
-    failure = float(iso.score.min())
+    # the healthy model's and the isolated failure's misfits on these same windows (the isolation may have taken
+    # more of the episode's)
+    r = mode_residuals(analysis.model, analysis.drive, starts, S, np.vstack([healthy, iso.failure()[None]]), bias,
+                       analysis.method.residual, L)[1]
+    healthy_misfit, failure = (float(x) for x in (r**2).mean(axis=(0, 2)))
     out = []
     wind_best = np.inf
     for scale in (1.0 - WIND_LOAD_ERROR, 1.0 + WIND_LOAD_ERROR):
@@ -152,7 +157,7 @@ def _alternatives(analysis, ep) -> list[str]:
                    f"failure (misfit {wind_best:.2f} against {failure:.2f} m^2): the wind may be to blame")
     else:
         out.append(f"a wind load {WIND_LOAD_ERROR:.0%} off the model's does not explain it (misfit {wind_best:.2f} "
-                   f"against the failure's {failure:.2f} and the healthy model's {iso.healthy_score:.2f} m^2)")
+                   f"against the failure's {failure:.2f} and the healthy model's {healthy_misfit:.2f} m^2)")
     if analysis.calibration is not None and analysis.calibration.err is not None:
         err = analysis.calibration.err
         rows = (starts[:, None] + np.arange(S)).ravel()

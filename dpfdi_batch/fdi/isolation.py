@@ -64,32 +64,48 @@ def paper_isolation(model: Model, drive: Drive, t_d: int, horizon: int, config: 
 
 def posterior_isolation(model: Model, drive: Drive, starts: np.ndarray, length: int, config: MethodConfig,
                         length_m: float, bias: np.ndarray | None, misfit0: float,
-                        base: np.ndarray | None = None) -> Isolation:
+                        base: np.ndarray | None = None, segments: np.ndarray | None = None) -> Isolation:
     """Grid over (thruster, effectiveness) on the given windows; `misfit0` is the fault-free mean squared
     residual per window, the likelihood's noise scale. `base` (N,) is the effectiveness already known (an
-    earlier failure that still lasts): every mode, the reference one included, starts from it."""
+    earlier failure that still lasts): every mode, the reference one included, starts from it. `bias` is (B, 3),
+    or (B, M, 3) one per mode of `posterior_modes`. `segments` (B,) labels windows judged alike (one bias rule):
+    the likelihood's model-error share is set on each segment's own signature (one segment unless given)."""
     n_thr = drive.thrust.shape[1]
     grid = np.asarray(config.effectiveness_grid)
     E = len(grid)
     base = np.ones(n_thr) if base is None else np.asarray(base, dtype=float)
-    modes = np.vstack([base, single_thruster_modes(base, grid)])
+    modes = posterior_modes(base, config)
     r = mode_residuals(model, drive, starts, length, modes, bias, config.residual, length_m)[1]  # (B, M, S)
     J = (r**2).mean(axis=2)  # (B, M) misfit per window
-    per_thr = J[:, 1:].reshape(len(starts), n_thr, E).sum(axis=0)  # (N, E)
-    best = per_thr.argmin(axis=1)
-    eff = np.array([_refine(grid, per_thr[i], best[i]) for i in range(n_thr)])
-    score = per_thr[np.arange(n_thr), best] / len(starts)
     # Likelihood scale: fault-free misfit plus a model-error share of the failure's own signature, so that two
-    # modes that differ by less than the model can resolve (a close tunnel pair) come out near even odds.
-    signature = max(float(J[:, 0].mean()) - float(score.min()), 0.0)
-    scale = max(misfit0, 1e-9) + config.model_error**2 * signature
-    loglik = -config.window_dof * len(starts) * (score - score.min()) / (2.0 * scale)
+    # modes that differ by less than the model can resolve (a close tunnel pair) come out near even odds. Per
+    # segment: where the bias learnt with each mode takes up most of a failure, its signature is small, and a
+    # scale set on the mean over all windows would take the frozen-bias windows' model error for evidence.
+    segments = np.zeros(len(starts), dtype=int) if segments is None else np.asarray(segments)
+    scale = np.empty(len(starts))
+    for seg in np.unique(segments):
+        on = segments == seg
+        mean = J[on].mean(axis=0)
+        signature = max(float(mean[0]) - float(mean[1:].min()), 0.0)
+        scale[on] = max(misfit0, 1e-9) + config.model_error**2 * signature
+    per_thr = J[:, 1:].reshape(len(starts), n_thr, E).sum(axis=0)  # (N, E)
+    weighed = (J[:, 1:] / scale[:, None]).reshape(len(starts), n_thr, E).sum(axis=0)  # (N, E) in units of scale
+    best = weighed.argmin(axis=1)
+    eff = np.array([_refine(grid, weighed[i], best[i]) for i in range(n_thr)])
+    score = per_thr[np.arange(n_thr), best] / len(starts)
+    evidence = weighed[np.arange(n_thr), best]
+    loglik = -config.window_dof * (evidence - evidence.min()) / 2.0
     p = np.exp(loglik - loglik.max())
     p /= p.sum()
     mode_r = r[:, 1:].mean(axis=0).reshape(n_thr, E, length)[np.arange(n_thr), best]
     eff = eff * base  # of the commanded thrust, including what an earlier failure already took
     return Isolation(p, score, eff, float(J[:, 0].mean()), mode_r, np.arange(length) * drive.dt,
                      None if np.all(base == 1.0) else base)
+
+
+def posterior_modes(base: np.ndarray, config: MethodConfig) -> np.ndarray:
+    """(1 + N * E, N): the reference `base`, then each thruster at each effectiveness of the grid times its base."""
+    return np.vstack([base, single_thruster_modes(base, np.asarray(config.effectiveness_grid))])
 
 
 def total_loss_modes(n_thr: int) -> np.ndarray:

@@ -40,6 +40,9 @@ class MethodConfig:
     isolation: str = "paper"  # paper (total-loss modes from t_d, eq. 8-9) | posterior (partial-loss grid)
     isolation_horizon_s: float = 120.0  # paper isolation: [t_d, t_d + horizon]
     isolation_windows: int = 6  # posterior isolation: at most this many non-overlapping windows
+    episode_isolation_windows: int = 0  # > isolation_windows: the isolation reported for an episode lasting to the
+    # log's end takes up to this many of its windows (to a later failure), not only the first ones; past the first
+    # isolation_windows each mode takes the bias learnt with it in the model (the frozen one goes stale)
     effectiveness_grid: tuple[float, ...] = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9)
     window_dof: float = 0.25  # posterior isolation: independent samples per window, scales the likelihood
     model_error: float = 0.15  # posterior isolation: relative model error on a failure's signature
@@ -74,7 +77,7 @@ DEFAULT = replace(
     bias_short_margin=1.0,
     envelope_margin=1.5, cusum_reference=0.7, cusum_limit=0.3, min_explained=0.6,
     later_failures=True, later_unless_back=True, end_after_clean_windows=9, back_ratio=0.8, end_unsettled=True,
-    gain_grid=(1.25, 1.5, 2.0), min_duration_s=240.0,
+    gain_grid=(1.25, 1.5, 2.0), min_duration_s=240.0, episode_isolation_windows=60,
 )
 METHODS: dict[str, MethodConfig] = {"paper": PAPER, "default": DEFAULT}
 

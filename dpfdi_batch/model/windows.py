@@ -51,7 +51,7 @@ def gather(a: np.ndarray, starts: np.ndarray, length: int) -> np.ndarray:
 def predict(model: Model, drive: Drive, starts: np.ndarray, length: int, effectiveness: np.ndarray,
             bias: np.ndarray | None = None) -> np.ndarray:
     """Predicted poses (B, M, S, 3) for B windows under M failure modes; `effectiveness` (M, N) scales each
-    thruster's command; `bias` (B, 3) is a body-frame force held over each window."""
+    thruster's command; `bias` (B, 3), or (B, M, 3) one per mode, is a body-frame force held over each window."""
     B, M, S = len(starts), len(effectiveness), length
     out = np.empty((B, M, S, 3))
     per = max(1, MAX_BATCH_ELEMENTS // max(1, M * S))
@@ -64,7 +64,8 @@ def predict(model: Model, drive: Drive, starts: np.ndarray, length: int, effecti
         else:  # azimuths at their logged angles: the configuration of each sample
             tau = np.einsum("bsn,mn,bskn->bmsk", u, effectiveness, gather(drive.columns, st, S))
         if bias is not None:
-            tau = tau + bias[lo: lo + per, None, None, :]
+            b_ = bias[lo: lo + per]
+            tau = tau + (b_[:, :, None, :] if b_.ndim == 3 else b_[:, None, None, :])
         wind = np.broadcast_to(gather(drive.wind_ne, st, S)[:, None], (b, M, S, 2))
         x0 = np.broadcast_to(drive.x0[st][:, None], (b, M, 6))
         traj = simulate(x0.reshape(b * M, 6), tau.reshape(b * M, S, 3), wind.reshape(b * M, S, 2), drive.dt,
