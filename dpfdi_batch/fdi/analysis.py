@@ -276,7 +276,7 @@ class _Run:
     S: int
     step: int
     misfit0: float
-    err: np.ndarray | None = None  # (n, 3) equation error the bias learns from (None without a bias)
+    err: np.ndarray | None  # (n, 3) equation error the bias learns from (None without a bias)
 
 
 def _isolation(span: EpisodeSpan, v: WindowVerdicts, run: _Run) -> Isolation:

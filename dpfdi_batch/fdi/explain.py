@@ -12,9 +12,9 @@ from dataclasses import replace
 import numpy as np
 
 from ..model.dynamics import wrap
-from ..model.windows import mode_residuals
 from .analysis import isolation_windows
 from .calibration import prior_share, relative_wind_angles
+from .isolation import mode_misfits
 
 LOW_LOAD = 0.05  # a thruster carrying less than this share of its rating has little to lose
 SATURATED = 0.98  # share of the rating at which a command counts as saturated
@@ -143,15 +143,15 @@ def _alternatives(analysis, ep) -> list[str]:
     bias = v.bias[idx] if analysis.method.bias else np.zeros((len(idx), 3))
     # the healthy model's and the isolated failure's misfits on these same windows (the isolation may have taken
     # more of the episode's)
-    r = mode_residuals(analysis.model, analysis.drive, starts, S, np.vstack([healthy, iso.failure()[None]]), bias,
-                       analysis.method.residual, L)[1]
-    healthy_misfit, failure = (float(x) for x in (r**2).mean(axis=(0, 2)))
+    method = analysis.method
+    healthy_misfit, failure = (float(x) for x in mode_misfits(analysis.model, analysis.drive, starts, S,
+                                                              np.vstack([healthy, iso.failure()[None]]), bias,
+                                                              method, L))
     out = []
     wind_best = np.inf
     for scale in (1.0 - WIND_LOAD_ERROR, 1.0 + WIND_LOAD_ERROR):
         model = replace(analysis.model, wind_scale=analysis.model.wind_scale * scale)
-        r = mode_residuals(model, analysis.drive, starts, S, healthy, bias, analysis.method.residual, L)[1][:, 0]
-        wind_best = min(wind_best, float((r**2).mean()))
+        wind_best = min(wind_best, float(mode_misfits(model, analysis.drive, starts, S, healthy, bias, method, L)[0]))
     if wind_best <= AS_WELL * failure:
         out.append(f"a wind load {WIND_LOAD_ERROR:.0%} off the model's would explain the excursion as well as the "
                    f"failure (misfit {wind_best:.2f} against {failure:.2f} m^2): the wind may be to blame")
@@ -162,9 +162,8 @@ def _alternatives(analysis, ep) -> list[str]:
         err = analysis.calibration.err
         rows = (starts[:, None] + np.arange(S)).ravel()
         steady = np.nanmean(err[rows], axis=0)  # the one force that best closes the balance over these windows
-        r = mode_residuals(analysis.model, analysis.drive, starts, S, healthy, np.broadcast_to(steady, (len(idx), 3)),
-                           analysis.method.residual, L)[1][:, 0]
-        current = float((r**2).mean())
+        current = float(mode_misfits(analysis.model, analysis.drive, starts, S, healthy,
+                                     np.broadcast_to(steady, (len(idx), 3)), method, L)[0])
         extra = float(np.hypot(*(steady[:2] - bias.mean(axis=0)[:2])) / 1e3)
         if current <= AS_WELL * failure:
             out.append(f"a change of current (a steady extra force of {extra:.0f} kN from the onset) would "
