@@ -71,8 +71,9 @@ ABLATION = {
 
 # The default until an episode had to outlast a window (the third change of 2026-12-15; its isolation then took an
 # episode's first 6 windows only, as before the fourth), until its episodes could end unsettled (the second), and
-# until the first (a Fourier-form wind fit, min_explained 0.5), from which the candidates measured before then derive.
-_ANY_LENGTH = replace(METHODS["default"], min_duration_s=0.0, episode_isolation_windows=0,
+# until the first (a Fourier-form wind fit, min_explained 0.5), from which the candidates measured before then derive;
+# all of them judged a thruster back in any window (back_min_signature 0, the default until 2026-12-15's fifth change).
+_ANY_LENGTH = replace(METHODS["default"], min_duration_s=0.0, episode_isolation_windows=0, back_min_signature=0.0,
                       name="default, episodes of any length")
 _SETTLED = replace(_ANY_LENGTH, end_unsettled=False, name="default, ends only once settled")
 _FOURIER = replace(_SETTLED, wind=replace(METHODS["default"].wind, form="fourier"), min_explained=0.5,
@@ -135,9 +136,18 @@ CANDIDATES = {
        for c in (0.2, 0.5)},
     # the default until the fourth change of 2026-12-15 (its isolation reported on up to 60 of an episode's windows)
     "default, episode isolated on its first 6 windows": replace(
-        METHODS["default"], episode_isolation_windows=0, name="default, episode isolated on its first 6 windows"),
+        METHODS["default"], episode_isolation_windows=0, back_min_signature=0.0,
+        name="default, episode isolated on its first 6 windows"),
     "default, episode isolated on up to 30 windows": replace(
-        METHODS["default"], episode_isolation_windows=30, name="default, episode isolated on up to 30 windows"),
+        METHODS["default"], episode_isolation_windows=30, back_min_signature=0.0,
+        name="default, episode isolated on up to 30 windows"),
+    # the default until the fifth change of 2026-12-15: a thruster judged back in any window, however little the
+    # failure would have shown there
+    "default, back in any window": replace(METHODS["default"], back_min_signature=0.0,
+                                           name="default, back in any window"),
+    **{f"default, back where the failure shows {q:g}": replace(
+        METHODS["default"], back_min_signature=q, name=f"default, back where the failure shows {q:g}")
+       for q in (0.5, 1.0)},
     "leading, 30 s windows, 10 s step": replace(_D, step_s=10.0, window_s=30.0,
                                                 name="leading, 30 s windows, 10 s step"),
     "leading, 60 s windows, 10 s step": replace(_D, step_s=10.0, window_s=60.0,

@@ -13,7 +13,7 @@ from ..errors import AnalysisError
 from ..ingest.voyage import Voyage
 from ..model.dynamics import Model
 from ..model.windfit import WindFit, WindPrior
-from ..model.windows import Drive, mode_residuals, valid_starts
+from ..model.windows import Drive, mode_residuals, mode_signatures, valid_starts
 from .baseline import BaselineHealth, baseline_health
 from .calibration import MIN_USABLE_SHARE, Calibration, Validation, bias_samples, calibrate_voyage, fit_warnings
 from .detection import (
@@ -207,21 +207,37 @@ def _detect(voyage: Voyage, config: MethodConfig, cal: Calibration):
 
     def lasting(span: EpisodeSpan, verdicts: WindowVerdicts, after: int | None = None) -> int | None:
         """First window after the episode's end (or after window `after`) from which `end_after` windows in a row
-        fit the healthy model as well as the isolated failure (misfit ratio at least `back_ratio`); None while the
-        failure fits better."""
+        fit the healthy model as well as the isolated failure (misfit ratio at least `back_ratio`) and, with
+        `back_min_signature`, the failure would have shown in them (a thruster commanded near nothing, or a model
+        that differs little from the healthy one, is no evidence that it is back); None while no such run is seen.
+        An alarm that windows of any signature end within `min_duration_s` of its detection stays a passing
+        disturbance (dropped by `final`): the signature is asked of the end of an episode that stands."""
         iso = isolate(span, verdicts)
         base, failed = iso.reference(), iso.failure()
         later = np.arange(span.last + 1 if after is None else after, len(verdicts.starts))
         if not len(later):
             return None
         b = None if not config.bias else np.broadcast_to(verdicts.bias[span.first], (len(later), 3))
-        r = mode_residuals(model, drive, verdicts.starts[later], S, np.vstack([base, failed]), b, config.residual,
-                           L)[1]
+        pred, r = mode_residuals(model, drive, verdicts.starts[later], S, np.vstack([base, failed]), b,
+                                 config.residual, L)
         J = (r**2).mean(axis=2)  # (B, 2) healthy, failed
+
+        def first_run(back: np.ndarray) -> int | None:
+            settled = np.convolve(back.astype(int), np.ones(rule.end_after, dtype=int), "valid") == rule.end_after
+            hit = np.flatnonzero(settled)
+            return int(later[hit[0]]) if len(hit) else None
+
         back = J[:, 1] >= config.back_ratio * J[:, 0]
-        settled = np.convolve(back.astype(int), np.ones(rule.end_after, dtype=int), "valid") == rule.end_after
-        hit = np.flatnonzero(settled)
-        return int(later[hit[0]]) if len(hit) else None
+        anywhere = first_run(back)
+        if config.back_min_signature <= 0 or anywhere is None:
+            return anywhere
+        end = int(verdicts.starts[anywhere]) if span.end_sample is None else max(span.end_sample,
+                                                                                  int(verdicts.starts[anywhere]))
+        if _over_within(span.detected_sample, end, dt, config.min_duration_s):
+            return anywhere
+        shows = (mode_signatures(pred, config.residual, L)[:, 0] ** 2).mean(axis=1) >= (
+            config.back_min_signature * cal.misfit0)
+        return first_run(back & shows)
 
     def unsettled(span: EpisodeSpan, verdicts: WindowVerdicts) -> int | None:
         """Where an episode that never fits the healthy model again ends all the same: the healthy model explains

@@ -16,8 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.residual import RESIDUALS
-from ..model.windows import predict, valid_starts
+from ..model.windows import mode_signatures, predict, valid_starts
 from .isolation import total_loss_modes
 
 MAX_WINDOWS = 240  # windows the detectable loss is measured on, spread over the log
@@ -107,7 +106,7 @@ def detectable_loss(analysis) -> np.ndarray:
     starts = starts[np.unique(np.linspace(0, len(starts) - 1, min(MAX_WINDOWS, len(starts))).astype(int))]
     modes = total_loss_modes(N)
     pred = predict(analysis.model, analysis.drive, starts, S, modes)  # (B, 1 + N, S, 3)
-    sig = RESIDUALS[analysis.method.residual](pred[:, 1:], pred[:, :1], voyage.vessel.length_pp_m)  # (B, N, S)
+    sig = mode_signatures(pred, analysis.method.residual, voyage.vessel.length_pp_m)  # (B, N, S)
     peak = (sig / analysis.threshold.limit).max(axis=2)
     with np.errstate(divide="ignore"):
         loss = np.median(1.0 / np.maximum(peak, 1e-9), axis=0)

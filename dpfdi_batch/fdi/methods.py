@@ -33,6 +33,9 @@ class MethodConfig:
     end_after_clean_windows: int = 1  # an episode ends after this many windows the healthy model explains
     back_ratio: float = 0.0  # > 0: ...and the isolated failure explains no better (its misfit at least this share
     # of the healthy model's): the evidence says the thruster is back
+    back_min_signature: float = 0.0  # > 0: ...in windows where the failure would have shown (the mean square of its
+    # signature, failed against healthy prediction, at least this share of the fault-free misfit): a thruster
+    # commanded near nothing tells nothing of whether it is back
     end_unsettled: bool = False  # with back_ratio: an episode also ends where the healthy model explains its windows
     # as well as the isolated failure though they stay above the reference (the frozen bias gone stale)
     cusum_reference: float = 1.0  # windows above this fraction of the limit add evidence (1.0: paper, none)
@@ -76,7 +79,8 @@ DEFAULT = replace(
     isolation="posterior", wind=WindFitConfig(bias=True, form="blendermann"), bias_memory_s=300.0, bias_least_s=60.0,
     bias_short_margin=1.0,
     envelope_margin=1.5, cusum_reference=0.7, cusum_limit=0.3, min_explained=0.6,
-    later_failures=True, later_unless_back=True, end_after_clean_windows=9, back_ratio=0.8, end_unsettled=True,
+    later_failures=True, later_unless_back=True, end_after_clean_windows=9, back_ratio=0.8, back_min_signature=0.25,
+    end_unsettled=True,
     gain_grid=(1.25, 1.5, 2.0), min_duration_s=240.0, episode_isolation_windows=60,
 )
 METHODS: dict[str, MethodConfig] = {"paper": PAPER, "default": DEFAULT}

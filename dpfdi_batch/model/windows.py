@@ -80,3 +80,9 @@ def mode_residuals(model: Model, drive: Drive, starts: np.ndarray, length: int, 
     against the measured pose (`residual` names one of residual.RESIDUALS)."""
     pred = predict(model, drive, starts, length, effectiveness, bias)
     return pred, RESIDUALS[residual](pred, gather(drive.meas, starts, length)[:, None], length_m)
+
+
+def mode_signatures(pred: np.ndarray, residual: str, length_m: float) -> np.ndarray:
+    """Residual (B, M - 1, S) between each failure mode's prediction and the first mode's (the reference), from
+    `predict`'s (B, M, S, 3): what the failure alone adds to a window, whatever the measurement."""
+    return RESIDUALS[residual](pred[:, 1:], pred[:, :1], length_m)

@@ -90,6 +90,36 @@ def test_an_episode_ends_at_the_return_though_its_windows_never_settle(tmp_path)
     assert [e.ended_at_s for e in settled] == [None]  # what the rule changes: it lasted to the log's end
 
 
+def test_a_thruster_the_failure_would_not_show_in_is_not_judged_back(tmp_path):
+    """stern1 dies for good at 2242 s in 10 m/s wind, calm water. Judged in any window, the episode ended at
+    2890 s on nine windows in a row: six where the healthy model fitted better (the wave drift swinging the way
+    the lost thrust would have pushed), then three where stern1 was commanded too little for its loss to show
+    (signature under a quarter of the fault-free misfit), taken as evidence too. Judged only where the failure
+    would have shown, the run never completes and the episode lasts to the log's end."""
+    case = next(c for c in matrix("tune") if c.name == "osv83-any-stern1-total-w10-calm-s1")
+    (failure,) = case.doc["failures"]
+    assert "end_s" not in failure  # permanent
+    _, _, voyage = load_case(case, tmp_path)  # simulated into tmp_path
+    (episode,) = analyze_voyage(voyage, METHODS["default"]).episodes
+    assert episode.group == "stern" and episode.ended_at_s is None
+    assert failure["onset_s"] <= episode.detected_at_s <= failure["onset_s"] + 180.0
+    anywhere = analyze_voyage(voyage, replace(METHODS["default"], back_min_signature=0.0)).episodes
+    assert anywhere[0].group == "stern" and anywhere[0].ended_at_s is not None  # what the rule changes
+
+
+def test_an_alarm_over_soon_stays_a_transient_though_its_thruster_then_shows_little(tmp_path):
+    """PSV-5, stern tunnel dead from 2808 s in calm water: an alarm at 667 s (the forward azimuth) fits the healthy
+    model again from 850 s. With the signature asked of every window (a first trial of the rule), windows of that
+    run where the azimuth's loss would hardly have shown broke it, the alarm lasted to 920 s, past the least
+    episode length, and stood as a false alarm; an alarm that windows of any signature end that soon stays a
+    transient."""
+    case = next(c for c in matrix("unseen") if c.name == "psv5-any-stern-total-w12-calm-s8")
+    _, _, voyage = load_case(case, tmp_path)  # simulated into tmp_path
+    a = analyze_voyage(voyage, METHODS["default"])
+    assert [e.group for e in a.episodes] == ["stern"] and a.episodes[0].detected_at_s > 2808.5
+    assert [(round(e.detected_at_s), round(e.ended_at_s)) for e in a.transients] == [(667, 850)]
+
+
 def test_an_episode_rejected_once_its_end_is_known_leaves_the_scan_to_find_the_next():
     """The `final` check sees each episode with its end: a blip one window long is dropped there, and the scan goes
     on to find the lasting excursion after it (the windows of a blip and of a failure look alike at their first
