@@ -2,9 +2,15 @@
 paper's on detection rate and false alarms there. Nothing about timing is asserted."""
 
 import json
+from dataclasses import replace
 
+import numpy as np
+
+from benchmarks.fdi.matrix import matrix
 from benchmarks.fdi.run import main
 from dpfdi_batch.evaluation import TrueFailure, match
+from dpfdi_batch.simulator import parse_scenario, resolve_vessel
+from dpfdi_batch.simulator.run import simulate_run
 
 
 def test_ci_subset_runs_and_default_is_not_worse_than_paper(tmp_path):
@@ -55,3 +61,16 @@ def test_episode_ends_are_scored_against_recoveries():
     assert row["recoveries_judgeable"] == 2
     assert row["judgeable_ended_within_120s"] == 0.5
     assert row["permanent_one_episode"] == 0.0
+
+
+def test_the_no_drift_ablation_changes_the_wave_drift_alone():
+    """`tune-nodrift` is the tuning subset with the simulated wave-drift force at nothing and every other draw the
+    same: the wind a log measures is identical, the vessel's motion is not (the drift moved it)."""
+    base = next(c for c in matrix("tune") if c.name == "osv83-any-bow1-total-w10-calm-s1")
+    ablated = next(c for c in matrix("tune-nodrift") if c.name == "osv83-any-bow1-total-w10-calm-s1-nodrift")
+    vessel, _ = resolve_vessel(base.vessel)
+    runs = [simulate_run(replace(parse_scenario(c.doc, c.name), duration_s=600.0), vessel) for c in (base, ablated)]
+    assert parse_scenario(ablated.doc, ablated.name).drift_force_std_n == (0.0, 0.0, 0.0)
+    np.testing.assert_array_equal(runs[0].wind_speed, runs[1].wind_speed)
+    np.testing.assert_array_equal(runs[0].wind_from, runs[1].wind_from)
+    assert np.abs(runs[0].eta[:, :2] - runs[1].eta[:, :2]).max() > 0.1  # metres: the drift moved the vessel

@@ -229,6 +229,19 @@ def departed(cases: list[Case]) -> list[Case]:
     return out
 
 
+def without_wave_drift(cases: list[Case]) -> list[Case]:
+    """The cases with the simulator's slowly varying wave-drift force set to nothing, every other draw the same (the
+    drift is drawn and then scaled by its standard deviation): an ablation of the benchmark, to show what that force
+    costs; names end in `-nodrift`."""
+    out = []
+    for c in cases:
+        name = f"{c.name}-nodrift"
+        doc = {**c.doc, "scenario": {**c.doc["scenario"], "name": name},
+               "waves": {**c.doc.get("waves", {}), "drift_force_std_n": [0.0, 0.0, 0.0]}}
+        out.append(Case(name, c.vessel, doc, {**c.condition, "wave drift": "none"}))
+    return out
+
+
 def hash_small(text: str) -> int:
     """A stable small integer from a name (Python's hash() is salted per process)."""
     return sum((i + 1) * ord(c) for i, c in enumerate(text)) % 100_000
@@ -258,6 +271,8 @@ def matrix(subset: str) -> list[Case]:
         return fault_free_cases(24.0, (3,), winds=(15.0,), seas=("calm", "current"))
     if subset == "tune":  # onsets anywhere, on the seeds parameters may be chosen on; 48 h of fault-free logs
         return anywhere(TUNING_SEEDS, 6.0, fault_free_seeds=2)
+    if subset == "tune-nodrift":  # the tuning seeds without the wave-drift force: what it costs (an ablation)
+        return without_wave_drift(anywhere(TUNING_SEEDS, 6.0, fault_free_seeds=2))
     if subset == "shapes":  # tuning seeds on true wind curves of another shape than Blendermann's
         return departed(anywhere_cases(("bow1", "stern2", "main_port"), TUNING_SEEDS, (10.0, 15.0), tuple(SEAS),
                                        ("total", "loss50"))
@@ -279,4 +294,4 @@ def matrix(subset: str) -> list[Case]:
     raise ValueError(f"unknown subset {subset!r}: {', '.join(SUBSETS)}")
 
 
-SUBSETS = ("ci", "full", "holdout", "long", "tune", "shapes", "report", "fresh", "trips", *UNSEEN_SEEDS)
+SUBSETS = ("ci", "full", "holdout", "long", "tune", "tune-nodrift", "shapes", "report", "fresh", "trips", *UNSEEN_SEEDS)
