@@ -92,8 +92,8 @@ def test_an_episode_ends_at_the_return_though_its_windows_never_settle(tmp_path)
 
 def test_a_thruster_the_failure_would_not_show_in_is_not_judged_back(tmp_path):
     """stern1 dies for good at 2242 s in 10 m/s wind, calm water. Judged in any window, the episode ended at
-    2890 s on nine windows in a row: six where the healthy model fitted better (the wave drift swinging the way
-    the lost thrust would have pushed), then three where stern1 was commanded too little for its loss to show
+    2890 s on nine windows in a row: six where the healthy model fitted as well or better (most likely the wave
+    drift pushing as the lost thrust would have), then three where stern1 was commanded too little for its loss to show
     (signature under a quarter of the fault-free misfit), taken as evidence too. Judged only where the failure
     would have shown, the run never completes and the episode lasts to the log's end."""
     case = next(c for c in matrix("tune") if c.name == "osv83-any-stern1-total-w10-calm-s1")
