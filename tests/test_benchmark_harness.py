@@ -6,7 +6,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from benchmarks.fdi.matrix import matrix
+from benchmarks.fdi.matrix import matrix_case
 from benchmarks.fdi.run import main
 from dpfdi_batch.evaluation import TrueFailure, match
 from dpfdi_batch.simulator import parse_scenario, resolve_vessel
@@ -66,8 +66,8 @@ def test_episode_ends_are_scored_against_recoveries():
 def test_the_no_drift_ablation_changes_the_wave_drift_alone():
     """`tune-nodrift` is the tuning subset with the simulated wave-drift force at nothing and every other draw the
     same: the wind a log measures is identical, the vessel's motion is not (the drift moved it)."""
-    base = next(c for c in matrix("tune") if c.name == "osv83-any-bow1-total-w10-calm-s1")
-    ablated = next(c for c in matrix("tune-nodrift") if c.name == "osv83-any-bow1-total-w10-calm-s1-nodrift")
+    base = matrix_case("tune", "osv83-any-bow1-total-w10-calm-s1")
+    ablated = matrix_case("tune-nodrift", "osv83-any-bow1-total-w10-calm-s1-nodrift")
     vessel, _ = resolve_vessel(base.vessel)
     runs = [simulate_run(replace(parse_scenario(c.doc, c.name), duration_s=600.0), vessel) for c in (base, ablated)]
     assert parse_scenario(ablated.doc, ablated.name).drift_force_std_n == (0.0, 0.0, 0.0)

@@ -294,4 +294,12 @@ def matrix(subset: str) -> list[Case]:
     raise ValueError(f"unknown subset {subset!r}: {', '.join(SUBSETS)}")
 
 
+def matrix_case(subset: str, name: str) -> Case:
+    """The case of that name in a subset (what a test or probe of one log starts from)."""
+    for c in matrix(subset):
+        if c.name == name:
+            return c
+    raise ValueError(f"no case {name!r} in subset {subset!r}")
+
+
 SUBSETS = ("ci", "full", "holdout", "long", "tune", "tune-nodrift", "shapes", "report", "fresh", "trips", *UNSEEN_SEEDS)

@@ -4,7 +4,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from benchmarks.fdi.matrix import matrix
+from benchmarks.fdi.matrix import matrix_case
 from benchmarks.fdi.run import CANDIDATES, load_case
 from dpfdi_batch.errors import PipelineFileError
 from dpfdi_batch.evaluation import TrueFailure, match
@@ -62,7 +62,7 @@ def test_a_failure_three_minutes_into_a_log_is_found_after_its_onset(tmp_path):
 def test_a_thruster_back_is_not_taken_for_a_second_failure(tmp_path):
     """bow2 dies at 1558 s and comes back at 1969 s in 15 m/s wind and current; the episode's end lags the return,
     and the second-failure search, with bow2 still dead in its model, took the return for a stern failure."""
-    case = next(c for c in matrix("tune") if c.name == "osv83-any-bow2-total-w15-current-s1")
+    case = matrix_case("tune", "osv83-any-bow2-total-w15-current-s1")
     _, _, voyage = load_case(case, tmp_path)  # simulated into tmp_path
     # with the default of when this was found (a Fourier-form wind fit, min_explained 0.5) the episode lasted long
     # enough for the phantom, and the phantom explained enough to stand
@@ -79,7 +79,7 @@ def test_an_episode_ends_at_the_return_though_its_windows_never_settle(tmp_path)
     """stern1 dies at 2728 s and is back at 3312 s in 10 m/s wind and current. After the return the healthy model,
     with the bias frozen at the onset, still does not fit, but no worse than the failure: the episode ends there,
     and the bias, restarted after the end, raises nothing in the fault-free rest of the log."""
-    case = next(c for c in matrix("tune") if c.name == "osv83-any-stern1-total-w10-current-s1")
+    case = matrix_case("tune", "osv83-any-stern1-total-w10-current-s1")
     (failure,) = case.doc["failures"]
     _, _, voyage = load_case(case, tmp_path)  # simulated into tmp_path
     (episode,) = analyze_voyage(voyage, METHODS["default"]).episodes
@@ -96,7 +96,7 @@ def test_a_thruster_the_failure_would_not_show_in_is_not_judged_back(tmp_path):
     drift pushing as the lost thrust would have), then three where stern1 was commanded too little for its loss to show
     (signature under a quarter of the fault-free misfit), taken as evidence too. Judged only where the failure
     would have shown, the run never completes and the episode lasts to the log's end."""
-    case = next(c for c in matrix("tune") if c.name == "osv83-any-stern1-total-w10-calm-s1")
+    case = matrix_case("tune", "osv83-any-stern1-total-w10-calm-s1")
     (failure,) = case.doc["failures"]
     assert "end_s" not in failure  # permanent
     _, _, voyage = load_case(case, tmp_path)  # simulated into tmp_path
@@ -113,7 +113,7 @@ def test_an_alarm_over_soon_stays_a_transient_though_its_thruster_then_shows_lit
     run where the azimuth's loss would hardly have shown broke it, the alarm lasted to 920 s, past the least
     episode length, and stood as a false alarm; an alarm that windows of any signature end that soon stays a
     transient."""
-    case = next(c for c in matrix("unseen") if c.name == "psv5-any-stern-total-w12-calm-s8")
+    case = matrix_case("unseen", "psv5-any-stern-total-w12-calm-s8")
     _, _, voyage = load_case(case, tmp_path)  # simulated into tmp_path
     a = analyze_voyage(voyage, METHODS["default"])
     assert [e.group for e in a.episodes] == ["stern"] and a.episodes[0].detected_at_s > 2808.5
@@ -151,7 +151,7 @@ def test_a_trip_is_one_episode_and_a_later_failure_over_too_soon_is_none(tmp_pat
     """stern2 trips at 314.5 s and is back at 541 s (10 m/s wind, current; a `trips` case). The episode outlasts the
     return, and the second-failure search took the return for a bow failure from 688 s to the episode's end at
     840 s: 151 s, under the least episode length that the main scan's episodes must outlast, so no episode."""
-    case = next(c for c in matrix("trips") if c.name == "osv83-trip-stern2-w10-current-s6")
+    case = matrix_case("trips", "osv83-trip-stern2-w10-current-s6")
     (failure,) = case.doc["failures"]
     _, _, voyage = load_case(case, tmp_path)  # simulated into tmp_path
     (episode,) = analyze_voyage(voyage, METHODS["default"]).episodes

@@ -5,7 +5,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from benchmarks.fdi.matrix import matrix
+from benchmarks.fdi.matrix import matrix_case
 from benchmarks.fdi.run import load_case
 from dpfdi_batch.fdi.analysis import _Run, analyze_voyage, mode_biases
 from dpfdi_batch.fdi.calibration import bias_samples
@@ -16,10 +16,6 @@ from dpfdi_batch.fdi.methods import METHODS
 FIRST_WINDOWS = replace(METHODS["default"], episode_isolation_windows=0, name="first windows only")
 
 
-def _tuning_case(name: str):
-    return next(c for c in matrix("tune") if c.name == name)
-
-
 def _p(analysis, k: int = 0) -> dict[str, float]:
     return dict(zip(analysis.voyage.vessel.names, analysis.episodes[k].isolation.probabilities, strict=True))
 
@@ -27,7 +23,7 @@ def _p(analysis, k: int = 0) -> dict[str, float]:
 def test_each_mode_learns_the_bias_with_itself_in_the_model(tmp_path):
     """mode_biases is the trailing bias of the equation error with each mode's missing force added, as the second
     failure search learns it, for every mode of the posterior grid at once."""
-    voyage = load_case(_tuning_case("psv5-any-stern-loss50-w12-current-s2"), tmp_path)[2]
+    voyage = load_case(matrix_case("tune", "psv5-any-stern-loss50-w12-current-s2"), tmp_path)[2]
     config = METHODS["default"]
     a = analyze_voyage(voyage, config)
     cal = a.calibration
@@ -47,7 +43,7 @@ def test_a_long_episode_keeps_its_thruster_though_the_onset_bias_goes_stale(tmp_
     current and wave drift move on, so the bias frozen at the onset explains less and less; held over the whole
     episode, a main thruster at 90 % fits that drift better than the stern loss (main_stbd at p = 1.00). With each
     mode's own bias past the first windows, the whole episode still names the stern tunnel."""
-    voyage = load_case(_tuning_case("psv5-any-stern-loss50-w12-current-s2"), tmp_path)[2]
+    voyage = load_case(matrix_case("tune", "psv5-any-stern-loss50-w12-current-s2"), tmp_path)[2]
     a = analyze_voyage(voyage, METHODS["default"])
     assert len(a.episodes) == 1 and a.episodes[0].ended_at_s is None
     ep = a.episodes[0]
@@ -61,7 +57,7 @@ def test_more_of_the_episode_leans_further_to_the_failed_azimuth(tmp_path):
     """The PSV-5's forward azimuth at half thrust from the log's first minutes, beside the bow tunnel that pushes
     alike: on the episode's first six minutes the two are even (0.51 / 0.49); on its hour the azimuth's timing with
     its own command shows and the isolation leans to it."""
-    voyage = load_case(_tuning_case("psv5-any-azi_fwd-loss50-w12-current-s2"), tmp_path)[2]
+    voyage = load_case(matrix_case("tune", "psv5-any-azi_fwd-loss50-w12-current-s2"), tmp_path)[2]
     first, whole = analyze_voyage(voyage, FIRST_WINDOWS), analyze_voyage(voyage, METHODS["default"])
     assert len(whole.episodes) == 1 and whole.episodes[0].detected_at_s == first.episodes[0].detected_at_s
     assert abs(_p(first)["azi_fwd"] - _p(first)["bow"]) < 0.1

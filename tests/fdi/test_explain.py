@@ -5,7 +5,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from benchmarks.fdi.matrix import matrix
+from benchmarks.fdi.matrix import matrix_case
 from benchmarks.fdi.run import load_case
 from dpfdi_batch.fdi.analysis import analyze_voyage
 from dpfdi_batch.fdi.explain import ALIKE, _alike, caveats
@@ -31,7 +31,7 @@ def test_a_named_thruster_with_a_look_alike_in_another_group_says_the_group_is_u
     """The PSV-5's forward azimuth, saturated athwartships in current, fails; the bow tunnel beside it, saturated
     too, pushes alike. Whichever of the two the isolation leans to, the caveats say that the evidence does not
     settle it, so that a named thruster at p = 0.6 is not read as a settled group."""
-    case = next(c for c in matrix("report") if c.name == "psv5-any-azi_fwd-total-w12-current-s4")
+    case = matrix_case("report", "psv5-any-azi_fwd-total-w12-current-s4")
     analysis = analyze_voyage(load_case(case, tmp_path)[2], METHODS["default"])  # simulated into tmp_path
     ep = analysis.episodes[0]
     p = dict(zip(analysis.voyage.vessel.names, ep.isolation.probabilities, strict=True))
