@@ -16,12 +16,11 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 
 from dpfdi_batch.fdi.analysis import analyze_voyage
-from dpfdi_batch.fdi.methods import METHODS
 from dpfdi_batch.ingest.voyage import thrust_column
 
 from .force_signature import RATIO_LEVELS, score_series
 from .matrix import matrix
-from .run import load_case, true_failures, write_probe_results
+from .run import NO_GLR, load_case, true_failures, write_probe_results
 
 MODES = ("vessel file, fitted wind", "true hull, fitted wind", "true thrusters, fitted wind",
          "vessel file, true wind curves", "all true")
@@ -57,7 +56,7 @@ def _case(args) -> dict:
     vessel, sc, voyage = load_case(case)
     truth = case.doc["truth"]
     curve = _Scaled(sc.wind_curve(vessel.frontal_area_m2, vessel.lateral_area_m2), truth["wind_area_factor"])
-    default = METHODS["default"]
+    default = NO_GLR  # the windows' default, as when it was measured
     fitted = default if form is None else replace(default, wind=replace(default.wind, form=form))
     true_wind = replace(fitted, wind_model="true")
     runs = {MODES[0]: (voyage, fitted, None),

@@ -43,15 +43,18 @@ from dpfdi_batch.simulator import parse_scenario, resolve_vessel, write_simulate
 from .matrix import SUBSETS, Case, matrix
 
 ROOT = Path(__file__).resolve().parents[2]
+# The default until the sequential test of a loss joined its windows (2026-12-15's sixth change): every variant measured
+# before then derives from it, so that running one again measures what its results file says.
+NO_GLR = replace(METHODS["default"], glr_ratio=0.0, name="default, no sequential test")
 SWEEP = {
     **{f"paper k={k:g}": replace(METHODS["paper"], k=k, name=f"paper k={k:g}") for k in (1.0, 3.0, 10.0)},
-    **{f"default margin={m:g}": replace(METHODS["default"], envelope_margin=m, name=f"default margin={m:g}")
+    **{f"default margin={m:g}": replace(NO_GLR, envelope_margin=m, name=f"default margin={m:g}")
        for m in (1.25, 1.5, 2.0, 2.5)},
-    **{f"default bias memory={m:g} s": replace(METHODS["default"], bias_memory_s=m,
+    **{f"default bias memory={m:g} s": replace(NO_GLR, bias_memory_s=m,
                                                name=f"default bias memory={m:g} s") for m in (150.0, 600.0)},
-    **{f"default min explained={e:g}": replace(METHODS["default"], min_explained=e,
+    **{f"default min explained={e:g}": replace(NO_GLR, min_explained=e,
                                                name=f"default min explained={e:g}") for e in (0.6, 0.7)},
-    **{f"default cusum alarms last {d:g} s": replace(METHODS["default"], cusum_min_duration_s=d,
+    **{f"default cusum alarms last {d:g} s": replace(NO_GLR, cusum_min_duration_s=d,
                                                      name=f"default cusum alarms last {d:g} s") for d in (60.0, 120.0)},
 }
 
@@ -73,7 +76,7 @@ ABLATION = {
 # episode's first 6 windows only, as before the fourth), until its episodes could end unsettled (the second), and
 # until the first (a Fourier-form wind fit, min_explained 0.5), from which the candidates measured before then derive;
 # all of them judged a thruster back in any window (back_min_signature 0, the default until 2026-12-15's fifth change).
-_ANY_LENGTH = replace(METHODS["default"], min_duration_s=0.0, episode_isolation_windows=0, back_min_signature=0.0,
+_ANY_LENGTH = replace(NO_GLR, min_duration_s=0.0, episode_isolation_windows=0, back_min_signature=0.0,
                       name="default, episodes of any length")
 _SETTLED = replace(_ANY_LENGTH, end_unsettled=False, name="default, ends only once settled")
 _FOURIER = replace(_SETTLED, wind=replace(METHODS["default"].wind, form="fourier"), min_explained=0.5,
@@ -87,7 +90,7 @@ _D = replace(_FOURIER, calibration="leading", envelope_median_ratio=0.0, window_
 CANDIDATES = {
     "default, episodes of any length": _ANY_LENGTH,  # the default until 2026-12-15, its third change
     "default, confirmed at the end": replace(_ANY_LENGTH, confirm_final=True, name="default, confirmed at the end"),
-    "default, both end checks": replace(METHODS["default"], min_duration_s=60.0, confirm_final=True,
+    "default, both end checks": replace(NO_GLR, min_duration_s=60.0, confirm_final=True,
                                         name="default, both end checks"),
     # 60 s: the default for a few hours of 2026-12-15 (and the incident pipeline's since); 240 s: the default since
     **{f"default, episodes of {d:g} s": replace(METHODS["default"], min_duration_s=d,
@@ -136,18 +139,25 @@ CANDIDATES = {
        for c in (0.2, 0.5)},
     # the default until the fourth change of 2026-12-15 (its isolation reported on up to 60 of an episode's windows)
     "default, episode isolated on its first 6 windows": replace(
-        METHODS["default"], episode_isolation_windows=0, back_min_signature=0.0,
+        NO_GLR, episode_isolation_windows=0, back_min_signature=0.0,
         name="default, episode isolated on its first 6 windows"),
     "default, episode isolated on up to 30 windows": replace(
-        METHODS["default"], episode_isolation_windows=30, back_min_signature=0.0,
+        NO_GLR, episode_isolation_windows=30, back_min_signature=0.0,
         name="default, episode isolated on up to 30 windows"),
     # the default until the fifth change of 2026-12-15: a thruster judged back in any window, however little the
     # failure would have shown there
-    "default, back in any window": replace(METHODS["default"], back_min_signature=0.0,
+    "default, back in any window": replace(NO_GLR, back_min_signature=0.0,
                                            name="default, back in any window"),
     **{f"default, back where the failure shows {q:g}": replace(
-        METHODS["default"], back_min_signature=q, name=f"default, back where the failure shows {q:g}")
+        NO_GLR, back_min_signature=q, name=f"default, back where the failure shows {q:g}")
        for q in (0.5, 1.0)},
+    # a sequential test of each thruster's loss on the equation error (fdi/glr.py) beside the windows; 6: the default
+    # since 2026-12-15's sixth change
+    "default, no sequential test": NO_GLR,
+    **{f"default, sequential test {r:g}": replace(METHODS["default"], glr_ratio=r,
+                                                  name=f"default, sequential test {r:g}") for r in (4.0, 6.0, 8.0)},
+    "default, sequential test 6, memory 120 s": replace(METHODS["default"], glr_ratio=6.0, glr_memory_s=120.0,
+                                                        name="default, sequential test 6, memory 120 s"),
     "leading, 30 s windows, 10 s step": replace(_D, step_s=10.0, window_s=30.0,
                                                 name="leading, 30 s windows, 10 s step"),
     "leading, 60 s windows, 10 s step": replace(_D, step_s=10.0, window_s=60.0,

@@ -23,13 +23,12 @@ import numpy as np
 
 from dpfdi_batch.evaluation import match
 from dpfdi_batch.fdi.analysis import analyze_voyage
-from dpfdi_batch.fdi.methods import METHODS
 
 from .force_signature import MERGE_S, RATIO_LEVELS
 from .matrix import matrix
-from .run import load_case, true_failures, write_probe_results
+from .run import NO_GLR, load_case, true_failures, write_probe_results
 
-DEFAULT = METHODS["default"]
+DEFAULT = NO_GLR  # measured before the sequential test joined the default: its window ratio, as then
 VARIANTS = {
     "default (60 s windows every 10 s, bias memory 300 s)": DEFAULT,
     "180 s windows every 30 s, bias memory 600 s": replace(DEFAULT, window_s=180.0, step_s=30.0, bias_memory_s=600.0),

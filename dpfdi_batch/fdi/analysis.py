@@ -19,6 +19,7 @@ from .calibration import MIN_USABLE_SHARE, Calibration, Validation, bias_samples
 from .detection import (
     AlarmRule,
     EpisodeSpan,
+    SequentialAlarms,
     Threshold,
     WindowVerdicts,
     detect_episodes,
@@ -261,7 +262,8 @@ def _detect(voyage: Voyage, config: MethodConfig, cal: Calibration):
                                confirmed if config.min_explained > 0 or config.cusum_min_duration_s > 0 else None,
                                lasting if config.back_ratio > 0 else None, scale, end_anyway,
                                restart_scale if config.bias else None,
-                               final if config.min_duration_s > 0 or config.confirm_final else None)
+                               final if config.min_duration_s > 0 or config.confirm_final else None,
+                               _sequential_alarms(cal, config, dt))
     found = [(span, isolate(span, v)) for span in spans]
     if config.isolation == "posterior" and config.later_failures:
         for span, iso in list(found):
@@ -273,6 +275,17 @@ def _detect(voyage: Voyage, config: MethodConfig, cal: Calibration):
              if not any(sp.detected_sample < (f.end_sample if f.end_sample is not None else np.inf)
                         and sp.end_sample > f.detected_sample for f, _ in found)]
     return v, found, short, S, step
+
+
+GLR_QUIET_MEMORIES = 3.0  # after an episode, the sequential test counts onsets this many of its memories after the end
+
+
+def _sequential_alarms(cal: Calibration, config: MethodConfig, dt: float) -> SequentialAlarms | None:
+    """The samples where the sequential test of a loss rises over its limit, and the onset it found at each."""
+    if cal.loss is None:
+        return None
+    at = cal.loss.crossings(cal.loss_limit)
+    return SequentialAlarms(at, cal.loss.onset[at], int(round(GLR_QUIET_MEMORIES * config.glr_memory_s / dt)))
 
 
 def _over_within(detected_sample: int, end_sample: int | None, dt: float, least_s: float) -> bool:
@@ -429,7 +442,8 @@ def _later_failures(span: EpisodeSpan, iso: Isolation, v: WindowVerdicts, run: _
     k = int(idx[onset[0]])
     over = ratio[onset[0]] > 1.0
     detected = int(v.starts[k] + (int(over.argmax()) if onset[1] else S - 1))
-    new_span = EpisodeSpan(k, span.last if span.last >= k else end - 1, detected, span.end_sample)
+    new_span = EpisodeSpan(k, span.last if span.last >= k else end - 1, detected, span.end_sample,
+                           alarm="later failure")
     if _over_within(detected, span.end_sample, voyage.dt, config.min_duration_s):
         return []  # over too soon to be an episode, as for the main scan: most often the first thruster back
     frozen = None if bias is None else bias[onset[0]]  # learnt up to the new onset, with the first failure

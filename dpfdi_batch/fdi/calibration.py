@@ -18,6 +18,7 @@ from ..model.windcoef import NoWind
 from ..model.windfit import WindFit, WindPrior, fit_wind
 from ..model.windows import Drive, predict, valid_starts
 from .detection import Threshold, calibrate, equation_error, make_drive, trailing_bias, window_residuals
+from .glr import LossEvidence, loss_evidence, loss_limit
 from .methods import MethodConfig
 
 CALIBRATION_ENVELOPE_STEP_S = 5.0
@@ -76,6 +77,8 @@ class Calibration:
     windows: int  # windows the threshold was set on
     trimmed: int  # windows left out of it because they exceeded it (a failure inside the span)
     excluded_s: float  # time left out of the wind fit and threshold: earlier passes' episodes
+    loss: LossEvidence | None = None  # the sequential test's statistic per sample (glr_ratio > 0)
+    loss_limit: float = np.inf  # ...and the statistic that raises an alarm, set outside the excluded samples
 
 
 def calibrate_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind_prior: WindPrior | None = None,
@@ -120,7 +123,7 @@ def calibrate_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind
     drive = make_drive(t, eta, nu, thrust, wind, vessel.T, dt, config.init, columns)
     L = vessel.length_pp_m
     memory, least = bias_samples(config, dt)
-    err = equation_error(model, drive) if config.bias else None
+    err = equation_error(model, drive) if config.bias or config.glr_ratio > 0 else None
 
     def bias_for(starts):
         return trailing_bias(err, usable, starts, memory, least) if config.bias else None
@@ -148,8 +151,13 @@ def calibrate_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind
             keep = below
             threshold = calibrate(r_cal[keep], config)
     misfit0 = float(np.mean((r_cal[keep] ** 2).mean(axis=1)))
+    loss, limit = None, np.inf
+    if config.glr_ratio > 0:
+        forces = np.stack([drive.force(np.eye(len(vessel.names))[j]) for j in range(len(vessel.names))])
+        loss = loss_evidence(err, forces, valid, dt, config.glr_memory_s, config.glr_horizon_s, config.glr_grid_s)
+        limit = loss_limit(loss, usable & (np.arange(n) < cal_end), config.glr_ratio)
     return Calibration(fit, curve_source, model, drive, err, validation, threshold, misfit0, float(t[cal_end - 1]),
-                       int(keep.sum()), int((~keep).sum()), float(excluded.sum() * dt))
+                       int(keep.sum()), int((~keep).sum()), float(excluded.sum() * dt), loss, limit)
 
 
 def bias_samples(config: MethodConfig, dt: float) -> tuple[int, int | None]:

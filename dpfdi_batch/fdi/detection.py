@@ -45,6 +45,14 @@ class WindowVerdicts:
         return self.ratio_max > 1.0
 
 
+ALARMS = {
+    "window limit": "a window's residual crossed its limit",
+    "window evidence": "windows above the reference in a row added up past the CUSUM limit",
+    "sequential test": "the sequential test of a thruster's loss on the equation error crossed its limit",
+    "later failure": "a second failure's model stopped explaining the windows of an episode under way",
+}
+
+
 @dataclass(frozen=True)
 class EpisodeSpan:
     """A run of alarming windows: indices into the window arrays; `end` is exclusive, None while ongoing."""
@@ -55,6 +63,7 @@ class EpisodeSpan:
     end_sample: int | None
     rise: int | None = None  # first window of the run above the reference that ends in the alarm
     earliest: int | None = None  # window whose start bounds the onset from below (a window length before `rise`)
+    alarm: str = "window limit"  # what raised it: one of ALARMS
 
 
 def make_drive(t, eta, nu, thrust, wind_ne, T, dt, init: str, columns: np.ndarray | None = None) -> Drive:
@@ -155,6 +164,24 @@ def verdicts(r: np.ndarray, threshold: Threshold, starts: np.ndarray, bias: np.n
     return WindowVerdicts(starts, r, ratio.max(axis=1), first, bias, scale)
 
 
+@dataclass(frozen=True)
+class SequentialAlarms:
+    """A second test's alarms for `detect_episodes`: the samples where it crossed its limit (sorted) and the onset it
+    found at each. `quiet` (samples): after an episode ends, only onsets this long after the end count. The test's
+    drift estimate has learnt the episode's loss by then, so the thruster's return looks to it like the loss of one
+    that pushes the other way until its memory has passed."""
+
+    at: np.ndarray
+    onset: np.ndarray
+    quiet: int
+
+    def next(self, sample: int, onset_from: int) -> int | None:
+        """Index of the first alarm at or after `sample` whose onset is at or after `onset_from`, or None."""
+        i = int(np.searchsorted(self.at, sample))
+        ok = np.flatnonzero(self.onset[i:] >= onset_from)
+        return i + int(ok[0]) if len(ok) else None
+
+
 def _first_clean_run(alarm: np.ndarray, slot: np.ndarray, end_after: int) -> int | None:
     """Index of the first window that begins `end_after` clean slots in a row, or None. Windows sit on a
     grid of slots; a slot without a window (a gap in the data) counts as clean."""
@@ -168,6 +195,11 @@ def _first_clean_run(alarm: np.ndarray, slot: np.ndarray, end_after: int) -> int
         return None
     i = int(ok[0])
     return i if slot[i] + end_after - 1 <= slot[-1] else None
+
+
+def _earliest(starts: np.ndarray, rise: int, pos: int, length: int) -> int:
+    """The window a window length before `rise` (not before `pos`): the failure began no earlier than its start."""
+    return max(pos, min(int(np.searchsorted(starts, starts[rise] - (length - 1), side="left")), rise))
 
 
 def cusum(x: np.ndarray) -> np.ndarray:
@@ -199,7 +231,8 @@ def first_alarm(ratio: np.ndarray, rule: AlarmRule) -> tuple[int, bool] | None:
 
 def detect_episodes(residual_fn, starts: np.ndarray, threshold: Threshold, step: int, length: int,
                     rule: AlarmRule, bias_fn=None, confirm=None, lasting=None, limit_scale=None,
-                    unsettled=None, restart_scale=None, final=None) -> tuple[WindowVerdicts, list[EpisodeSpan]]:
+                    unsettled=None, restart_scale=None, final=None,
+                    sequential=None) -> tuple[WindowVerdicts, list[EpisodeSpan]]:
     """Windows judged in order, one episode at a time: the bias (if any) learns only from samples outside
     episodes and is frozen at its value when an episode starts; the episode ends when `rule.end_after`
     windows in a row fit the healthy model again. Vectorised over windows; the loop is over episodes.
@@ -215,7 +248,8 @@ def detect_episodes(residual_fn, starts: np.ndarray, threshold: Threshold, step:
     bias its windows were judged with is stale: it restarts from the samples after the end
     (`bias_fn(starts, excluded, True)`), and the limit of the windows after it is `restart_scale(starts, excluded)`
     (a short past's wider limit) where given. `final(span, verdicts)`, if given, may still reject an episode once its
-    end is known, as `confirm` does.
+    end is known, as `confirm` does. `sequential` (SequentialAlarms), if given, is a second test's alarms: where one
+    comes before the windows' next alarm, the episode starts there instead.
     """
     B = len(starts)
     scale = np.ones(B) if limit_scale is None else limit_scale
@@ -227,28 +261,40 @@ def detect_episodes(residual_fn, starts: np.ndarray, threshold: Threshold, step:
     slot = starts // step
     spans: list[EpisodeSpan] = []
     pos = 0
+    deaf_until = 0  # the sequential test's alarms count from onsets here on (see SequentialAlarms.quiet)
     while pos < B:
         onset = first_alarm(ratio[pos:], rule)
-        if onset is None:
+        found = None
+        if onset is not None:
+            a = pos + onset[0]
+            # The rise: the windows before the alarm already above the reference. The failure acted in the first of
+            # them, and began no earlier than a window length before it; the bias is frozen at its value there, so
+            # the part of the failure it learnt while the evidence gathered does not hide the failure afterwards.
+            quiet = np.flatnonzero(ratio[pos:a] <= rule.reference)
+            rise = pos + int(quiet[-1]) + 1 if len(quiet) else pos
+            # The time the evidence was in: the first exceedance, or, for accumulated evidence, when the last of the
+            # windows that added to it had reached its peak (a window's peak ratio is known from that sample on).
+            if onset[1]:
+                # a later window of those overlapping this one may cross sooner (it starts nearer the failure)
+                near = np.arange(a, int(np.searchsorted(starts, starts[a] + length - 1, side="right")))
+                crossed = near[first[near] >= 0]
+                detected = int(np.min(starts[crossed] + first[crossed]))
+            else:
+                lo = _earliest(starts, rise, pos, length)
+                peaks = np.argmax(threshold.ratio(r[lo: a + 1], scale[lo: a + 1]), axis=1)
+                detected = int(np.max(starts[lo: a + 1] + peaks))
+            found = a, rise, detected, "window limit" if onset[1] else "window evidence"
+        if sequential is not None:
+            # the sequential test's first alarm from here on, if sooner: its episode starts at the window on or
+            # before the onset the test found
+            i = sequential.next(int(starts[pos]), deaf_until)
+            if i is not None and (found is None or sequential.at[i] < found[2]):
+                a = int(np.clip(np.searchsorted(starts, sequential.onset[i], side="right") - 1, pos, B - 1))
+                found = a, a, int(sequential.at[i]), "sequential test"
+        if found is None:
             break
-        a = pos + onset[0]
-        # The rise: the windows before the alarm already above the reference. The failure acted in the first of
-        # them, and began no earlier than a window length before it; the bias is frozen at its value there, so
-        # the part of the failure it learnt while the evidence gathered does not hide the failure afterwards.
-        quiet = np.flatnonzero(ratio[pos:a] <= rule.reference)
-        rise = pos + int(quiet[-1]) + 1 if len(quiet) else pos
-        earliest = int(np.searchsorted(starts, starts[rise] - (length - 1), side="left"))
-        earliest = max(pos, min(earliest, rise))
-        # The time the evidence was in: the first exceedance, or, for accumulated evidence, when the last of the
-        # windows that added to it had reached its peak (a window's peak ratio is known from that sample on).
-        if onset[1]:
-            # a later window of those overlapping this one may cross sooner (it starts nearer the failure)
-            near = np.arange(a, int(np.searchsorted(starts, starts[a] + length - 1, side="right")))
-            crossed = near[first[near] >= 0]
-            detected = int(np.min(starts[crossed] + first[crossed]))
-        else:
-            peaks = np.argmax(threshold.ratio(r[earliest: a + 1], scale[earliest: a + 1]), axis=1)
-            detected = int(np.max(starts[earliest: a + 1] + peaks))
+        a, rise, detected, alarm = found
+        earliest = _earliest(starts, rise, pos, length)
         before = (ratio[a:].copy(), first[a:].copy(), r[a:].copy(), bias[a:].copy()) if confirm or final else None
         if bias_fn:
             frozen = np.broadcast_to(bias[earliest], (B - a, 3)).copy()
@@ -263,7 +309,7 @@ def detect_episodes(residual_fn, starts: np.ndarray, threshold: Threshold, step:
         end_sample = None
         if e is not None:
             end_sample = max(int(starts[e]), detected)
-        span = EpisodeSpan(a, last, detected, end_sample, rise, earliest)
+        span = EpisodeSpan(a, last, detected, end_sample, rise, earliest, alarm)
         if confirm is not None and not confirm(span, WindowVerdicts(starts, r, ratio, first, bias, scale)):
             ratio[a:], first[a:], r[a:], bias[a:] = before
             pos = a + 1  # fresh evidence from the next window: a failure may begin inside a rejected disturbance
@@ -275,7 +321,8 @@ def detect_episodes(residual_fn, starts: np.ndarray, threshold: Threshold, step:
             e = None if back is None else max(e, back)
             last = last if e is None else max(last, e - 1)
             end_sample = None if e is None else max(int(starts[e]), detected)
-            span = EpisodeSpan(a, last if e is not None else max(last, B - 1), detected, end_sample, rise, earliest)
+            span = EpisodeSpan(a, last if e is not None else max(last, B - 1), detected, end_sample, rise, earliest,
+                               alarm)
         restart = False
         if e is None and unsettled is not None:
             e = unsettled(span, WindowVerdicts(starts, r, ratio, first, bias, scale))
@@ -284,12 +331,16 @@ def detect_episodes(residual_fn, starts: np.ndarray, threshold: Threshold, step:
                 before_end = busy_idx[busy_idx < e]
                 end_sample = max(int(starts[e]), detected)
                 span = EpisodeSpan(a, int(before_end[-1]) if len(before_end) else a, detected, end_sample, rise,
-                                   earliest)
+                                   earliest, alarm)
         if final is not None and not final(span, WindowVerdicts(starts, r, ratio, first, bias, scale)):
             ratio[a:], first[a:], r[a:], bias[a:] = before
             pos = a + 1
+            if sequential is not None and span.end_sample is not None:
+                deaf_until = max(deaf_until, span.end_sample + sequential.quiet)
             continue
         spans.append(span)
+        if sequential is not None and span.end_sample is not None:
+            deaf_until = span.end_sample + sequential.quiet
         if e is None:
             break
         if bias_fn:

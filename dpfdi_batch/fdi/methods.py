@@ -40,6 +40,11 @@ class MethodConfig:
     # as well as the isolated failure though they stay above the reference (the frozen bias gone stale)
     cusum_reference: float = 1.0  # windows above this fraction of the limit add evidence (1.0: paper, none)
     cusum_limit: float = 0.0  # evidence that raises an alarm, in units of the limit
+    glr_ratio: float = 0.0  # > 0: an alarm also where the sequential test of a thruster's loss on the equation error
+    # (fdi/glr.py) exceeds this multiple of its median over the log, if sooner than the windows raise one
+    glr_memory_s: float = 60.0  # the test's drift estimate: an exponential mean of the equation error over this
+    glr_horizon_s: float = 240.0  # the test looks for onsets up to this long ago
+    glr_grid_s: float = 5.0  # ...on a grid of this spacing
     isolation: str = "paper"  # paper (total-loss modes from t_d, eq. 8-9) | posterior (partial-loss grid)
     isolation_horizon_s: float = 120.0  # paper isolation: [t_d, t_d + horizon]
     isolation_windows: int = 6  # posterior isolation: at most this many non-overlapping windows
@@ -81,7 +86,7 @@ DEFAULT = replace(
     envelope_margin=1.5, cusum_reference=0.7, cusum_limit=0.3, min_explained=0.6,
     later_failures=True, later_unless_back=True, end_after_clean_windows=9, back_ratio=0.8, back_min_signature=0.25,
     end_unsettled=True,
-    gain_grid=(1.25, 1.5, 2.0), min_duration_s=240.0, episode_isolation_windows=60,
+    gain_grid=(1.25, 1.5, 2.0), min_duration_s=240.0, episode_isolation_windows=60, glr_ratio=6.0,
 )
 METHODS: dict[str, MethodConfig] = {"paper": PAPER, "default": DEFAULT}
 

@@ -60,6 +60,11 @@ def _window_peaks(ax, analysis: Analysis) -> None:
     ratio = np.where(np.isfinite(v.ratio_max), v.ratio_max, np.nan)
     ax.plot(t[v.starts], np.clip(ratio, 1e-2, None), lw=0.7, color="tab:blue",
             label=f"peak of r / threshold in each {analysis.method.window_s:.0f} s window")
+    cal = analysis.calibration
+    if cal is not None and cal.loss is not None and len(v.starts):
+        peak = np.maximum.reduceat(cal.loss.statistic, v.starts) / cal.loss_limit  # the test's peak since each start
+        ax.plot(t[v.starts], np.clip(peak, 1e-2, None), lw=0.7, color="tab:orange",
+                label="sequential test of a thruster's loss / its limit")
     ax.axhline(1.0, color="k", lw=1.0, ls=":", label="alarm level (r = threshold)")
     ax.set_yscale("log")
     ax.set_ylabel("peak r / threshold [-]")

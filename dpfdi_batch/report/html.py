@@ -83,7 +83,8 @@ def render(summary: dict, verdict: str, figures: dict[str, bytes], command: str,
                 f"{e['onset_s']:.0f} s ({e['onset_interval_s'][0]:.0f} to {e['onset_interval_s'][1]:.0f} s)")
             parts.append(
                 f"<tr><td>{k}</td><td>{_e(onset)}</td><td>{e['detected_at_s']:.1f} s<br>"
-                f"<small>{_e(_utc(summary['start_ns'], e['detected_at_s']))}</small></td><td>{_e(ended)}</td>"
+                f"<small>{_e(_utc(summary['start_ns'], e['detected_at_s']))}"
+                f"{'<br>by ' + _e(e['alarm']) if e.get('alarm') else ''}</small></td><td>{_e(ended)}</td>"
                 f"<td>{_e(e['thruster'] or 'undecided')}</td>"
                 f"<td>{_e(e['group'])} ({e.get('group_probability') or 0:.2f})</td><td>{_e(eff)}</td>"
                 f"<td>{_e(', '.join(f'{n} {p:.2f}' for n, p in top))}</td></tr>")

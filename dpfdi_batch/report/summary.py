@@ -49,6 +49,7 @@ def build_summary(analysis: Analysis, input_name: str, vessel_source: str, basel
             **({} if e.onset_s is None else {"onset_s": _num(e.onset_s, 3),
                                              "onset_interval_s": [_num(x, 3) for x in e.onset_interval_s]}),
             "group_probability": _num(e.group_probability),
+            "alarm": e.span.alarm,  # what raised it (fdi.detection.ALARMS)
             "score": {k: _num(v) for k, v in zip(voyage.vessel.names, e.isolation.score, strict=True)},
             "healthy_score": _num(e.isolation.healthy_score),
             "caveats": caveats(analysis, k),  # what else could explain it, measured on the episode

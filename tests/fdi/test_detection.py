@@ -17,6 +17,8 @@ from dpfdi_batch.resources import scenario_path
 from dpfdi_batch.simulator import parse_scenario, resolve_vessel, write_simulated_log
 from dpfdi_batch.tomlfile import read_toml
 
+from ..conftest import sample_path
+
 
 def test_an_early_window_does_not_learn_the_bias_from_a_failure_after_it():
     err = np.zeros((1000, 3))
@@ -158,3 +160,21 @@ def test_a_trip_is_one_episode_and_a_later_failure_over_too_soon_is_none(tmp_pat
     assert episode.group == "stern" and failure["onset_s"] <= episode.detected_at_s <= failure["onset_s"] + 60.0
     incident = analyze_voyage(voyage, replace(METHODS["default"], min_duration_s=60.0)).episodes
     assert [e.group for e in incident] == ["stern", "bow"]  # what the rule removes, where 60 s is the least
+
+
+def test_the_sequential_test_finds_a_dead_thruster_sooner_than_the_windows():
+    """Sample logs: bow2 dead from 400 s (inside the first 20 minutes), stern1 and main_port from 1500 s. The
+    sequential test of a loss (fdi/glr.py) raises each alarm within 30 s of the onset (14.5, 10.5 and 27.5 s on
+    2026-12-15), the windows alone 24.5, 41.5 and 56.5 s after it; the group isolated is the same either way."""
+    vessel, _ = resolve_vessel("osv83")
+    windows_only = replace(METHODS["default"], glr_ratio=0.0)
+    for name, onset, group in (("bow2_early", 400.0, "bow"), ("stern1_total", 1500.0, "stern"),
+                               ("main_port_total", 1500.0, "main")):
+        voyage = build_voyage(read_log(sample_path(name)), vessel)
+        ep = analyze_voyage(voyage, METHODS["default"]).episodes
+        late = analyze_voyage(voyage, windows_only).episodes
+        assert len(ep) == len(late) == 1 and ep[0].group == late[0].group == group, name
+        assert ep[0].span.alarm == "sequential test" and late[0].span.alarm != "sequential test"
+        assert onset < ep[0].detected_at_s <= onset + 30.0, (name, ep[0].detected_at_s)
+        assert late[0].detected_at_s >= ep[0].detected_at_s + 5.0, (name, late[0].detected_at_s)
+        assert ep[0].onset_s is not None and abs(ep[0].onset_s - onset) <= 30.0

@@ -55,10 +55,11 @@ def test_a_long_episode_keeps_its_thruster_though_the_onset_bias_goes_stale(tmp_
 
 def test_more_of_the_episode_leans_further_to_the_failed_azimuth(tmp_path):
     """The PSV-5's forward azimuth at half thrust from the log's first minutes, beside the bow tunnel that pushes
-    alike: on the episode's first six minutes the two are even (0.51 / 0.49); on its hour the azimuth's timing with
-    its own command shows and the isolation leans to it."""
+    alike: on the episode's first six minutes the two are close to even (0.56 / 0.44 since the sequential test
+    detects it 13 s sooner, 0.51 / 0.49 before); on its hour the azimuth's timing with its own command shows and the
+    isolation leans to it."""
     voyage = load_case(matrix_case("tune", "psv5-any-azi_fwd-loss50-w12-current-s2"), tmp_path)[2]
     first, whole = analyze_voyage(voyage, FIRST_WINDOWS), analyze_voyage(voyage, METHODS["default"])
     assert len(whole.episodes) == 1 and whole.episodes[0].detected_at_s == first.episodes[0].detected_at_s
-    assert abs(_p(first)["azi_fwd"] - _p(first)["bow"]) < 0.1
+    assert abs(_p(first)["azi_fwd"] - _p(first)["bow"]) < 0.15
     assert _p(whole)["azi_fwd"] >= 0.8 and whole.episodes[0].thruster == "azi_fwd"

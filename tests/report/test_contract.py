@@ -8,6 +8,7 @@ import sys
 
 import pytest
 
+from dpfdi_batch.fdi.detection import ALARMS
 from dpfdi_batch.report.contract import summary_problems
 
 from ..conftest import SHARED
@@ -60,6 +61,12 @@ def test_each_breach_is_named(case):
     path, value = BAD[case]
     problems = summary_problems(_broken(path, value))
     assert problems, case
+
+
+def test_an_episode_says_what_raised_it_in_words_the_schema_knows():
+    for alarm in ALARMS:
+        assert summary_problems(_broken(("episodes", 0, "alarm"), alarm)) == []
+    assert summary_problems(_broken(("episodes", 0, "alarm"), "a hunch"))  # not one of the tool's alarms
 
 
 @pytest.mark.skipif(not (SHARED / "tools" / "check_summary.py").is_file(),

@@ -1,0 +1,106 @@
+"""A sequential test for a thruster's loss on the equation error: a generalised likelihood ratio (GLR) per thruster.
+
+The equation error e (the body force the healthy model cannot explain) carries a slowly varying drift (current, wave
+drift, wind-model error) and, once thruster j loses a share a of its force from sample k on, the term -a f_j(t) with
+f_j its commanded force. The drift is predicted by an exponential mean of e's past (memory `memory_s`); the
+innovations nu = e - that prediction are then tested, for every thruster and every onset k within `horizon_s` of
+now, against the innovations a loss from k would leave (rho, known in closed form for an exponential mean), with a
+chosen in [0, max_loss]. A loss that the DP controller answers by asking ever more of the dead thruster gathers
+evidence as its command grows; a drift whose course has no likeness to a thruster's command gathers little.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.signal import lfilter
+
+MAX_LOSS = 1.2  # the largest share of its command a thruster is taken to lose (its rating may be off by some %)
+
+
+@dataclass(frozen=True)
+class LossEvidence:
+    """Per sample: the largest GLR statistic of a loss (any thruster, any onset within the horizon), the thruster
+    and the onset sample it was found for."""
+
+    statistic: np.ndarray  # (n,)
+    thruster: np.ndarray  # (n,) index, -1 where no loss is evident at all
+    onset: np.ndarray  # (n,) sample index of the onset that statistic was found for
+
+    def crossings(self, limit: float) -> np.ndarray:
+        """Samples where the statistic rises above `limit` (was at or below it on the sample before)."""
+        over = self.statistic > limit
+        return np.flatnonzero(over & ~np.concatenate([[False], over[:-1]]))
+
+
+def _filled(x: np.ndarray, usable: np.ndarray) -> np.ndarray:
+    """x with each unusable sample holding the last usable value before it (the first usable one at the start)."""
+    if usable.all():
+        return x
+    if not usable.any():
+        return np.zeros_like(x)
+    idx = np.where(usable, np.arange(len(x)), 0)
+    np.maximum.accumulate(idx, out=idx)
+    idx[: int(np.argmax(usable))] = int(np.argmax(usable))
+    return x[idx]
+
+
+def prediction(x: np.ndarray, factor: float) -> np.ndarray:
+    """One-step prediction of x (n, 3) from its past: p_t = c p_{t-1} + (1 - c) x_{t-1}, c = `factor`, started at
+    the mean of the first memory's worth of samples (not the first sample, which may be far from it)."""
+    m = max(1, min(len(x), int(round(1.0 / max(1.0 - factor, 1e-9)))))
+    x0 = x[:m].mean(axis=0, keepdims=True)
+    y = lfilter([1.0 - factor], [1.0, -factor], x, axis=0, zi=factor * x0)[0]  # y_t = c y_{t-1} + (1 - c) x_t
+    return np.concatenate([x0, y[:-1]])
+
+
+def loss_evidence(err: np.ndarray, forces: np.ndarray, usable: np.ndarray, dt: float, memory_s: float,
+                  horizon_s: float, grid_s: float, max_loss: float = MAX_LOSS) -> LossEvidence:
+    """The GLR statistic of a loss per sample, from the equation error `err` (n, 3) and each thruster's commanded
+    body force `forces` (N, n, 3); unusable samples add no evidence. Each axis is weighted by the inverse robust
+    variance of its innovations, so the statistic is in units of a white-noise chi-square (the innovations are not
+    white: its scale is set per voyage from its own median, see `loss_limit`). Onsets lie on a `grid_s` grid; the loop
+    runs over the offsets into the horizon, each step vectorised over every onset of the log and over the axes."""
+    n = len(err)
+    c = float(np.exp(-dt / memory_s))
+    e = _filled(np.nan_to_num(err), usable)
+    nu = np.where(usable[:, None], e - prediction(e, c), 0.0)
+    spread = 1.4826 * np.median(np.abs(nu[usable] - np.median(nu[usable], axis=0)), axis=0) if usable.any() else 1.0
+    w = 1.0 / np.maximum(spread, 1e-9) ** 2
+    grid = max(1, int(round(grid_s / dt)))
+    H = max(1, int(round(horizon_s / dt)))
+    ks = np.arange(0, n, grid)
+    wnu = nu * w
+    best = np.zeros(n)
+    thruster = np.full(n, -1)
+    onset = np.zeros(n, dtype=int)
+    for j in range(len(forces)):
+        f = _filled(np.nan_to_num(forces[j]), usable)
+        pf = prediction(f, c)
+        nf = np.where(usable[:, None], f - pf, 0.0)
+        x = np.zeros(len(ks))  # -sum rho . W nu, so that a loss is positive
+        y = np.zeros(len(ks))  # sum rho . W rho
+        carry = pf[ks]  # c^h p_f(k): what the exponential mean had learnt of f before k, fading
+        for h in range(min(H, n)):
+            at = slice(h, None, grid)  # samples k + h of every onset k (the onsets lie on the same grid)
+            m = len(range(h, n, grid))
+            rho = nf[at] + carry[:m] * usable[at, None]
+            x[:m] -= np.einsum("ij,ij->i", rho, wnu[at])
+            y[:m] += (rho * rho) @ w
+            a = np.clip(x[:m] / np.maximum(y[:m], 1e-300), 0.0, max_loss)
+            stat = 2.0 * a * x[:m] - a * a * y[:m]
+            b, who, when = best[at], thruster[at], onset[at]  # views: writing them writes the arrays
+            better = stat > b
+            b[better] = stat[better]
+            who[better] = j
+            when[better] = ks[:m][better]
+            carry[:m] *= c
+    return LossEvidence(best, thruster, onset)
+
+
+def loss_limit(evidence: LossEvidence, usable: np.ndarray, ratio: float) -> float:
+    """The statistic that raises an alarm: `ratio` times its median over the usable samples. The median is robust to
+    the failures in a log (a loss raises the statistic only while its onset lies within the horizon)."""
+    s = evidence.statistic[usable]
+    return float(ratio * np.median(s)) if len(s) else np.inf

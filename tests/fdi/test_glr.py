@@ -1,0 +1,72 @@
+"""The sequential test of a thruster's loss (fdi/glr.py) on synthetic equation errors with a known answer."""
+
+import numpy as np
+
+from dpfdi_batch.fdi.glr import loss_evidence, loss_limit, prediction
+
+DT = 0.5
+N = 7200  # one hour
+
+
+def _scene(seed: int, loss_at: int | None, share: float = 0.5, thruster: int = 1):
+    """Three thrusters pushing along different body axes with slowly changing commands, a drift of 120 s memory and
+    white noise on the equation error; thruster `thruster` loses `share` of its force from sample `loss_at`."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(N) * DT
+    forces = np.zeros((3, N, 3))
+    forces[0, :, 0] = 40e3 + 10e3 * np.sin(2 * np.pi * t / 900.0)  # a main propeller: surge
+    forces[1, :, 1] = 30e3 + 8e3 * np.sin(2 * np.pi * t / 600.0 + 1.0)  # a bow tunnel: sway and yaw
+    forces[1, :, 2] = 30.0 * forces[1, :, 1]
+    forces[2, :, 1] = -20e3 + 6e3 * np.sin(2 * np.pi * t / 700.0 + 2.0)  # a stern tunnel
+    forces[2, :, 2] = -30.0 * forces[2, :, 1]
+    drift = np.zeros((N, 3))
+    phi = np.exp(-DT / 120.0)
+    kick = rng.normal(size=(N, 3)) * np.array([2e3, 3e3, 6e4]) * np.sqrt(1 - phi**2)
+    for k in range(1, N):  # a test fixture of one hour, not the tool's path
+        drift[k] = phi * drift[k - 1] + kick[k]
+    err = drift + rng.normal(size=(N, 3)) * np.array([3e3, 3e3, 9e4])
+    if loss_at is not None:
+        err[loss_at:] -= share * forces[thruster, loss_at:]
+    return err, forces
+
+
+def test_a_loss_is_found_soon_on_the_right_thruster_and_onset():
+    err, forces = _scene(1, loss_at=4000)
+    usable = np.ones(N, dtype=bool)
+    ev = loss_evidence(err, forces, usable, DT, memory_s=60.0, horizon_s=240.0, grid_s=5.0)
+    limit = loss_limit(ev, usable, 6.0)
+    hits = ev.crossings(limit)
+    assert len(hits) and 4000 <= hits[0] <= 4000 + int(30 / DT)  # within 30 s of the onset
+    assert not np.any(ev.statistic[: 4000] > limit)  # nothing before it
+    assert ev.thruster[hits[0]] == 1
+    assert abs(int(ev.onset[hits[0]]) - 4000) <= int(10 / DT)
+
+
+def test_no_alarm_without_a_loss_and_none_for_a_thruster_that_delivers_more():
+    usable = np.ones(N, dtype=bool)
+    for seed in (2, 3):
+        err, forces = _scene(seed, loss_at=None)
+        ev = loss_evidence(err, forces, usable, DT, 60.0, 240.0, 5.0)
+        assert not len(ev.crossings(loss_limit(ev, usable, 6.0)))
+    err, forces = _scene(4, loss_at=4000, share=-0.5)  # the thruster gives 50 % more than commanded
+    ev = loss_evidence(err, forces, usable, DT, 60.0, 240.0, 5.0)
+    assert not np.any(ev.statistic[4000:] > loss_limit(ev, usable, 6.0))
+
+
+def test_unusable_samples_add_no_evidence():
+    err, forces = _scene(5, loss_at=None)
+    usable = np.ones(N, dtype=bool)
+    usable[3000:3400] = False
+    err[3000:3400] = np.nan  # a gap in the log
+    err[3100:3300, 1] = -1e9  # and nonsense inside it
+    ev = loss_evidence(err, forces, usable, DT, 60.0, 240.0, 5.0)
+    assert np.all(np.isfinite(ev.statistic))
+    assert not len(ev.crossings(loss_limit(ev, usable, 6.0)))
+
+
+def test_the_prediction_follows_a_step_with_its_memory():
+    x = np.zeros((2000, 3))
+    x[1000:] = 1.0
+    p = prediction(x, np.exp(-DT / 60.0))
+    assert p[1000, 0] == 0.0  # from the past only
+    assert abs(p[1000 + 120, 0] - (1 - np.exp(-1.0))) < 0.02  # one memory (60 s) later
