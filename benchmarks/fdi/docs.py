@@ -73,7 +73,8 @@ def window_lines(windows: dict) -> list[str]:
     ratio_cols = ("ratio fault_free_excursions", "ratio total_seen_120s", "ratio loss50_seen_600s")
     return ["", f"Tried, not adopted: longer windows and other bias memories (`{windows['command']}`, "
             f"`benchmarks/results/fdi-window-length.json`, {windows['date']}, tuning seeds: {windows['logs']} logs, "
-            f"{windows['fault_free_log_hours']} h of them fault-free logs). Each is the default with that one change. "
+            f"{windows['fault_free_log_hours']} h of them fault-free logs). Each is the default of that day "
+            "(its windows alone, before the sequential test of a loss joined them) with that one change. "
             "The method's episodes, matched to the failures as in the tables above: false alarms, total and 50 % "
             "losses at 15 % load or more detected, delays of the total losses; and its window ratio before any "
             "confirmation at the limit (1.0), by the time a window ends: fault-free excursions, total losses seen "
@@ -141,7 +142,8 @@ def section(report: dict, tune: dict | None, ident: dict | None = None, true_win
               "", *_reliability(t, "reliability_across_groups")]
     if tune is not None:
         lines += ["", f"The same matrix on the tuning seeds 1 and 2 (`benchmarks/results/fdi-tune-only.json`, "
-                  f"{tune['meta']['date']}), where the window length, step and robust envelope were chosen:", "",
+                  f"{tune['meta']['date']}), where the window length, step and robust envelope were chosen "
+                  "(the sequential test's limit on the same seeds: `fdi-tune-glr.json`):", "",
                   *md_table(tune["tables"]["targets"], TARGET_COLUMNS), "",
                   *md_table(tune["tables"]["overall"], COLUMNS)]
     return "\n".join(lines)

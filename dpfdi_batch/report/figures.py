@@ -65,9 +65,9 @@ def _window_peaks(ax, analysis: Analysis) -> None:
         peak = np.maximum.reduceat(cal.loss.statistic, v.starts) / cal.loss_limit  # the test's peak since each start
         ax.plot(t[v.starts], np.clip(peak, 1e-2, None), lw=0.7, color="tab:orange",
                 label="sequential test of a thruster's loss / its limit")
-    ax.axhline(1.0, color="k", lw=1.0, ls=":", label="alarm level (r = threshold)")
+    ax.axhline(1.0, color="k", lw=1.0, ls=":", label="alarm level (residual at its threshold, test at its limit)")
     ax.set_yscale("log")
-    ax.set_ylabel("peak r / threshold [-]")
+    ax.set_ylabel("peak over its alarm level [-]")
 
 
 def residual_figure(analysis: Analysis, ev: Evidence) -> bytes:
