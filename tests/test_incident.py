@@ -66,7 +66,7 @@ def test_the_replay_figure_is_in_the_report(incident):
 def test_the_evidence_bundle_opens_in_other_tools_and_documents_every_column(incident):
     out, bundle, summary = incident
     readme = (bundle / "README.md").read_text()
-    for name in ("frame", "windows", "limit", "replay"):
+    for name in ("frame", "windows", "limit", "replay", "sequential"):
         table = pq.read_table(bundle / f"{name}.parquet")  # pyarrow, not the polars that wrote it
         with open(bundle / f"{name}.csv", newline="") as fh:
             rows = list(csv.reader(fh))
@@ -76,6 +76,11 @@ def test_the_evidence_bundle_opens_in_other_tools_and_documents_every_column(inc
             assert stem in readme, (name, col)
     frame = pq.read_table(bundle / "frame.parquet").to_pydict()
     assert min(frame["t_s"]) >= FROM_S and max(frame["t_s"]) <= TO_S
+    seq = pq.read_table(bundle / "sequential.parquet").to_pydict()  # the test crossed its limit at the detection
+    first = next(e for e in summary["episodes"] if e["detected_at_s"] >= FROM_S)
+    at = seq["t_s"].index(first["detected_at_s"])
+    assert first["alarm"] == "sequential test" and seq["ratio"][at] > 1.0 >= seq["ratio"][at - 1]
+    assert seq["thruster"][at] in ("bow1", "bow2") and seq["onset_s"][at] <= first["detected_at_s"]
     replay = pq.read_table(bundle / "replay.parquet").to_pydict()
     modes = set(replay["mode"])
     assert "healthy vessel" in modes and len(modes) >= 2

@@ -52,6 +52,16 @@ table is in Parquet and in CSV with the same columns.
 
 The alarm limit at each time into a window is in `limit.csv` / `limit.parquet` (offset_s, limit_m).
 
+## sequential: the sequential test of a thruster's loss, per sample (where the method runs it)
+
+| column | unit | what |
+|---|---|---|
+| t_s | s | time since the log's first message |
+| statistic | - | largest likelihood ratio of a loss, any thruster, any onset within the test's horizon |
+| ratio | - | statistic / the test's alarm limit (over 1 where it rises: an alarm, if sooner than the windows') |
+| thruster | - | the thruster that statistic is for (empty where no loss is evident) |
+| onset_s | s | the onset it was found for |
+
 ## replay: each episode's counterfactual replay from its onset
 
 | column | unit | what |
@@ -99,6 +109,8 @@ def _write(stage: Path, analysis: Analysis, summary: dict, fit_doc, replays, com
         window = f", the window {lo:.1f} s to {hi:.1f} s"
     tables = {"frame": frame, "windows": _windows(analysis), "limit": _limit(analysis),
               "replay": _replay_table(replays)}
+    if analysis.calibration is not None and analysis.calibration.loss is not None:
+        tables["sequential"] = _sequential(analysis, frame["t_s"].to_numpy())
     names = []
     for key, table in tables.items():
         table.write_parquet(stage / f"{key}.parquet")
@@ -123,6 +135,16 @@ def _windows(analysis: Analysis) -> pl.DataFrame:
                          "residual_peak_m": v.residual.max(axis=1), "ratio_peak": v.ratio_max,
                          "alarm": v.alarm, "bias_x_n": v.bias[:, 0], "bias_y_n": v.bias[:, 1],
                          "bias_n_nm": v.bias[:, 2]})
+
+
+def _sequential(analysis: Analysis, t_s: np.ndarray) -> pl.DataFrame:
+    """The sequential test's statistic at each sample of the frame (the window's, where one was given)."""
+    cal, t = analysis.calibration, analysis.voyage.t_s
+    rows = np.searchsorted(t, t_s)
+    ev = cal.loss
+    names = np.array(["", *analysis.voyage.vessel.names])
+    return pl.DataFrame({"t_s": t[rows], "statistic": ev.statistic[rows], "ratio": ev.statistic[rows] / cal.loss_limit,
+                         "thruster": names[ev.thruster[rows] + 1], "onset_s": t[ev.onset[rows]]})
 
 
 def _limit(analysis: Analysis) -> pl.DataFrame:
