@@ -100,7 +100,7 @@ def loss_evidence(err: np.ndarray, forces: np.ndarray, usable: np.ndarray, dt: f
 
 
 def loss_limit(evidence: LossEvidence, usable: np.ndarray, ratio: float) -> float:
-    """The statistic that raises an alarm: `ratio` times its median over the usable samples. The median is robust to
-    the failures in a log (a loss raises the statistic only while its onset lies within the horizon)."""
+    """The statistic that raises an alarm: `ratio` times its median over the usable samples: robust to the failures
+    in a log while they cover less than half of it (a lasting loss keeps the statistic up as the commands move)."""
     s = evidence.statistic[usable]
     return float(ratio * np.median(s)) if len(s) else np.inf
