@@ -10,8 +10,9 @@ import platform
 from ..safetext import for_html
 
 FIGURE_CAPTIONS = {
-    "residual": "Each detection window's residual peak against the alarm level (log scale), episodes shaded; on "
-                "logs up to two hours also the residual in consecutive windows against the threshold.",
+    "residual": "Each detection window's residual peak against the alarm level (log scale), and the sequential "
+                "test of a thruster's loss against its limit where the method runs it, episodes shaded; on logs up "
+                "to two hours also the residual in consecutive windows against the threshold.",
     "zooms": "Zooms around each episode's detection and around the worst stretch outside the episodes: residual "
              "against threshold, position off the setpoint, heading, thruster commands.",
     "probabilities": "Isolation probabilities per episode; colours are thruster groups.",
