@@ -33,11 +33,10 @@ def force_evidence(analysis, window_s: float) -> tuple[np.ndarray, np.ndarray]:
     median and MAD."""
     voyage, cal, config = analysis.voyage, analysis.calibration, analysis.method
     err, n = np.nan_to_num(cal.err), voyage.frame.height
-    N = len(voyage.vessel.names)
     W = int(round(window_s / voyage.dt))
     starts = analysis.verdicts.starts[analysis.verdicts.starts + W <= n]
     bias = trailing_bias(err, voyage.valid, starts, *bias_samples(config, voyage.dt))
-    F = np.stack([analysis.drive.force(np.eye(N)[j]) for j in range(N)], axis=1)  # (n, N, 3) per unit of command
+    F = analysis.drive.forces_each().transpose(1, 0, 2)  # (n, N, 3) per unit of command
     w = 1.0 / (1.4826 * np.median(np.abs(err - np.median(err, axis=0)), axis=0)) ** 2
 
     def window_sum(x):

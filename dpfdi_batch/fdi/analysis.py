@@ -377,9 +377,9 @@ def mode_biases(run: _Run, starts: np.ndarray, modes: np.ndarray) -> np.ndarray:
     """(B, M, 3) the bias each window learns over its trailing memory with each mode (M, N) in the model: linear in
     the missing force, so one trailing mean of the equation error and one of each thruster's force suffice."""
     memory, least = bias_samples(run.config, run.voyage.dt)
-    valid, N = run.voyage.valid, len(run.voyage.vessel.names)
+    valid = run.voyage.valid
     b0 = trailing_bias(run.err, valid, starts, memory, least)  # (B, 3)
-    per = np.stack([trailing_bias(run.drive.force(np.eye(N)[j]), valid, starts, memory, least) for j in range(N)],
+    per = np.stack([trailing_bias(f, valid, starts, memory, least) for f in run.drive.forces_each()],
                    axis=1)  # (B, N, 3)
     return b0[:, None] + np.einsum("mj,bjk->bmk", 1.0 - modes, per)
 

@@ -153,8 +153,8 @@ def calibrate_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind
     misfit0 = float(np.mean((r_cal[keep] ** 2).mean(axis=1)))
     loss, limit = None, np.inf
     if config.glr_ratio > 0:
-        forces = np.stack([drive.force(np.eye(len(vessel.names))[j]) for j in range(len(vessel.names))])
-        loss = loss_evidence(err, forces, valid, dt, config.glr_memory_s, config.glr_horizon_s, config.glr_grid_s)
+        loss = loss_evidence(err, drive.forces_each(), valid, dt, config.glr_memory_s, config.glr_horizon_s,
+                             config.glr_grid_s)
         limit = loss_limit(loss, usable & (np.arange(n) < cal_end), config.glr_ratio)
     return Calibration(fit, curve_source, model, drive, err, validation, threshold, misfit0, float(t[cal_end - 1]),
                        int(keep.sum()), int((~keep).sum()), float(excluded.sum() * dt), loss, limit)

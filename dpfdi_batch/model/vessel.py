@@ -21,6 +21,11 @@ def thrust_force(thrust: np.ndarray, T: np.ndarray, columns: np.ndarray | None =
     return u @ T.T if columns is None else np.einsum("tn,tkn->tk", u, columns)
 
 
+def thrust_forces_each(thrust: np.ndarray, T: np.ndarray, columns: np.ndarray | None = None) -> np.ndarray:
+    """Each thruster's body force alone (N, n, 3): thrust_force with only that thruster's command, for all at once."""
+    return np.einsum("tn,kn->ntk", thrust, T) if columns is None else np.einsum("tn,tkn->ntk", thrust, columns)
+
+
 @dataclass(frozen=True)
 class Thruster:
     """One fixed-direction thruster; `angle_rad` is the direction of thrust for a positive command."""

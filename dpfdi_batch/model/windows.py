@@ -12,7 +12,7 @@ import numpy as np
 
 from .dynamics import Model, simulate
 from .residual import RESIDUALS
-from .vessel import thrust_force
+from .vessel import thrust_force, thrust_forces_each
 
 MAX_BATCH_ELEMENTS = 4_000_000  # trajectories x steps integrated at once; bounds memory
 
@@ -32,6 +32,10 @@ class Drive:
     def force(self, effectiveness: np.ndarray | None = None) -> np.ndarray:
         """Body force of the commands per sample (n, 3), each thruster's scaled by `effectiveness` (N,)."""
         return thrust_force(self.thrust, self.T, self.columns, effectiveness)
+
+    def forces_each(self) -> np.ndarray:
+        """Each thruster's body force of its commands alone, per sample (N, n, 3)."""
+        return thrust_forces_each(self.thrust, self.T, self.columns)
 
 
 def valid_starts(valid: np.ndarray, length: int, step: int, lo: int = 0, hi: int | None = None) -> np.ndarray:

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from dpfdi_batch.errors import VesselFileError
-from dpfdi_batch.model.vessel import vessel_from_text
+from dpfdi_batch.model.vessel import thrust_force, thrust_forces_each, vessel_from_text
 from dpfdi_batch.resources import data_dir
 
 FIVE = (data_dir("pipelines") / "vessels" / "psv5.toml").read_text()
@@ -68,3 +68,17 @@ def test_every_shipped_vessel_loads():
     assert files
     for f in files:
         assert load_vessel(f).T.shape[0] == 3
+
+
+def test_each_thrusters_force_alone_is_its_share_of_the_total(vessel):
+    """thrust_forces_each: thruster j's force is thrust_force with only j commanded, fixed or logged angles, and the
+    forces add up to the total."""
+    rng = np.random.default_rng(3)
+    thrust = rng.normal(size=(200, 6)) * 2e4
+    columns = vessel.columns_at(rng.uniform(-np.pi, np.pi, size=(200, 6)))
+    for cols in (None, columns):
+        each = thrust_forces_each(thrust, vessel.T, cols)
+        assert each.shape == (6, 200, 3)
+        for j in range(6):
+            np.testing.assert_array_equal(each[j], thrust_force(thrust, vessel.T, cols, np.eye(6)[j]))
+        np.testing.assert_allclose(each.sum(axis=0), thrust_force(thrust, vessel.T, cols), rtol=1e-12, atol=1e-6)
