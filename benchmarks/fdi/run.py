@@ -155,7 +155,8 @@ CANDIDATES = {
     # since 2026-12-15's sixth change
     "default, no sequential test": NO_GLR,
     **{f"default, sequential test {r:g}": replace(METHODS["default"], glr_ratio=r,
-                                                  name=f"default, sequential test {r:g}") for r in (4.0, 5.0, 6.0, 8.0)},
+                                                  name=f"default, sequential test {r:g}")
+       for r in (4.0, 5.0, 6.0, 8.0)},
     "default, sequential test 6, memory 120 s": replace(METHODS["default"], glr_ratio=6.0, glr_memory_s=120.0,
                                                         name="default, sequential test 6, memory 120 s"),
     "leading, 30 s windows, 10 s step": replace(_D, step_s=10.0, window_s=30.0,
