@@ -4,7 +4,8 @@
 
 Reads benchmarks/results/fdi-report-only.json (the reporting seeds), fdi-tune-only.json (the tuning seeds) and
 fdi-fresh-only.json (fault-free logs of two further seeds), fdi-trips-only.json (thrusters back within four
-minutes) and fdi-window-length.json (longer windows, other bias memories), and
+minutes), fdi-window-length.json (longer windows, other bias memories) and fdi-loss-statistic.json (other inputs
+to the sequential test), and
 replaces what stands between the `<!-- fdi-anywhere:begin -->` and `<!-- fdi-anywhere:end -->` markers of
 docs/BENCHMARKS.md and between `<!-- fdi-headline:begin -->` and `<!-- fdi-headline:end -->` of README.md, so that
 every number there is backed by a file in the repository.
@@ -81,11 +82,37 @@ def window_lines(windows: dict) -> list[str]:
             "within 120 s and 50 % losses within 600 s.", "", *md_table(rows, (*WINDOW_COLUMNS, *ratio_cols))]
 
 
+LOSS_STATISTIC_COLUMNS = ("variant", "false_alarms", "false_alarms_per_hour", "total_seen", "total_median_delay_s",
+                         "loss50_seen", "loss50_median_delay_s", "loss30_seen")
+
+
+def loss_statistic_lines(probe: dict) -> list[str]:
+    """Other inputs to the sequential test of a loss, tried and not adopted."""
+    hours = probe["rows"][0]["fault_free_hours"]
+    return ["", f"Tried, not adopted: other inputs to the sequential test of a loss (`{probe['command']}`, "
+            f"`benchmarks/results/fdi-loss-statistic.json`, {probe['date']}, tuning seeds: {probe['logs']} logs, "
+            f"{hours:g} h of fault-free 10-minute blocks). The test's statistic alone, before any confirmation, at "
+            "`x ratio` times its median over the log: false alarms are fault-free blocks it crosses in, a failure at "
+            "15 % load or more is seen if it crosses within 600 s of onset (the tool itself raises 2 false alarms in "
+            "these logs at 6, after confirmation). The variants are said in the probe's docstring; '+' is the union "
+            "of two tests' alarms.", "", *md_table(probe["rows"], LOSS_STATISTIC_COLUMNS), "",
+            "None sees more at the false alarms the tool's test has at 6. Fitting the vessel file's errors out of "
+            "the error on the log lowers the statistic's median more than its peaks (the fit takes up part of every "
+            "command's movement, the noise that remains is the wave drift's), so the same ratio raises many more "
+            "alarms; a slower test beside the fast one finds one or two more 50 % losses at two to three times the "
+            "false alarms; smoothing the forces as the accelerations are finds one more 50 % loss here, and nothing "
+            "more once the method confirms its alarms (`benchmarks/results/trials/fdi-tune-glr-smoothed-trial1.md`: "
+            "the same detections and false alarms as the default on these seeds). With the wave drift taken out of "
+            "the simulation the windows alone find 95 % of the 50 % losses (above): the misses are losses the drift "
+            "hides, and none of these inputs to the test gets them back."]
+
+
 def section(report: dict, tune: dict | None, ident: dict | None = None, true_wind: dict | None = None,
-            fresh: dict | None = None, trips: dict | None = None, windows: dict | None = None) -> str:
+            fresh: dict | None = None, trips: dict | None = None, windows: dict | None = None,
+            loss_statistic: dict | None = None) -> str:
     """The block of docs/BENCHMARKS.md; `ident` and `true_wind` are the thruster-health identifiability results,
     `fresh` the fault-free logs of the `fresh` subset, `trips` the `trips` subset, `windows` the window-length
-    probe."""
+    probe, `loss_statistic` the probe of the sequential test's inputs."""
     t = report["tables"]
     lines = ["### Onsets anywhere, on a hull that is not its vessel file (issue 11)", "",
              f"From `benchmarks/results/fdi-report-only.json` ({report['meta']['date']}, "
@@ -104,6 +131,8 @@ def section(report: dict, tune: dict | None, ident: dict | None = None, true_win
         lines += trips_lines(trips)
     if windows is not None:
         lines += window_lines(windows)
+    if loss_statistic is not None:
+        lines += loss_statistic_lines(loss_statistic)
     for key, title in (("load", "load of the failed thruster (share of its rating)"),
                        ("lost force", "force lost (the failed thruster's command times its lost share)"),
                        ("kind", "kind of log")):
@@ -201,7 +230,8 @@ def main(argv=None) -> int:
                           optional_json(results / "health-identifiability-truewind.json"),
                           optional_json(results / "fdi-fresh-only.json"),
                           optional_json(results / "fdi-trips-only.json"),
-                          optional_json(results / "fdi-window-length.json")))
+                          optional_json(results / "fdi-window-length.json"),
+                          optional_json(results / "fdi-loss-statistic.json")))
     replace_block(ROOT / "README.md", "fdi-headline", headline(report, optional_json(results / "fdi-fresh-only.json")))
     return 0
 
