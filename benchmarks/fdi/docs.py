@@ -4,8 +4,8 @@
 
 Reads benchmarks/results/fdi-report-only.json (the reporting seeds), fdi-tune-only.json (the tuning seeds) and
 fdi-fresh-only.json (fault-free logs of two further seeds), fdi-trips-only.json (thrusters back within four
-minutes), fdi-window-length.json (longer windows, other bias memories) and fdi-loss-statistic.json (other inputs
-to the sequential test), and
+minutes), fdi-window-length.json (longer windows, other bias memories), fdi-loss-statistic.json (other inputs to the
+sequential test) and health-detectable.json (whether `detectable_loss` says which losses are found), and
 replaces what stands between the `<!-- fdi-anywhere:begin -->` and `<!-- fdi-anywhere:end -->` markers of
 docs/BENCHMARKS.md and between `<!-- fdi-headline:begin -->` and `<!-- fdi-headline:end -->` of README.md, so that
 every number there is backed by a file in the repository.
@@ -107,9 +107,24 @@ def loss_statistic_lines(probe: dict) -> list[str]:
             "hides, and none of these inputs to the test gets them back."]
 
 
+DETECTABLE_COLUMNS = ("subset", "estimate", "severity", "failures", "predicted_detectable", "found_of_predicted",
+                      "found_of_the_others")
+
+
+def detectable_lines(probe: dict) -> list[str]:
+    """Whether `detectable_loss` says which losses detection finds."""
+    return ["", f"`detectable_loss` (half of it is a healthy thruster's standard error) against what detection found "
+            f"(`{probe['command']}`, `benchmarks/results/health-detectable.json`, {probe['date']}): each failure with "
+            "an onset in the log, at any load, is predicted detectable when the share of command it took is at "
+            "least the failed thruster's `detectable_loss` in its own log's summary. Since 2026-12-15 that is the "
+            "smaller of the windows' and the sequential test's (the test's: the median over onsets of the share "
+            "whose loss takes its statistic to its limit within the horizon, noise left out); the windows' alone "
+            "is what it was before.", "", *md_table(probe["rows"], DETECTABLE_COLUMNS)]
+
+
 def section(report: dict, tune: dict | None, ident: dict | None = None, true_wind: dict | None = None,
             fresh: dict | None = None, trips: dict | None = None, windows: dict | None = None,
-            loss_statistic: dict | None = None) -> str:
+            loss_statistic: dict | None = None, detectable: dict | None = None) -> str:
     """The block of docs/BENCHMARKS.md; `ident` and `true_wind` are the thruster-health identifiability results,
     `fresh` the fault-free logs of the `fresh` subset, `trips` the `trips` subset, `windows` the window-length
     probe, `loss_statistic` the probe of the sequential test's inputs."""
@@ -144,6 +159,8 @@ def section(report: dict, tune: dict | None, ident: dict | None = None, true_win
                   "thrust) against the truth, thrusters carrying 15 % of their rating or more; `within_0.1`: share "
                   "within 0.1 of the truth:", "", *md_table(t["health"], ("method", "thrusters", "n", "mae",
                                                                          "within_0.1"))]
+        if detectable is not None:
+            lines += detectable_lines(detectable)
         if ident is not None:
             d = ident
             fb, oe = d["summary"]["force balance"], d["summary"]["windowed output error"]
@@ -231,7 +248,8 @@ def main(argv=None) -> int:
                           optional_json(results / "fdi-fresh-only.json"),
                           optional_json(results / "fdi-trips-only.json"),
                           optional_json(results / "fdi-window-length.json"),
-                          optional_json(results / "fdi-loss-statistic.json")))
+                          optional_json(results / "fdi-loss-statistic.json"),
+                          optional_json(results / "health-detectable.json")))
     replace_block(ROOT / "README.md", "fdi-headline", headline(report, optional_json(results / "fdi-fresh-only.json")))
     return 0
 

@@ -27,6 +27,22 @@ class LossEvidence:
     statistic: np.ndarray  # (n,)
     thruster: np.ndarray  # (n,) index, -1 where no loss is evident at all
     onset: np.ndarray  # (n,) sample index of the onset that statistic was found for
+    onsets: np.ndarray | None = None  # (K,) the onsets searched (sample index, on the test's grid)
+    energy: np.ndarray | None = None  # (N, K) sum rho W rho over the whole horizon after each onset, per thruster:
+    # the statistic a total loss there would reach without noise (a loss of share a reaches a^2 times it)
+    horizon: int = 0  # samples of the horizon
+
+    def detectable_share(self, limit: float, usable: np.ndarray) -> np.ndarray:
+        """Per thruster (N,): the median over usable onsets with a whole horizon in the log of the share of its
+        command whose loss, without noise, takes the statistic to `limit` within the horizon, clipped to [0, 1]
+        (1: not even a total loss). The test's counterpart of the windows' detectable loss (health.py)."""
+        n = len(self.statistic)
+        inside = (self.onsets + self.horizon <= n) & usable[self.onsets]
+        if self.energy is None or not inside.any() or not np.isfinite(limit):
+            return np.ones(0 if self.energy is None else len(self.energy))
+        with np.errstate(divide="ignore"):
+            share = np.sqrt(limit / np.maximum(self.energy[:, inside], 1e-300))
+        return np.clip(np.median(share, axis=1), 0.0, 1.0)
 
     def crossings(self, limit: float) -> np.ndarray:
         """Samples where the statistic rises above `limit` (was at or below it on the sample before)."""
@@ -75,6 +91,7 @@ def loss_evidence(err: np.ndarray, forces: np.ndarray, usable: np.ndarray, dt: f
     best = np.zeros(n)
     thruster = np.full(n, -1)
     onset = np.zeros(n, dtype=int)
+    energy = np.zeros((len(forces), len(ks)))
     for j in range(len(forces)):
         f = _filled(np.nan_to_num(forces[j]), usable)
         pf = prediction(f, c)
@@ -96,7 +113,8 @@ def loss_evidence(err: np.ndarray, forces: np.ndarray, usable: np.ndarray, dt: f
             who[better] = j
             when[better] = ks[:m][better]
             carry[:m] *= c
-    return LossEvidence(best, thruster, onset)
+        energy[j] = y
+    return LossEvidence(best, thruster, onset, ks, energy, H)
 
 
 def loss_limit(evidence: LossEvidence, usable: np.ndarray, ratio: float) -> float:

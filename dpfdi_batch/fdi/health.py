@@ -7,7 +7,8 @@ missing force, and closed-loop regressions of the force balance come out biased 
 the effectiveness here is relative to the calibration: 1 outside episodes, each episode's estimate inside it
 (weighted by the probability that the thruster is the one), averaged over the log's time. Outside episodes the
 uncertainty is the loss detection could have missed: half of `detectable_loss`, the share of a thruster's
-command whose loss brings the residual of a typical window to the alarm limit.
+command whose loss brings the residual of a typical window to the alarm limit or, where the method runs the
+sequential test of a loss, the test's statistic to its limit within its horizon, whichever is smaller.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ BASIS = ("relative to the log's own calibration: 1 outside episodes, each episod
 @dataclass(frozen=True)
 class ThrusterHealth:
     """Per thruster (N,): mean effectiveness over the log, its standard error, mean |command| / rating, the
-    smallest loss of command detection would have seen in a typical window (1: not even a total loss)."""
+    smallest loss of command detection would have seen at a typical time (1: not even a total loss)."""
 
     names: tuple[str, ...]
     effectiveness: np.ndarray
@@ -95,6 +96,19 @@ def episode_timeline(analysis, n: int, N: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def detectable_loss(analysis) -> np.ndarray:
+    """Per thruster (N,): the smallest loss of command that the windows or, where it runs, the sequential test
+    would have raised an alarm for at a typical time of the log (`window_detectable_loss`,
+    glr.LossEvidence.detectable_share), the smaller of the two."""
+    loss = window_detectable_loss(analysis)
+    cal = analysis.calibration
+    if cal is not None and cal.loss is not None:
+        test = cal.loss.detectable_share(cal.loss_limit, analysis.voyage.valid)
+        if len(test):
+            loss = np.minimum(loss, test)
+    return loss
+
+
+def window_detectable_loss(analysis) -> np.ndarray:
     """Per thruster (N,): median over windows spread across the log of 1 / (peak of a total loss's signature
     against the alarm limit), clipped to [0, 1]. The signature is the residual between the model with that
     thruster dead and the healthy model, both from the window's measured start: what the failure alone adds."""

@@ -70,3 +70,27 @@ def test_the_prediction_follows_a_step_with_its_memory():
     p = prediction(x, np.exp(-DT / 60.0))
     assert p[1000, 0] == 0.0  # from the past only
     assert abs(p[1000 + 120, 0] - (1 - np.exp(-1.0))) < 0.02  # one memory (60 s) later
+
+
+def test_the_detectable_share_is_the_loss_that_reaches_the_limit():
+    """A loss of twice the share the test reports as detectable crosses its limit within the horizon on most onsets;
+    one of half that share on few; a thruster commanded more is watched more closely."""
+    err, forces = _scene(6, loss_at=None)
+    usable = np.ones(N, dtype=bool)
+    ev = loss_evidence(err, forces, usable, DT, 60.0, 240.0, 5.0)
+    limit = loss_limit(ev, usable, 6.0)
+    share = ev.detectable_share(limit, usable)
+    assert share.shape == (3,) and np.all((share > 0.0) & (share < 1.0)), share
+    assert share[0] < share[2]  # the main's 40 kN against the stern tunnel's 20 kN
+    H = int(240 / DT)
+    crossed = {}
+    for factor in (0.5, 2.0):
+        hits = 0
+        onsets = range(1000, N - H, 1200)
+        for k in onsets:
+            lossy = err.copy()
+            lossy[k:] -= factor * share[1] * forces[1, k:]
+            s = loss_evidence(lossy, forces, usable, DT, 60.0, 240.0, 5.0).statistic
+            hits += bool(np.any(s[k: k + H] > limit))
+        crossed[factor] = hits / len(onsets)
+    assert crossed[2.0] >= 0.8 and crossed[0.5] <= 0.2, crossed

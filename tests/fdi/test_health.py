@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
+from dpfdi_batch.fdi.health import window_detectable_loss
 from dpfdi_batch.report.contract import summary_problems
 from dpfdi_batch.runner import analyze_file
 
@@ -104,3 +105,16 @@ def test_an_hour_not_judged_is_null_and_every_summary_is_strict_json(outputs):
 
     for result in outputs.values():
         json.loads(result.summary_path.read_text(), parse_constant=no_constants)
+
+
+def test_the_loss_it_could_have_missed_counts_the_sequential_test(outputs, vessel):
+    """Where the sequential test runs, a loss it would find counts as one detection would see: `detectable_loss` is
+    the smaller of the windows' and the test's, and on the busiest thruster the test's is the smaller."""
+    analysis = outputs["fault_free"].analysis
+    windows = window_detectable_loss(analysis)
+    cal = analysis.calibration
+    test = cal.loss.detectable_share(cal.loss_limit, analysis.voyage.valid)
+    got = analysis.health.detectable_loss
+    np.testing.assert_allclose(got, np.minimum(windows, test))
+    busiest = int(np.argmax(analysis.health.load))
+    assert test[busiest] < windows[busiest] and got[busiest] < 0.4, (vessel.names[busiest], test, windows)
