@@ -116,7 +116,8 @@ def detectable_lines(probe: dict) -> list[str]:
     return ["", f"`detectable_loss` (half of it is a healthy thruster's standard error) against what detection found "
             f"(`{probe['command']}`, `benchmarks/results/health-detectable.json`, {probe['date']}): each failure with "
             "an onset in the log, at any load, is predicted detectable when the share of command it took is at "
-            "least the failed thruster's `detectable_loss` in its own log's summary. Since 2026-12-15 that is the "
+            "least the failed thruster's `detectable_loss` in its own log's summary (and that is under 1, which "
+            "says not even a total loss would be seen). Since 2026-12-15 that is the "
             "smaller of the windows' and the sequential test's (the test's: the median over onsets of the share "
             "whose loss takes its statistic to its limit within the horizon, noise left out); the windows' alone "
             "is what it was before.", "", *md_table(probe["rows"], DETECTABLE_COLUMNS)]
