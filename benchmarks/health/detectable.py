@@ -42,19 +42,19 @@ def _case(case) -> list[dict]:
     return out
 
 
-def predicted(r: dict, key: str) -> bool:
+def is_predicted(r: dict, key: str) -> bool:
     """The loss took at least the detectable share of command (1 means not even a total loss would be seen)."""
     return r[key] < 1.0 and r["lost_share"] >= r[key]
 
 
 def score(rows: list[dict], key: str) -> dict:
-    others = [r for r in rows if not predicted(r, key)]
-    predicted_ = [r for r in rows if predicted(r, key)]
+    predicted = [r for r in rows if is_predicted(r, key)]
+    others = [r for r in rows if not is_predicted(r, key)]
 
     def found(rs):
         return round(sum(r["found"] for r in rs) / len(rs), 3) if rs else None
 
-    return {"failures": len(rows), "predicted_detectable": len(predicted_), "found_of_predicted": found(predicted_),
+    return {"failures": len(rows), "predicted_detectable": len(predicted), "found_of_predicted": found(predicted),
             "found_of_the_others": found(others)}
 
 

@@ -27,10 +27,10 @@ class LossEvidence:
     statistic: np.ndarray  # (n,)
     thruster: np.ndarray  # (n,) index, -1 where no loss is evident at all
     onset: np.ndarray  # (n,) sample index of the onset that statistic was found for
-    onsets: np.ndarray | None = None  # (K,) the onsets searched (sample index, on the test's grid)
-    energy: np.ndarray | None = None  # (N, K) sum rho W rho over the whole horizon after each onset, per thruster:
-    # the statistic a total loss there would reach without noise (a loss of share a reaches a^2 times it)
-    horizon: int = 0  # samples of the horizon
+    onsets: np.ndarray  # (K,) the onsets searched (sample index, on the test's grid)
+    energy: np.ndarray  # (N, K) sum rho W rho over the whole horizon after each onset, per thruster: the statistic
+    # a total loss there would reach without noise (a loss of share a reaches a^2 times it)
+    horizon: int  # samples of the horizon
 
     def detectable_share(self, limit: float, usable: np.ndarray) -> np.ndarray:
         """Per thruster (N,): the median over usable onsets with a whole horizon in the log of the share of its
@@ -38,8 +38,8 @@ class LossEvidence:
         (1: not even a total loss). The test's counterpart of the windows' detectable loss (health.py)."""
         n = len(self.statistic)
         inside = (self.onsets + self.horizon <= n) & usable[self.onsets]
-        if self.energy is None or not inside.any() or not np.isfinite(limit):
-            return np.ones(0 if self.energy is None else len(self.energy))
+        if not inside.any() or not np.isfinite(limit):
+            return np.ones(len(self.energy))
         with np.errstate(divide="ignore"):
             share = np.sqrt(limit / np.maximum(self.energy[:, inside], 1e-300))
         return np.clip(np.median(share, axis=1), 0.0, 1.0)

@@ -101,11 +101,9 @@ def detectable_loss(analysis) -> np.ndarray:
     glr.LossEvidence.detectable_share), the smaller of the two."""
     loss = window_detectable_loss(analysis)
     cal = analysis.calibration
-    if cal is not None and cal.loss is not None:
-        test = cal.loss.detectable_share(cal.loss_limit, analysis.voyage.valid)
-        if len(test):
-            loss = np.minimum(loss, test)
-    return loss
+    if cal is None or cal.loss is None:
+        return loss
+    return np.minimum(loss, cal.loss.detectable_share(cal.loss_limit, analysis.voyage.valid))
 
 
 def window_detectable_loss(analysis) -> np.ndarray:
