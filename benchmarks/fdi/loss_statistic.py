@@ -28,7 +28,7 @@ import numpy as np
 
 from dpfdi_batch.fdi.calibration import calibrate_voyage
 from dpfdi_batch.fdi.detection import EQUATION_SMOOTH_S
-from dpfdi_batch.fdi.glr import _filled, loss_evidence, prediction
+from dpfdi_batch.fdi.glr import innovations, loss_evidence
 from dpfdi_batch.fdi.methods import DEFAULT
 from dpfdi_batch.model.signals import smooth
 
@@ -43,17 +43,12 @@ AS_RUN = "as the tool runs it"
 SLOW_NAME = "a slower second test beside it"
 
 
-def _innovation(x: np.ndarray, usable: np.ndarray, c: float) -> np.ndarray:
-    e = _filled(np.nan_to_num(x), usable)
-    return e - prediction(e, c)
-
-
 def corrected_error(err: np.ndarray, forces: np.ndarray, nu_dot: np.ndarray, nu_s: np.ndarray, usable: np.ndarray,
                     c: float) -> np.ndarray:
     """The equation error less a fit of one rating error per thruster (over all three axes) and of the mass and
     damping diagonals, on the innovations of the usable samples, each axis weighed by its robust spread and the
     error clipped at 4 of them (a failure in the log pulls on the fit less)."""
-    y = _innovation(err, usable, c)[usable]
+    y = innovations(err, usable, c)[0][usable]
     spread = 1.4826 * np.median(np.abs(y - np.median(y, axis=0)), axis=0)
     w = 1.0 / np.maximum(spread, 1e-9)
     raws = list(forces)
@@ -62,7 +57,7 @@ def corrected_error(err: np.ndarray, forces: np.ndarray, nu_dot: np.ndarray, nu_
             r = np.zeros_like(src)
             r[:, a] = src[:, a]
             raws.append(r)
-    X = np.column_stack([(_innovation(r, usable, c)[usable] * w).reshape(-1) for r in raws])
+    X = np.column_stack([(innovations(r, usable, c)[0][usable] * w).reshape(-1) for r in raws])
     yy = (y * w).reshape(-1)
     clip = 4.0 * 1.4826 * np.median(np.abs(yy))
     beta = np.linalg.lstsq(X, np.clip(yy, -clip, clip), rcond=None)[0]

@@ -159,6 +159,10 @@ CANDIDATES = {
        for r in (4.0, 5.0, 6.0, 8.0)},
     "default, sequential test 6, memory 120 s": replace(METHODS["default"], glr_ratio=6.0, glr_memory_s=120.0,
                                                         name="default, sequential test 6, memory 120 s"),
+    # the episode's end: a window counts towards the thruster's return where the isolated failure fits it no better
+    # than this share of the healthy model's misfit (0.8 the default, set by hand on the sample logs)
+    **{f"default, back ratio {b:g}": replace(METHODS["default"], back_ratio=b, name=f"default, back ratio {b:g}")
+       for b in (1.0, 1.25)},
     "leading, 30 s windows, 10 s step": replace(_D, step_s=10.0, window_s=30.0,
                                                 name="leading, 30 s windows, 10 s step"),
     "leading, 60 s windows, 10 s step": replace(_D, step_s=10.0, window_s=60.0,

@@ -332,15 +332,13 @@ def detect_episodes(residual_fn, starts: np.ndarray, threshold: Threshold, step:
                 end_sample = max(int(starts[e]), detected)
                 span = EpisodeSpan(a, int(before_end[-1]) if len(before_end) else a, detected, end_sample, rise,
                                    earliest, alarm)
+        if sequential is not None and span.end_sample is not None:  # kept or dropped, the test has learnt it
+            deaf_until = max(deaf_until, span.end_sample + sequential.quiet)
         if final is not None and not final(span, WindowVerdicts(starts, r, ratio, first, bias, scale)):
             ratio[a:], first[a:], r[a:], bias[a:] = before
             pos = a + 1
-            if sequential is not None and span.end_sample is not None:
-                deaf_until = max(deaf_until, span.end_sample + sequential.quiet)
             continue
         spans.append(span)
-        if sequential is not None and span.end_sample is not None:
-            deaf_until = span.end_sample + sequential.quiet
         if e is None:
             break
         if bias_fn:

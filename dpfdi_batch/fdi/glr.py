@@ -71,6 +71,14 @@ def prediction(x: np.ndarray, factor: float) -> np.ndarray:
     return np.concatenate([x0, y[:-1]])
 
 
+def innovations(x: np.ndarray, usable: np.ndarray, factor: float) -> tuple[np.ndarray, np.ndarray]:
+    """x (n, 3), filled over its unusable samples, less its one-step `prediction` (zero where unusable), and that
+    prediction: what the test sees of a signal once the drift estimate has taken its slow part."""
+    filled = _filled(np.nan_to_num(x), usable)
+    p = prediction(filled, factor)
+    return np.where(usable[:, None], filled - p, 0.0), p
+
+
 def loss_evidence(err: np.ndarray, forces: np.ndarray, usable: np.ndarray, dt: float, memory_s: float,
                   horizon_s: float, grid_s: float, max_loss: float = MAX_LOSS) -> LossEvidence:
     """The GLR statistic of a loss per sample, from the equation error `err` (n, 3) and each thruster's commanded
@@ -80,8 +88,7 @@ def loss_evidence(err: np.ndarray, forces: np.ndarray, usable: np.ndarray, dt: f
     runs over the offsets into the horizon, each step vectorised over every onset of the log and over the axes."""
     n = len(err)
     c = float(np.exp(-dt / memory_s))
-    e = _filled(np.nan_to_num(err), usable)
-    nu = np.where(usable[:, None], e - prediction(e, c), 0.0)
+    nu = innovations(err, usable, c)[0]
     spread = 1.4826 * np.median(np.abs(nu[usable] - np.median(nu[usable], axis=0)), axis=0) if usable.any() else 1.0
     w = 1.0 / np.maximum(spread, 1e-9) ** 2
     grid = max(1, int(round(grid_s / dt)))
@@ -93,9 +100,7 @@ def loss_evidence(err: np.ndarray, forces: np.ndarray, usable: np.ndarray, dt: f
     onset = np.zeros(n, dtype=int)
     energy = np.zeros((len(forces), len(ks)))
     for j in range(len(forces)):
-        f = _filled(np.nan_to_num(forces[j]), usable)
-        pf = prediction(f, c)
-        nf = np.where(usable[:, None], f - pf, 0.0)
+        nf, pf = innovations(forces[j], usable, c)
         x = np.zeros(len(ks))  # -sum rho . W nu, so that a loss is positive
         y = np.zeros(len(ks))  # sum rho . W rho
         carry = pf[ks]  # c^h p_f(k): what the exponential mean had learnt of f before k, fading
