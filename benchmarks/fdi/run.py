@@ -163,6 +163,9 @@ CANDIDATES = {
     # than this share of the healthy model's misfit (0.8 the default, set by hand on the sample logs)
     **{f"default, back ratio {b:g}": replace(METHODS["default"], back_ratio=b, name=f"default, back ratio {b:g}")
        for b in (1.0, 1.25)},
+    **{f"default, standing back ratio {b:g}": replace(METHODS["default"], standing_back_ratio=b,
+                                                      name=f"default, standing back ratio {b:g}")
+       for b in (1.0, 1.25)},
     "leading, 30 s windows, 10 s step": replace(_D, step_s=10.0, window_s=30.0,
                                                 name="leading, 30 s windows, 10 s step"),
     "leading, 60 s windows, 10 s step": replace(_D, step_s=10.0, window_s=60.0,

@@ -212,7 +212,8 @@ def _detect(voyage: Voyage, config: MethodConfig, cal: Calibration):
         `back_min_signature`, the failure would have shown in them (a thruster commanded near nothing, or a model
         that differs little from the healthy one, is no evidence that it is back); None while no such run is seen.
         An alarm that windows of any signature end within `min_duration_s` of its detection stays a passing
-        disturbance (dropped by `final`): the signature is asked of the end of an episode that stands."""
+        disturbance (dropped by `final`): the signature, and `standing_back_ratio`, are asked of the end of an
+        episode that stands."""
         iso = isolate(span, verdicts)
         base, failed = iso.reference(), iso.failure()
         later = np.arange(span.last + 1 if after is None else after, len(verdicts.starts))
@@ -228,9 +229,9 @@ def _detect(voyage: Voyage, config: MethodConfig, cal: Calibration):
             hit = np.flatnonzero(settled)
             return int(later[hit[0]]) if len(hit) else None
 
-        back = J[:, 1] >= config.back_ratio * J[:, 0]
-        anywhere = first_run(back)
-        if config.back_min_signature <= 0 or anywhere is None:
+        anywhere = first_run(J[:, 1] >= config.back_ratio * J[:, 0])
+        standing_ratio = max(config.back_ratio, config.standing_back_ratio)
+        if anywhere is None or (config.back_min_signature <= 0 and standing_ratio == config.back_ratio):
             return anywhere
         end = int(verdicts.starts[anywhere]) if span.end_sample is None else max(span.end_sample,
                                                                                   int(verdicts.starts[anywhere]))
@@ -238,7 +239,7 @@ def _detect(voyage: Voyage, config: MethodConfig, cal: Calibration):
             return anywhere
         shows = (mode_signatures(pred, config.residual, L)[:, 0] ** 2).mean(axis=1) >= (
             config.back_min_signature * cal.misfit0)
-        return first_run(back & shows)
+        return first_run((J[:, 1] >= standing_ratio * J[:, 0]) & shows)
 
     def unsettled(span: EpisodeSpan, verdicts: WindowVerdicts) -> int | None:
         """Where an episode that never fits the healthy model again ends all the same: the healthy model explains

@@ -36,6 +36,9 @@ class MethodConfig:
     back_min_signature: float = 0.0  # > 0: ...in windows where the failure would have shown (the mean square of its
     # signature, failed against healthy prediction, at least this share of the fault-free misfit): a thruster
     # commanded near nothing tells nothing of whether it is back
+    standing_back_ratio: float = 0.0  # > back_ratio: an episode that stands (not over within min_duration_s) ends
+    # only where the failure fits no better than this share of the healthy model's misfit; whether an alarm is a
+    # passing disturbance is still judged at back_ratio (a stricter end there turns passing alarms into episodes)
     end_unsettled: bool = False  # with back_ratio: an episode also ends where the healthy model explains its windows
     # as well as the isolated failure though they stay above the reference (the frozen bias gone stale)
     cusum_reference: float = 1.0  # windows above this fraction of the limit add evidence (1.0: paper, none)
