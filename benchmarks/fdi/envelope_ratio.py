@@ -16,13 +16,13 @@ from dpfdi_batch.fdi.detection import trailing_bias, window_residuals
 from dpfdi_batch.model.windows import valid_starts
 
 from .matrix import matrix
-from .run import NO_GLR, ROOT, load_case
+from .run import ROOT, WINDOWS_DEFAULT, load_case
 
 OFFSETS_S = (5.0, 15.0, 30.0, 45.0, 60.0)
 
 
 def main() -> int:
-    config = NO_GLR  # the windows' default, as when it was measured
+    config = WINDOWS_DEFAULT  # the windows' default, as when it was measured
     rows = []
     for case in [c for c in matrix("tune") if c.condition["kind"] == "fault_free"]:
         vessel, _, voyage = load_case(case)

@@ -19,7 +19,7 @@ from dpfdi_batch.fdi.calibration import bias_samples
 from dpfdi_batch.fdi.detection import trailing_bias
 
 from .matrix import matrix
-from .run import NO_GLR, load_case, true_failures, write_probe_results
+from .run import WINDOWS_DEFAULT, load_case, true_failures, write_probe_results
 
 WINDOWS_S = (60.0, 120.0)
 FORCE_LEVELS = (3.0, 4.0, 5.0, 6.0, 8.0, 10.0, 12.0, 15.0, 20.0)
@@ -52,7 +52,7 @@ def force_evidence(analysis, window_s: float) -> tuple[np.ndarray, np.ndarray]:
 
 def _case(case) -> dict:
     vessel, sc, voyage = load_case(case)
-    analysis = analyze_voyage(voyage, NO_GLR)  # the windows' default, as when it was measured
+    analysis = analyze_voyage(voyage, WINDOWS_DEFAULT)  # the windows' default, as when it was measured
     failures = true_failures(case, vessel, sc, voyage)
     v = analysis.verdicts
     series = {"ratio": (voyage.t_s[v.starts], v.ratio_max)}

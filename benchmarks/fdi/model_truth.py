@@ -20,7 +20,7 @@ from dpfdi_batch.ingest.voyage import thrust_column
 
 from .force_signature import RATIO_LEVELS, score_series
 from .matrix import matrix
-from .run import NO_GLR, load_case, true_failures, write_probe_results
+from .run import WINDOWS_DEFAULT, load_case, true_failures, write_probe_results
 
 MODES = ("vessel file, fitted wind", "true hull, fitted wind", "true thrusters, fitted wind",
          "vessel file, true wind curves", "all true")
@@ -56,7 +56,7 @@ def _case(args) -> dict:
     vessel, sc, voyage = load_case(case)
     truth = case.doc["truth"]
     curve = _Scaled(sc.wind_curve(vessel.frontal_area_m2, vessel.lateral_area_m2), truth["wind_area_factor"])
-    default = NO_GLR  # the windows' default, as when it was measured
+    default = WINDOWS_DEFAULT  # the windows' default, as when it was measured
     fitted = default if form is None else replace(default, wind=replace(default.wind, form=form))
     true_wind = replace(fitted, wind_model="true")
     runs = {MODES[0]: (voyage, fitted, None),

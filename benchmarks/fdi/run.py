@@ -43,18 +43,23 @@ from dpfdi_batch.simulator import parse_scenario, resolve_vessel, write_simulate
 from .matrix import SUBSETS, Case, matrix
 
 ROOT = Path(__file__).resolve().parents[2]
-# The default until the sequential test of a loss joined its windows (2026-12-15's sixth change): every variant measured
-# before then derives from it, so that running one again measures what its results file says.
+# Today's default without the sequential test of a loss: what that test adds.
 NO_GLR = replace(METHODS["default"], glr_ratio=0.0, name="default, no sequential test")
+# The default of 2026-12-15 from its sixth change (the sequential test joined the windows) until its seventh (an episode
+# that stands ends only where the failure fits no better than the healthy model), and the same without the test, the
+# default until the sixth: every variant measured before then derives from one of them, so that running one again
+# measures what its results file says.
+SIXTH_DEFAULT = replace(METHODS["default"], standing_back_ratio=0.0, name="default until the seventh change")
+WINDOWS_DEFAULT = replace(SIXTH_DEFAULT, glr_ratio=0.0, name="default, no sequential test")
 SWEEP = {
     **{f"paper k={k:g}": replace(METHODS["paper"], k=k, name=f"paper k={k:g}") for k in (1.0, 3.0, 10.0)},
-    **{f"default margin={m:g}": replace(NO_GLR, envelope_margin=m, name=f"default margin={m:g}")
+    **{f"default margin={m:g}": replace(WINDOWS_DEFAULT, envelope_margin=m, name=f"default margin={m:g}")
        for m in (1.25, 1.5, 2.0, 2.5)},
-    **{f"default bias memory={m:g} s": replace(NO_GLR, bias_memory_s=m,
+    **{f"default bias memory={m:g} s": replace(WINDOWS_DEFAULT, bias_memory_s=m,
                                                name=f"default bias memory={m:g} s") for m in (150.0, 600.0)},
-    **{f"default min explained={e:g}": replace(NO_GLR, min_explained=e,
+    **{f"default min explained={e:g}": replace(WINDOWS_DEFAULT, min_explained=e,
                                                name=f"default min explained={e:g}") for e in (0.6, 0.7)},
-    **{f"default cusum alarms last {d:g} s": replace(NO_GLR, cusum_min_duration_s=d,
+    **{f"default cusum alarms last {d:g} s": replace(WINDOWS_DEFAULT, cusum_min_duration_s=d,
                                                      name=f"default cusum alarms last {d:g} s") for d in (60.0, 120.0)},
 }
 
@@ -76,7 +81,7 @@ ABLATION = {
 # episode's first 6 windows only, as before the fourth), until its episodes could end unsettled (the second), and
 # until the first (a Fourier-form wind fit, min_explained 0.5), from which the candidates measured before then derive;
 # all of them judged a thruster back in any window (back_min_signature 0, the default until 2026-12-15's fifth change).
-_ANY_LENGTH = replace(NO_GLR, min_duration_s=0.0, episode_isolation_windows=0, back_min_signature=0.0,
+_ANY_LENGTH = replace(WINDOWS_DEFAULT, min_duration_s=0.0, episode_isolation_windows=0, back_min_signature=0.0,
                       name="default, episodes of any length")
 _SETTLED = replace(_ANY_LENGTH, end_unsettled=False, name="default, ends only once settled")
 _FOURIER = replace(_SETTLED, wind=replace(METHODS["default"].wind, form="fourier"), min_explained=0.5,
@@ -90,7 +95,7 @@ _D = replace(_FOURIER, calibration="leading", envelope_median_ratio=0.0, window_
 CANDIDATES = {
     "default, episodes of any length": _ANY_LENGTH,  # the default until 2026-12-15, its third change
     "default, confirmed at the end": replace(_ANY_LENGTH, confirm_final=True, name="default, confirmed at the end"),
-    "default, both end checks": replace(NO_GLR, min_duration_s=60.0, confirm_final=True,
+    "default, both end checks": replace(WINDOWS_DEFAULT, min_duration_s=60.0, confirm_final=True,
                                         name="default, both end checks"),
     # 60 s: the default for a few hours of 2026-12-15 (and the incident pipeline's since); 240 s: the default since
     **{f"default, episodes of {d:g} s": replace(METHODS["default"], min_duration_s=d,
@@ -139,33 +144,37 @@ CANDIDATES = {
        for c in (0.2, 0.5)},
     # the default until the fourth change of 2026-12-15 (its isolation reported on up to 60 of an episode's windows)
     "default, episode isolated on its first 6 windows": replace(
-        NO_GLR, episode_isolation_windows=0, back_min_signature=0.0,
+        WINDOWS_DEFAULT, episode_isolation_windows=0, back_min_signature=0.0,
         name="default, episode isolated on its first 6 windows"),
     "default, episode isolated on up to 30 windows": replace(
-        NO_GLR, episode_isolation_windows=30, back_min_signature=0.0,
+        WINDOWS_DEFAULT, episode_isolation_windows=30, back_min_signature=0.0,
         name="default, episode isolated on up to 30 windows"),
     # the default until the fifth change of 2026-12-15: a thruster judged back in any window, however little the
     # failure would have shown there
-    "default, back in any window": replace(NO_GLR, back_min_signature=0.0,
+    "default, back in any window": replace(WINDOWS_DEFAULT, back_min_signature=0.0,
                                            name="default, back in any window"),
     **{f"default, back where the failure shows {q:g}": replace(
-        NO_GLR, back_min_signature=q, name=f"default, back where the failure shows {q:g}")
+        WINDOWS_DEFAULT, back_min_signature=q, name=f"default, back where the failure shows {q:g}")
        for q in (0.5, 1.0)},
     # a sequential test of each thruster's loss on the equation error (fdi/glr.py) beside the windows; 6: the default
     # since 2026-12-15's sixth change
     "default, no sequential test": NO_GLR,
-    **{f"default, sequential test {r:g}": replace(METHODS["default"], glr_ratio=r,
+    **{f"default, sequential test {r:g}": replace(SIXTH_DEFAULT, glr_ratio=r,
                                                   name=f"default, sequential test {r:g}")
        for r in (4.0, 5.0, 6.0, 8.0)},
-    "default, sequential test 6, memory 120 s": replace(METHODS["default"], glr_ratio=6.0, glr_memory_s=120.0,
+    "default, sequential test 6, memory 120 s": replace(SIXTH_DEFAULT, glr_ratio=6.0, glr_memory_s=120.0,
                                                         name="default, sequential test 6, memory 120 s"),
     # the episode's end: a window counts towards the thruster's return where the isolated failure fits it no better
-    # than this share of the healthy model's misfit (0.8 the default, set by hand on the sample logs)
-    **{f"default, back ratio {b:g}": replace(METHODS["default"], back_ratio=b, name=f"default, back ratio {b:g}")
+    # than this share of the healthy model's misfit (0.8 the default, set by hand on the sample logs); measured
+    # (fdi-tune-back-ratio.json) while standing episodes took the same ratio
+    **{f"default, back ratio {b:g}": replace(SIXTH_DEFAULT, back_ratio=b,
+                                             name=f"default, back ratio {b:g}")
        for b in (1.0, 1.25)},
+    # an episode that stands ends only where the failure fits no better than this share of the healthy model's
+    # misfit; 1: the default since 2026-12-15's seventh change, 0.8 (back_ratio, as a passing alarm) before it
     **{f"default, standing back ratio {b:g}": replace(METHODS["default"], standing_back_ratio=b,
                                                       name=f"default, standing back ratio {b:g}")
-       for b in (1.0, 1.25)},
+       for b in (0.8, 1.0, 1.25)},
     "leading, 30 s windows, 10 s step": replace(_D, step_s=10.0, window_s=30.0,
                                                 name="leading, 30 s windows, 10 s step"),
     "leading, 60 s windows, 10 s step": replace(_D, step_s=10.0, window_s=60.0,

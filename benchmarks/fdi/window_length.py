@@ -26,9 +26,9 @@ from dpfdi_batch.fdi.analysis import analyze_voyage
 
 from .force_signature import MERGE_S, RATIO_LEVELS
 from .matrix import matrix
-from .run import NO_GLR, load_case, true_failures, write_probe_results
+from .run import WINDOWS_DEFAULT, load_case, true_failures, write_probe_results
 
-DEFAULT = NO_GLR  # measured before the sequential test joined the default: its window ratio, as then
+DEFAULT = WINDOWS_DEFAULT  # measured before the sequential test joined the default: its window ratio, as then
 VARIANTS = {
     "default (60 s windows every 10 s, bias memory 300 s)": DEFAULT,
     "180 s windows every 30 s, bias memory 600 s": replace(DEFAULT, window_s=180.0, step_s=30.0, bias_memory_s=600.0),
