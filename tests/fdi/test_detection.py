@@ -109,6 +109,37 @@ def test_a_thruster_the_failure_would_not_show_in_is_not_judged_back(tmp_path):
     assert anywhere[0].group == "stern" and anywhere[0].ended_at_s is not None  # what the rule changes
 
 
+def test_a_lasting_loss_is_not_ended_where_the_failure_fits_only_a_little_better(tmp_path):
+    """bow2 dies for good at 2054 s in 15 m/s wind and current. From about 2720 s nine windows in a row where its loss
+    would have shown fitted the healthy model nearly as well as the failure (the failure's misfit at least 0.8 of
+    it): judged at that ratio, as a passing alarm is, the episode ended there with bow2 still dead. An episode that
+    stands ends only where the failure fits no better than the healthy model: it lasts to the log's end."""
+    case = matrix_case("tune", "osv83-any-bow2-total-w15-current-s2")
+    (failure,) = case.doc["failures"]
+    assert "end_s" not in failure  # permanent
+    _, _, voyage = load_case(case, tmp_path)  # simulated into tmp_path
+    (episode,) = analyze_voyage(voyage, METHODS["default"]).episodes
+    assert episode.group == "bow" and episode.ended_at_s is None
+    assert failure["onset_s"] <= episode.detected_at_s <= failure["onset_s"] + 60.0
+    lenient = analyze_voyage(voyage, replace(METHODS["default"], standing_back_ratio=0.0)).episodes
+    assert lenient[0].group == "bow" and lenient[0].ended_at_s is not None  # what the rule changes
+
+
+def test_a_passing_alarm_is_judged_over_at_the_lenient_ratio(tmp_path):
+    """stern2 dies for good at 1292 s in 15 m/s wind and current. An alarm at about 380 s fits the healthy model nearly
+    as well as any failure again within the least episode length and stays a passing disturbance. Asked for the
+    standing episodes' stronger evidence of a return (the failure fitting no better at all), it lasted past that
+    length and stood as a false alarm: the stricter ratio is for the end of an episode that stands only."""
+    case = matrix_case("tune", "osv83-any-stern2-total-w15-current-s1")
+    (failure,) = case.doc["failures"]
+    _, _, voyage = load_case(case, tmp_path)  # simulated into tmp_path
+    a = analyze_voyage(voyage, METHODS["default"])
+    assert [e.group for e in a.episodes] == ["stern"] and a.episodes[0].detected_at_s >= failure["onset_s"]
+    assert any(300.0 <= e.detected_at_s <= 450.0 for e in a.transients), a.transients
+    strict = analyze_voyage(voyage, replace(METHODS["default"], back_ratio=1.0)).episodes
+    assert any(e.detected_at_s < failure["onset_s"] for e in strict)  # what judging passing alarms so would do
+
+
 def test_an_alarm_over_soon_stays_a_transient_though_its_thruster_then_shows_little(tmp_path):
     """PSV-5, stern tunnel dead from 2808 s in calm water: an alarm at 667 s (the forward azimuth) fits the healthy
     model again from 850 s. With the signature asked of every window (a first trial of the rule), windows of that
