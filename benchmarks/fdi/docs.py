@@ -7,7 +7,8 @@ fdi-fresh-only.json (fault-free logs of two further seeds), fdi-trips-only.json 
 minutes), fdi-window-length.json (longer windows, other bias memories), fdi-loss-statistic.json (other inputs to the
 sequential test) and health-detectable.json (whether `detectable_loss` says which losses are found), and
 replaces what stands between the `<!-- fdi-anywhere:begin -->` and `<!-- fdi-anywhere:end -->` markers of
-docs/BENCHMARKS.md and between `<!-- fdi-headline:begin -->` and `<!-- fdi-headline:end -->` of README.md, so that
+docs/BENCHMARKS.md (and between its `fdi-episode-end` markers, from the files of EPISODE_END_RUNS) and between
+`<!-- fdi-headline:begin -->` and `<!-- fdi-headline:end -->` of README.md, so that
 every number there is backed by a file in the repository.
 """
 
@@ -121,6 +122,58 @@ def detectable_lines(probe: dict) -> list[str]:
             "smaller of the windows' and the sequential test's (the test's: the median over onsets of the share "
             "whose loss takes its statistic to its limit within the horizon, noise left out); the windows' alone "
             "is what it was before.", "", *md_table(probe["rows"], DETECTABLE_COLUMNS)]
+
+
+# The episode end of 2026-12-15's seventh change, per seed set: (results file, the rule before, the rule since).
+# The tuning seeds were run before it, when `default` was the rule before.
+EPISODE_END_RUNS = (
+    ("tuning 1, 2 (chosen here)", "fdi-tune-standing-back.json", "default", "default, standing back ratio 1"),
+    ("reporting 3, 4", "fdi-report-only.json", "default, standing back ratio 0.8", "default"),
+    ("7, 8", "fdi-unseen-standing-back.json", "default, standing back ratio 0.8", "default"),
+    ("9, 10", "fdi-unseen2-standing-back.json", "default, standing back ratio 0.8", "default"),
+)
+
+
+def _permanent_kept(doc: dict, method: str) -> tuple[int, int]:
+    """Detected permanent failures whose episode lasted to the log's end, and all detected permanent failures."""
+    kept = total = 0
+    for c in doc["cases"]:
+        if c["method"] != method or c.get("error"):
+            continue
+        for f, m in zip(c["failures"], c["matched"], strict=True):
+            if m is not None and f["end_s"] is None:
+                total += 1
+                kept += m["ended_at_s"] is None
+    return kept, total
+
+
+def _episode_end_row(seeds: str, name: str, doc: dict, before: str, since: str) -> dict:
+    """One seed set's figures of the episode end, the rule before -> the rule since."""
+    overall = {r["method"]: r for r in doc["tables"]["overall"]}
+    b, a = overall[before], overall[since]
+    (k0, n0), (k1, n1) = _permanent_kept(doc, before), _permanent_kept(doc, since)
+    return {"seeds": seeds, "permanent failures kept as one episode": f"{k0} of {n0} -> {k1} of {n1}",
+            **{label: f"{_fmt(b[key])} -> {_fmt(a[key])}" for label, key in (
+                ("recoveries ended within 120 s", "recovery_ended_within_120s"),
+                ("of those judgeable", "judgeable_ended_within_120s"),
+                ("repeats per failure", "repeats_per_failure"))},
+            "false alarms": f"{round(b['false_alarms_per_hour'] * b['fault_free_hours'])} -> "
+                            f"{round(a['false_alarms_per_hour'] * a['fault_free_hours'])} "
+                            f"in {a['fault_free_hours']:.0f} h",
+            "detections": f"{round(b['detection_rate'] * b['failures'])} -> "
+                          f"{round(a['detection_rate'] * a['failures'])} of {a['failures']}",
+            "file": f"`{name}`"}
+
+
+def episode_end_lines(results: Path) -> list[str]:
+    """The rule before and since for an episode that stands, on every seed set it was run on."""
+    rows = [_episode_end_row(seeds, name, doc, before, since) for seeds, name, before, since in EPISODE_END_RUNS
+            if (doc := optional_json(results / name)) is not None]
+    if not rows:
+        return []
+    return ["Each seed set's results file runs both rules on the same logs (the rule before: `default, standing back "
+            "ratio 0.8`, the ratio a passing alarm is judged at; the tuning seeds' file was run before the change, "
+            "when that was `default`):", "", *md_table(rows, tuple(rows[0]))]
 
 
 def section(report: dict, tune: dict | None, ident: dict | None = None, true_wind: dict | None = None,
@@ -251,6 +304,7 @@ def main(argv=None) -> int:
                           optional_json(results / "fdi-window-length.json"),
                           optional_json(results / "fdi-loss-statistic.json"),
                           optional_json(results / "health-detectable.json")))
+    replace_block(ROOT / "docs" / "BENCHMARKS.md", "fdi-episode-end", "\n".join(episode_end_lines(results)))
     replace_block(ROOT / "README.md", "fdi-headline", headline(report, optional_json(results / "fdi-fresh-only.json")))
     return 0
 
