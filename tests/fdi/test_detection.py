@@ -3,6 +3,7 @@
 from dataclasses import replace
 
 import numpy as np
+import pytest
 
 from benchmarks.fdi.matrix import matrix_case
 from benchmarks.fdi.run import CANDIDATES, load_case
@@ -92,37 +93,36 @@ def test_an_episode_ends_at_the_return_though_its_windows_never_settle(tmp_path)
     assert [e.ended_at_s for e in settled] == [None]  # what the rule changes: it lasted to the log's end
 
 
-def test_a_thruster_the_failure_would_not_show_in_is_not_judged_back(tmp_path):
-    """stern1 dies for good at 2242 s in 10 m/s wind, calm water. Judged in any window, the episode ended at
-    2890 s on nine windows in a row: six where the healthy model fitted as well or better (most likely the wave
-    drift pushing as the lost thrust would have), then three where stern1 was commanded too little for its loss to show
-    (signature under a quarter of the fault-free misfit), taken as evidence too. Judged only where the failure
-    would have shown, the run never completes and the episode lasts to the log's end."""
-    case = matrix_case("tune", "osv83-any-stern1-total-w10-calm-s1")
+# Permanent failures whose episode an earlier end rule closed with the thruster still dead: (case, the failed group,
+# the latest detection after onset, the rule before), each a field of the default set back.
+PERMANENT_LOSSES = {
+    # stern1 dead for good from 2242 s, 10 m/s wind, calm water. Judged in any window, the episode ended at 2890 s on
+    # nine windows in a row: six where the healthy model fitted as well or better (most likely the wave drift pushing
+    # as the lost thrust would have), then three where stern1 was commanded too little for its loss to show (signature
+    # under a quarter of the fault-free misfit), taken as evidence too.
+    "judged back only where the failure would show": (
+        "osv83-any-stern1-total-w10-calm-s1", "stern", 180.0, {"back_min_signature": 0.0}),
+    # bow2 dead for good from 2054 s, 15 m/s wind and current. From about 2720 s nine windows in a row where its loss
+    # would have shown fitted the healthy model nearly as well as the failure (the failure's misfit at least 0.8 of
+    # it): judged at that ratio, as a passing alarm is, the episode ended there.
+    "a standing episode ends only where the failure fits no better": (
+        "osv83-any-bow2-total-w15-current-s2", "bow", 60.0, {"standing_back_ratio": 0.0}),
+}
+
+
+@pytest.mark.parametrize("rule", list(PERMANENT_LOSSES))
+def test_a_thruster_still_dead_is_not_judged_back(tmp_path, rule):
+    """With the default's end rule each of these episodes lasts to the log's end; with the rule before, it ended."""
+    name, group, within_s, before = PERMANENT_LOSSES[rule]
+    case = matrix_case("tune", name)
     (failure,) = case.doc["failures"]
     assert "end_s" not in failure  # permanent
     _, _, voyage = load_case(case, tmp_path)  # simulated into tmp_path
     (episode,) = analyze_voyage(voyage, METHODS["default"]).episodes
-    assert episode.group == "stern" and episode.ended_at_s is None
-    assert failure["onset_s"] <= episode.detected_at_s <= failure["onset_s"] + 180.0
-    anywhere = analyze_voyage(voyage, replace(METHODS["default"], back_min_signature=0.0)).episodes
-    assert anywhere[0].group == "stern" and anywhere[0].ended_at_s is not None  # what the rule changes
-
-
-def test_a_lasting_loss_is_not_ended_where_the_failure_fits_only_a_little_better(tmp_path):
-    """bow2 dies for good at 2054 s in 15 m/s wind and current. From about 2720 s nine windows in a row where its loss
-    would have shown fitted the healthy model nearly as well as the failure (the failure's misfit at least 0.8 of
-    it): judged at that ratio, as a passing alarm is, the episode ended there with bow2 still dead. An episode that
-    stands ends only where the failure fits no better than the healthy model: it lasts to the log's end."""
-    case = matrix_case("tune", "osv83-any-bow2-total-w15-current-s2")
-    (failure,) = case.doc["failures"]
-    assert "end_s" not in failure  # permanent
-    _, _, voyage = load_case(case, tmp_path)  # simulated into tmp_path
-    (episode,) = analyze_voyage(voyage, METHODS["default"]).episodes
-    assert episode.group == "bow" and episode.ended_at_s is None
-    assert failure["onset_s"] <= episode.detected_at_s <= failure["onset_s"] + 60.0
-    lenient = analyze_voyage(voyage, replace(METHODS["default"], standing_back_ratio=0.0)).episodes
-    assert lenient[0].group == "bow" and lenient[0].ended_at_s is not None  # what the rule changes
+    assert episode.group == group and episode.ended_at_s is None
+    assert failure["onset_s"] <= episode.detected_at_s <= failure["onset_s"] + within_s
+    ended = analyze_voyage(voyage, replace(METHODS["default"], **before)).episodes
+    assert ended[0].group == group and ended[0].ended_at_s is not None  # what the rule changes
 
 
 def test_a_passing_alarm_is_judged_over_at_the_lenient_ratio(tmp_path):
