@@ -5,11 +5,13 @@ import csv
 import datetime as dt
 import json
 
+import numpy as np
 import pyarrow.parquet as pq
 import pytest
 from typer.testing import CliRunner
 
 from dpfdi_batch.cli import app
+from dpfdi_batch.fdi.detection import SEQUENTIAL_LOOKAHEAD_S
 
 from .conftest import sample_path, scenario_truth
 
@@ -76,9 +78,10 @@ def test_the_evidence_bundle_opens_in_other_tools_and_documents_every_column(inc
             assert stem in readme, (name, col)
     frame = pq.read_table(bundle / "frame.parquet").to_pydict()
     assert min(frame["t_s"]) >= FROM_S and max(frame["t_s"]) <= TO_S
-    seq = pq.read_table(bundle / "sequential.parquet").to_pydict()  # the test crossed its limit at the detection
-    first = next(e for e in summary["episodes"] if e["detected_at_s"] >= FROM_S)
-    at = seq["t_s"].index(first["detected_at_s"])
+    seq = pq.read_table(bundle / "sequential.parquet").to_pydict()  # the test crossed its limit at the detection,
+    first = next(e for e in summary["episodes"] if e["detected_at_s"] >= FROM_S)  # dated when its data was in
+    at = int(np.argmin(np.abs(np.asarray(seq["t_s"]) - (first["detected_at_s"] - SEQUENTIAL_LOOKAHEAD_S))))
+    assert abs(seq["t_s"][at] - (first["detected_at_s"] - SEQUENTIAL_LOOKAHEAD_S)) < 0.01
     assert first["alarm"] == "sequential test" and seq["ratio"][at] > 1.0 >= seq["ratio"][at - 1]
     assert seq["thruster"][at] in ("bow1", "bow2") and seq["onset_s"][at] <= first["detected_at_s"]
     replay = pq.read_table(bundle / "replay.parquet").to_pydict()

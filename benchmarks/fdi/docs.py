@@ -7,7 +7,8 @@ fdi-fresh-only.json (fault-free logs of two further seeds), fdi-trips-only.json 
 minutes), fdi-window-length.json (longer windows, other bias memories), fdi-loss-statistic.json (other inputs to the
 sequential test) and health-detectable.json (whether `detectable_loss` says which losses are found), and
 replaces what stands between the `<!-- fdi-anywhere:begin -->` and `<!-- fdi-anywhere:end -->` markers of
-docs/BENCHMARKS.md (and between its `fdi-episode-end` markers, from the files of EPISODE_END_RUNS) and between
+docs/BENCHMARKS.md (and between its `fdi-episode-end` and `fdi-glr-memory` markers, from the files of
+EPISODE_END_RUNS, GLR_MEMORY_TUNING and GLR_MEMORY_RUNS) and between
 `<!-- fdi-headline:begin -->` and `<!-- fdi-headline:end -->` of README.md, so that
 every number there is backed by a file in the repository.
 """
@@ -20,7 +21,7 @@ import re
 from pathlib import Path
 
 from .matrix import FRESH_SEEDS
-from .run import ROOT, _fmt, md_table
+from .run import ROOT, SEVENTH_DEFAULT, _fmt, md_table
 
 RESULTS = ROOT / "benchmarks" / "results"
 COLUMNS = ("method", "failures", "detection_rate", "false_alarms_per_hour", "fault_free_hours", "repeats_per_failure",
@@ -128,7 +129,8 @@ def detectable_lines(probe: dict) -> list[str]:
 # The tuning seeds were run before it, when `default` was the rule before.
 EPISODE_END_RUNS = (
     ("tuning 1, 2 (chosen here)", "fdi-tune-standing-back.json", "default", "default, standing back ratio 1"),
-    ("reporting 3, 4", "fdi-report-only.json", "default, standing back ratio 0.8", "default"),
+    ("reporting 3, 4", "fdi-report-only.json", "default, standing back ratio 0.8",
+     "default, sequential test memory 60 s, ratio 6"),
     ("7, 8", "fdi-unseen-standing-back.json", "default, standing back ratio 0.8", "default"),
     ("9, 10", "fdi-unseen2-standing-back.json", "default, standing back ratio 0.8", "default"),
 )
@@ -165,6 +167,84 @@ def _episode_end_row(seeds: str, name: str, doc: dict, before: str, since: str) 
             "file": f"`{name}`"}
 
 
+# The sequential test's memory and limit of 2026-12-15's eighth change, per seed set: (seeds, results file). Each file
+# runs the default since (`default`) and before it (SEVENTH_DEFAULT) on the same logs.
+GLR_MEMORY_RUNS = (
+    ("tuning 1, 2 (chosen here)", "fdi-tune-glr-memory.json"),
+    ("reporting 3, 4", "fdi-report-only.json"),
+    ("7, 8", "fdi-unseen-glr-memory.json"),
+    ("9, 10", "fdi-unseen2-glr-memory.json"),
+    ("fresh 5, 6 (fault-free)", "fdi-fresh-only.json"),
+    ("trips 5, 6 (back within 4 min)", "fdi-trips-only.json"),
+)
+GLR_MEMORY_TUNING = ("fdi-tune-glr-memory.json", "fdi-tune-glr-memory2.json")
+
+
+def _alarms(row: dict) -> str:
+    return f"{round(row['false_alarms_per_hour'] * row['fault_free_hours'])}"
+
+
+def _severity_rows(doc: dict, method: str) -> dict[str, dict]:
+    return {r["severity"]: r for r in doc["tables"]["targets"] if r["method"] == method}
+
+
+def _glr_memory_row(seeds: str, name: str, doc: dict, before: str, since: str) -> dict:
+    """One seed set's figures, the test before -> since; thrusters at 15 % load or more where a severity is named."""
+    overall = {r["method"]: r for r in doc["tables"]["overall"]}
+    b, a = overall[before], overall[since]
+    sb, sa = _severity_rows(doc, before), _severity_rows(doc, since)
+
+    def pair(sev: str, key: str) -> str:
+        if sev not in sa or sa[sev]["failures"] == 0:
+            return "-"
+        count = f" ({sa[sev]['failures']})" if key == "detection_rate" else ""
+        return f"{_fmt(sb[sev][key])} -> {_fmt(sa[sev][key])}{count}"
+
+    def overall_pair(key: str) -> str:
+        return f"{_fmt(b[key])} -> {_fmt(a[key])}" if a["failures"] else "-"
+
+    return {"seeds": seeds, "total losses found": pair("total", "detection_rate"),
+            "their median delay (s)": pair("total", "delay_median_s"),
+            "their p95 delay (s)": pair("total", "delay_p95_s"),
+            "50 % losses": pair("loss50", "detection_rate"), "30 % losses": pair("loss30", "detection_rate"),
+            "false alarms": f"{_alarms(b)} -> {_alarms(a)} in {a['fault_free_hours']:.0f} h",
+            "all failures found": overall_pair("detection_rate"), "group right (all)": overall_pair("group_accuracy"),
+            "file": f"`{name}`"}
+
+
+def glr_memory_lines(results: Path) -> list[str]:
+    """The sequential test's memory and limit: the choice on the tuning seeds, then before -> since on every set."""
+    before = SEVENTH_DEFAULT.name
+    tuning = [doc for name in GLR_MEMORY_TUNING if (doc := optional_json(results / name)) is not None]
+    choice = []
+    for doc in tuning:
+        for r in doc["tables"]["overall"]:
+            if r["method"].startswith("dp warning") or any(c["method"] == r["method"] for c in choice):
+                continue
+            sev = _severity_rows(doc, r["method"])
+            choice.append({"method": r["method"], "false alarms": f"{_alarms(r)} in {r['fault_free_hours']:.0f} h",
+                           "all failures found": _fmt(r["detection_rate"]),
+                           "total losses >= 15 % load": _fmt(sev["total"]["detection_rate"]),
+                           "median delay (s)": _fmt(sev["total"]["delay_median_s"]),
+                           "p95 delay (s)": _fmt(sev["total"]["delay_p95_s"]),
+                           "50 % losses": _fmt(sev["loss50"]["detection_rate"]),
+                           "30 % losses": _fmt(sev["loss30"]["detection_rate"]),
+                           "repeats per failure": _fmt(r["repeats_per_failure"])})
+    rows = [_glr_memory_row(seeds, name, doc, before, "default") for seeds, name in GLR_MEMORY_RUNS
+            if (doc := optional_json(results / name)) is not None
+            and any(r["method"] == before for r in doc["tables"]["overall"])]
+    out = []
+    if choice:
+        commands = "; ".join(f"`{d['meta']['command']}`" for d in tuning)
+        out += [f"On the tuning seeds ({commands}; {tuning[0]['meta']['date']}), alarms dated as since the change, "
+                "thrusters at 15 % load or more where a severity is named (`default` is memory 20 s, limit 4):", "",
+                *md_table(choice, tuple(choice[0]))]
+    if rows:
+        out += ["", f"Before (`{before}`) -> since (`default`), each file running both on the same logs:", "",
+                *md_table(rows, tuple(rows[0]))]
+    return out
+
+
 def episode_end_lines(results: Path) -> list[str]:
     """The rule before and since for an episode that stands, on every seed set it was run on."""
     rows = [_episode_end_row(seeds, name, doc, before, since) for seeds, name, before, since in EPISODE_END_RUNS
@@ -173,7 +253,9 @@ def episode_end_lines(results: Path) -> list[str]:
         return []
     return ["Each seed set's results file runs both rules on the same logs (the rule before: `default, standing back "
             "ratio 0.8`, the ratio a passing alarm is judged at; the tuning seeds' file was run before the change, "
-            "when that was `default`):", "", *md_table(rows, tuple(rows[0]))]
+            "when that was `default`; the reporting seeds' since the eighth change, the rule since being the default "
+            "of then, `default, sequential test memory 60 s, ratio 6`; the files of 7, 8 and 9, 10 before it, their "
+            "alarms dated at the test's crossing):", "", *md_table(rows, tuple(rows[0]))]
 
 
 def section(report: dict, tune: dict | None, ident: dict | None = None, true_wind: dict | None = None,
@@ -305,6 +387,7 @@ def main(argv=None) -> int:
                           optional_json(results / "fdi-loss-statistic.json"),
                           optional_json(results / "health-detectable.json")))
     replace_block(ROOT / "docs" / "BENCHMARKS.md", "fdi-episode-end", "\n".join(episode_end_lines(results)))
+    replace_block(ROOT / "docs" / "BENCHMARKS.md", "fdi-glr-memory", "\n".join(glr_memory_lines(results)))
     replace_block(ROOT / "README.md", "fdi-headline", headline(report, optional_json(results / "fdi-fresh-only.json")))
     return 0
 

@@ -33,7 +33,7 @@ from dpfdi_batch.fdi.methods import DEFAULT
 from dpfdi_batch.model.signals import smooth
 
 from .matrix import matrix
-from .run import load_case, true_failures, write_probe_results
+from .run import SEVENTH_DEFAULT, load_case, true_failures, write_probe_results
 
 BLOCK_S, SEEN_S, LOAD = 600.0, 600.0, 0.15
 RATIOS = (4.0, 5.0, 6.0, 8.0)
@@ -72,8 +72,9 @@ def _case(case) -> dict:
     nu = cal.drive.x0[:, 3:]
     nu_dot, nu_s = smooth(nu, dt, EQUATION_SMOOTH_S, deriv=1), smooth(nu, dt, EQUATION_SMOOTH_S)
     total = cal.drive.force()
-    c = float(np.exp(-dt / DEFAULT.glr_memory_s))
-    fast = {"memory_s": DEFAULT.glr_memory_s, "horizon_s": DEFAULT.glr_horizon_s, "grid_s": DEFAULT.glr_grid_s}
+    test = SEVENTH_DEFAULT  # the test as it ran when this was measured (60 s memory)
+    c = float(np.exp(-dt / test.glr_memory_s))
+    fast = {"memory_s": test.glr_memory_s, "horizon_s": test.glr_horizon_s, "grid_s": test.glr_grid_s}
     variants = {
         AS_RUN: (err, forces, fast),
         "forces smoothed as the accelerations": (err + total - smooth(total, dt, EQUATION_SMOOTH_S),

@@ -45,11 +45,14 @@ from .matrix import SUBSETS, Case, matrix
 ROOT = Path(__file__).resolve().parents[2]
 # Today's default without the sequential test of a loss: what that test adds.
 NO_GLR = replace(METHODS["default"], glr_ratio=0.0, name="default, no sequential test")
-# The default of 2026-12-15 from its sixth change (the sequential test joined the windows) until its seventh (an episode
-# that stands ends only where the failure fits no better than the healthy model), and the same without the test, the
-# default until the sixth: every variant measured before then derives from one of them, so that running one again
-# measures what its results file says.
-SIXTH_DEFAULT = replace(METHODS["default"], standing_back_ratio=0.0, name="default until the seventh change")
+# The default of 2026-12-15 from its seventh change until its eighth (the sequential test's drift memory 60 s, its limit
+# 6 x median); from its sixth change (the sequential test joined the windows) until its seventh (an episode that stands
+# ends only where the failure fits no better than the healthy model); and the sixth without the test, the default
+# until then. Every variant measured before the eighth derives from one of them, so that running one again measures
+# what its results file says (with alarms dated since the eighth when the data they rest on is in).
+SEVENTH_DEFAULT = replace(METHODS["default"], glr_memory_s=60.0, glr_ratio=6.0,
+                          name="default, sequential test memory 60 s, ratio 6")
+SIXTH_DEFAULT = replace(SEVENTH_DEFAULT, standing_back_ratio=0.0, name="default until the seventh change")
 WINDOWS_DEFAULT = replace(SIXTH_DEFAULT, glr_ratio=0.0, name="default, no sequential test")
 SWEEP = {
     **{f"paper k={k:g}": replace(METHODS["paper"], k=k, name=f"paper k={k:g}") for k in (1.0, 3.0, 10.0)},
@@ -172,9 +175,16 @@ CANDIDATES = {
        for b in (1.0, 1.25)},
     # an episode that stands ends only where the failure fits no better than this share of the healthy model's
     # misfit; 1: the default since 2026-12-15's seventh change, 0.8 (back_ratio, as a passing alarm) before it
-    **{f"default, standing back ratio {b:g}": replace(METHODS["default"], standing_back_ratio=b,
+    **{f"default, standing back ratio {b:g}": replace(SEVENTH_DEFAULT, standing_back_ratio=b,
                                                       name=f"default, standing back ratio {b:g}")
        for b in (0.8, 1.0, 1.25)},
+    # the sequential test's drift memory and limit: 20 s and 4 x median the default since 2026-12-15's eighth change
+    # (chosen on the tuning seeds, fdi-tune-glr-memory*.json), 60 s and 6 before it. A shorter memory tracks the drift
+    # closer and leaves a loss's onset the sharp change it is, at a lower limit for the same false alarms.
+    "default, sequential test memory 60 s, ratio 6": SEVENTH_DEFAULT,
+    **{f"default, sequential test memory {m:g} s, ratio {r:g}": replace(
+        METHODS["default"], glr_memory_s=m, glr_ratio=r, name=f"default, sequential test memory {m:g} s, ratio {r:g}")
+       for m, r in ((15.0, 4.0), (20.0, 4.0), (20.0, 4.5), (20.0, 5.0), (25.0, 4.5), (30.0, 5.5))},
     "leading, 30 s windows, 10 s step": replace(_D, step_s=10.0, window_s=30.0,
                                                 name="leading, 30 s windows, 10 s step"),
     "leading, 60 s windows, 10 s step": replace(_D, step_s=10.0, window_s=60.0,

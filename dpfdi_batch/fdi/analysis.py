@@ -17,6 +17,7 @@ from ..model.windows import Drive, mode_residuals, mode_signatures, valid_starts
 from .baseline import BaselineHealth, baseline_health
 from .calibration import MIN_USABLE_SHARE, Calibration, Validation, bias_samples, calibrate_voyage, fit_warnings
 from .detection import (
+    SEQUENTIAL_LOOKAHEAD_S,
     AlarmRule,
     EpisodeSpan,
     SequentialAlarms,
@@ -24,6 +25,7 @@ from .detection import (
     WindowVerdicts,
     detect_episodes,
     first_alarm,
+    lookahead_s,
     short_past_scale,
     trailing_bias,
     window_residuals,
@@ -258,13 +260,14 @@ def _detect(voyage: Voyage, config: MethodConfig, cal: Calibration):
         return not config.confirm_final or confirmed(span, verdicts)
 
     end_anyway = unsettled if config.end_unsettled and config.back_ratio > 0 else None
+    window_lookahead = lookahead_s(config.init, config.bias)
     scale = short_past_scale(valid, starts, memory, config.bias_short_margin) if config.bias else None
     v, spans = detect_episodes(residual_fn, starts, threshold, step, S, rule, bias_excluding if config.bias else None,
                                confirmed if config.min_explained > 0 or config.cusum_min_duration_s > 0 else None,
                                lasting if config.back_ratio > 0 else None, scale, end_anyway,
                                restart_scale if config.bias else None,
                                final if config.min_duration_s > 0 or config.confirm_final else None,
-                               _sequential_alarms(cal, config, dt))
+                               _sequential_alarms(cal, config, dt), int(round(window_lookahead / dt)))
     found = [(span, isolate(span, v)) for span in spans]
     if config.isolation == "posterior" and config.later_failures:
         for span, iso in list(found):
@@ -286,7 +289,8 @@ def _sequential_alarms(cal: Calibration, config: MethodConfig, dt: float) -> Seq
     if cal.loss is None:
         return None
     at = cal.loss.crossings(cal.loss_limit)
-    return SequentialAlarms(at, cal.loss.onset[at], int(round(GLR_QUIET_MEMORIES * config.glr_memory_s / dt)))
+    known = np.minimum(at + int(round(SEQUENTIAL_LOOKAHEAD_S / dt)), len(cal.loss.statistic) - 1)
+    return SequentialAlarms(known, cal.loss.onset[at], int(round(GLR_QUIET_MEMORIES * config.glr_memory_s / dt)))
 
 
 def _over_within(detected_sample: int, end_sample: int | None, dt: float, least_s: float) -> bool:
@@ -442,7 +446,8 @@ def _later_failures(span: EpisodeSpan, iso: Isolation, v: WindowVerdicts, run: _
         return []
     k = int(idx[onset[0]])
     over = ratio[onset[0]] > 1.0
-    detected = int(v.starts[k] + (int(over.argmax()) if onset[1] else S - 1))
+    lookahead = int(round(lookahead_s(config.init, config.bias) / voyage.dt))
+    detected = int(v.starts[k] + (max(int(over.argmax()), lookahead) if onset[1] else S - 1))
     new_span = EpisodeSpan(k, span.last if span.last >= k else end - 1, detected, span.end_sample,
                            alarm="later failure")
     if _over_within(detected, span.end_sample, voyage.dt, config.min_duration_s):

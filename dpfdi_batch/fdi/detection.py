@@ -81,6 +81,17 @@ def make_drive(t, eta, nu, thrust, wind_ne, T, dt, init: str, columns: np.ndarra
 EQUATION_SMOOTH_S = 20.0  # the equation error's velocities and accelerations are Savitzky-Golay over this span
 
 
+def lookahead_s(init: str, bias: bool) -> float:
+    """How far past a window's start its verdict sees: the smoothed initial state, and the equation error the bias
+    learns from up to the start, are centred fits over SMOOTH_STATE_S and EQUATION_SMOOTH_S. A window's alarm is
+    known no sooner than its start plus this, as a log read live would have it."""
+    return max(SMOOTH_STATE_S / 2 if init == "smoothed" else 0.0, EQUATION_SMOOTH_S / 2 if bias else 0.0)
+
+
+SEQUENTIAL_LOOKAHEAD_S = EQUATION_SMOOTH_S / 2  # the sequential test's statistic at t sees the equation error's
+# centred fit to t + this: its alarm is known from then on
+
+
 def smoothed_relative_wind(drive: Drive) -> tuple[np.ndarray, np.ndarray]:
     """Relative wind speed (m/s) and angle (rad) per sample on the smoothed velocities the equation error uses."""
     nu_s = smooth(drive.x0[:, 3:], drive.dt, EQUATION_SMOOTH_S)
@@ -232,7 +243,7 @@ def first_alarm(ratio: np.ndarray, rule: AlarmRule) -> tuple[int, bool] | None:
 def detect_episodes(residual_fn, starts: np.ndarray, threshold: Threshold, step: int, length: int,
                     rule: AlarmRule, bias_fn=None, confirm=None, lasting=None, limit_scale=None,
                     unsettled=None, restart_scale=None, final=None,
-                    sequential=None) -> tuple[WindowVerdicts, list[EpisodeSpan]]:
+                    sequential=None, lookahead: int = 0) -> tuple[WindowVerdicts, list[EpisodeSpan]]:
     """Windows judged in order, one episode at a time: the bias (if any) learns only from samples outside
     episodes and is frozen at its value when an episode starts; the episode ends when `rule.end_after`
     windows in a row fit the healthy model again. Vectorised over windows; the loop is over episodes.
@@ -249,7 +260,8 @@ def detect_episodes(residual_fn, starts: np.ndarray, threshold: Threshold, step:
     (`bias_fn(starts, excluded, True)`), and the limit of the windows after it is `restart_scale(starts, excluded)`
     (a short past's wider limit) where given. `final(span, verdicts)`, if given, may still reject an episode once its
     end is known, as `confirm` does. `sequential` (SequentialAlarms), if given, is a second test's alarms: where one
-    comes before the windows' next alarm, the episode starts there instead.
+    comes before the windows' next alarm, the episode starts there instead. A window's alarm is known no sooner than
+    `lookahead` samples after its start (`lookahead_s`); the sequential test's alarms come with theirs applied.
     """
     B = len(starts)
     scale = np.ones(B) if limit_scale is None else limit_scale
@@ -278,11 +290,11 @@ def detect_episodes(residual_fn, starts: np.ndarray, threshold: Threshold, step:
                 # a later window of those overlapping this one may cross sooner (it starts nearer the failure)
                 near = np.arange(a, int(np.searchsorted(starts, starts[a] + length - 1, side="right")))
                 crossed = near[first[near] >= 0]
-                detected = int(np.min(starts[crossed] + first[crossed]))
+                detected = int(np.min(starts[crossed] + np.maximum(first[crossed], lookahead)))
             else:
                 lo = _earliest(starts, rise, pos, length)
                 peaks = np.argmax(threshold.ratio(r[lo: a + 1], scale[lo: a + 1]), axis=1)
-                detected = int(np.max(starts[lo: a + 1] + peaks))
+                detected = int(np.max(starts[lo: a + 1] + np.maximum(peaks, lookahead)))
             found = a, rise, detected, "window limit" if onset[1] else "window evidence"
         if sequential is not None:
             # the sequential test's first alarm from here on, if sooner: its episode starts at the window on or

@@ -10,7 +10,7 @@ from benchmarks.fdi.run import CANDIDATES, load_case
 from dpfdi_batch.errors import PipelineFileError
 from dpfdi_batch.evaluation import TrueFailure, match
 from dpfdi_batch.fdi.analysis import analyze_voyage
-from dpfdi_batch.fdi.detection import short_past_scale, trailing_bias
+from dpfdi_batch.fdi.detection import SEQUENTIAL_LOOKAHEAD_S, short_past_scale, trailing_bias
 from dpfdi_batch.fdi.methods import METHODS
 from dpfdi_batch.ingest import build_voyage
 from dpfdi_batch.logio import read_log
@@ -195,17 +195,26 @@ def test_a_trip_is_one_episode_and_a_later_failure_over_too_soon_is_none(tmp_pat
 
 def test_the_sequential_test_finds_a_dead_thruster_sooner_than_the_windows():
     """Sample logs: bow2 dead from 400 s (inside the first 20 minutes), stern1 and main_port from 1500 s. The
-    sequential test of a loss (fdi/glr.py) raises each alarm within 30 s of the onset (14.5, 10.5 and 27.5 s on
-    2026-12-15), the windows alone 24.5, 41.5 and 56.5 s after it; the group isolated is the same either way."""
+    sequential test of a loss (fdi/glr.py) raises each alarm within 30 s of the onset (18.5, 16.0 and 24.5 s on
+    2026-12-15), the windows alone 24.5, 41.5 and 56.5 s after it; the group isolated is the same either way. The
+    equation error's velocities and accelerations are centred fits over 20 s, so the test's statistic at t already
+    holds the log to t + 10 s: each alarm is dated then, as a log read live would have it, never before the onset
+    (dated at the crossing, a 20 s memory put alarms up to 10 s ahead of onsets on the tuning seeds)."""
     vessel, _ = resolve_vessel("osv83")
     windows_only = replace(METHODS["default"], glr_ratio=0.0)
     for name, onset, group in (("bow2_early", 400.0, "bow"), ("stern1_total", 1500.0, "stern"),
                                ("main_port_total", 1500.0, "main")):
         voyage = build_voyage(read_log(sample_path(name)), vessel)
-        ep = analyze_voyage(voyage, METHODS["default"]).episodes
+        analysis = analyze_voyage(voyage, METHODS["default"])
+        ep = analysis.episodes
         late = analyze_voyage(voyage, windows_only).episodes
         assert len(ep) == len(late) == 1 and ep[0].group == late[0].group == group, name
         assert ep[0].span.alarm == "sequential test" and late[0].span.alarm != "sequential test"
+        cal = analysis.calibration
+        crossed = voyage.t_s[cal.loss.crossings(cal.loss_limit)]
+        first = crossed[crossed >= onset - SEQUENTIAL_LOOKAHEAD_S][0]
+        assert ep[0].detected_at_s == pytest.approx(first + SEQUENTIAL_LOOKAHEAD_S, abs=voyage.dt), name
         assert onset < ep[0].detected_at_s <= onset + 30.0, (name, ep[0].detected_at_s)
         assert late[0].detected_at_s >= ep[0].detected_at_s + 5.0, (name, late[0].detected_at_s)
         assert ep[0].onset_s is not None and abs(ep[0].onset_s - onset) <= 30.0
+

@@ -115,7 +115,8 @@ def failure_in_a_wander(tmp_path_factory):
 def test_a_failure_inside_the_fit_span_does_not_bend_the_curves(failure_in_a_wander):
     """The whole-log calibration fits the wind over the failure too. Blendermann's five parameters cannot take up a
     bow thruster's missing force at the angles the wind wandered through while it was dead; an order-5 Fourier
-    curve can, and did: its C_N came out off by 65 % of its peak and the failure was never raised."""
+    curve can, and did: its C_N came out off by 65 % of its peak and the failure was never raised (since 2026-12-15's
+    eighth change its bent curves raise a false episode at 1609 s instead, long after the thruster was back)."""
     analysis = analyze_voyage(failure_in_a_wander, DEFAULT)
     lo, hi = analysis.fit.gamma_range_deg_
     assert np.all(rms_error(analysis.fit.curve_, lo, hi)[1:] < 0.1)
@@ -123,4 +124,5 @@ def test_a_failure_inside_the_fit_span_does_not_bend_the_curves(failure_in_a_wan
     assert len(found) == 1 and 700.0 < found[0][0] < 760.0 and found[0][2] == "bow", found
     assert found[0][1] is not None and abs(found[0][1] - 1100.0) < 60.0, found
     fourier = analyze_voyage(failure_in_a_wander, replace(DEFAULT, wind=replace(DEFAULT.wind, form="fourier")))
-    assert rms_error(fourier.fit.curve_, *fourier.fit.gamma_range_deg_)[2] > 0.3 and not fourier.episodes
+    assert rms_error(fourier.fit.curve_, *fourier.fit.gamma_range_deg_)[2] > 0.3
+    assert not [e for e in fourier.episodes if e.detected_at_s < 1100.0 + 60.0], fourier.episodes
