@@ -89,7 +89,7 @@ DEFAULT = replace(
     envelope_margin=1.5, cusum_reference=0.7, cusum_limit=0.3, min_explained=0.6,
     later_failures=True, later_unless_back=True, end_after_clean_windows=9, back_ratio=0.8, back_min_signature=0.25,
     standing_back_ratio=1.0, end_unsettled=True,
-    gain_grid=(1.25, 1.5, 2.0), min_duration_s=240.0, episode_isolation_windows=60, glr_ratio=4.0, glr_memory_s=20.0,
+    gain_grid=(1.25, 1.5, 2.0), min_duration_s=240.0, episode_isolation_windows=60, glr_ratio=4.5, glr_memory_s=20.0,
 )
 METHODS: dict[str, MethodConfig] = {"paper": PAPER, "default": DEFAULT}
 

@@ -195,7 +195,7 @@ def test_a_trip_is_one_episode_and_a_later_failure_over_too_soon_is_none(tmp_pat
 
 def test_the_sequential_test_finds_a_dead_thruster_sooner_than_the_windows():
     """Sample logs: bow2 dead from 400 s (inside the first 20 minutes), stern1 and main_port from 1500 s. The
-    sequential test of a loss (fdi/glr.py) raises each alarm within 30 s of the onset (18.5, 16.0 and 24.5 s on
+    sequential test of a loss (fdi/glr.py) raises each alarm within 30 s of the onset (19.0, 16.5 and 29.0 s on
     2026-12-15), the windows alone 24.5, 41.5 and 56.5 s after it; the group isolated is the same either way. The
     equation error's velocities and accelerations are centred fits over 20 s, so the test's statistic at t already
     holds the log to t + 10 s: each alarm is dated then, as a log read live would have it, never before the onset
