@@ -170,7 +170,7 @@ def _episode_end_row(seeds: str, name: str, doc: dict, before: str, since: str) 
 # The sequential test's memory and limit of 2026-12-15's eighth change, per seed set: (seeds, results file). Each file
 # runs the default since (`default`) and before it (SEVENTH_DEFAULT) on the same logs.
 GLR_MEMORY_RUNS = (
-    ("tuning 1, 2 (chosen here)", "fdi-tune-glr-memory.json"),
+    ("tuning 1, 2 (the memory chosen here)", "fdi-tune-glr-memory.json"),
     ("reporting 3, 4", "fdi-report-only.json"),
     ("7, 8", "fdi-unseen-glr-memory.json"),
     ("9, 10", "fdi-unseen2-glr-memory.json"),
@@ -237,7 +237,7 @@ def glr_memory_lines(results: Path) -> list[str]:
     if choice:
         commands = "; ".join(f"`{d['meta']['command']}`" for d in tuning)
         out += [f"On the tuning seeds ({commands}; {tuning[0]['meta']['date']}), alarms dated as since the change, "
-                "thrusters at 15 % load or more where a severity is named (`default` is memory 20 s, limit 4):", "",
+                "thrusters at 15 % load or more where a severity is named (`default`: memory 20 s, limit 4.5):", "",
                 *md_table(choice, tuple(choice[0]))]
     if rows:
         out += ["", f"Before (`{before}`) -> since (`default`), each file running both on the same logs:", "",
