@@ -136,6 +136,11 @@ EPISODE_END_RUNS = (
 )
 
 
+def _alarms(row: dict) -> str:
+    """False alarms of a method's overall row, a count."""
+    return f"{round(row['false_alarms_per_hour'] * row['fault_free_hours'])}"
+
+
 def _permanent_kept(doc: dict, method: str) -> tuple[int, int]:
     """Detected permanent failures whose episode lasted to the log's end, and all detected permanent failures."""
     kept = total = 0
@@ -159,9 +164,7 @@ def _episode_end_row(seeds: str, name: str, doc: dict, before: str, since: str) 
                 ("recoveries ended within 120 s", "recovery_ended_within_120s"),
                 ("of those judgeable", "judgeable_ended_within_120s"),
                 ("repeats per failure", "repeats_per_failure"))},
-            "false alarms": f"{round(b['false_alarms_per_hour'] * b['fault_free_hours'])} -> "
-                            f"{round(a['false_alarms_per_hour'] * a['fault_free_hours'])} "
-                            f"in {a['fault_free_hours']:.0f} h",
+            "false alarms": f"{_alarms(b)} -> {_alarms(a)} in {a['fault_free_hours']:.0f} h",
             "detections": f"{round(b['detection_rate'] * b['failures'])} -> "
                           f"{round(a['detection_rate'] * a['failures'])} of {a['failures']}",
             "file": f"`{name}`"}
@@ -178,10 +181,6 @@ GLR_MEMORY_RUNS = (
     ("trips 5, 6 (back within 4 min)", "fdi-trips-only.json"),
 )
 GLR_MEMORY_TUNING = ("fdi-tune-glr-memory.json", "fdi-tune-glr-memory2.json")
-
-
-def _alarms(row: dict) -> str:
-    return f"{round(row['false_alarms_per_hour'] * row['fault_free_hours'])}"
 
 
 def _severity_rows(doc: dict, method: str) -> dict[str, dict]:

@@ -260,14 +260,13 @@ def _detect(voyage: Voyage, config: MethodConfig, cal: Calibration):
         return not config.confirm_final or confirmed(span, verdicts)
 
     end_anyway = unsettled if config.end_unsettled and config.back_ratio > 0 else None
-    window_lookahead = lookahead_s(config.init, config.bias)
     scale = short_past_scale(valid, starts, memory, config.bias_short_margin) if config.bias else None
     v, spans = detect_episodes(residual_fn, starts, threshold, step, S, rule, bias_excluding if config.bias else None,
                                confirmed if config.min_explained > 0 or config.cusum_min_duration_s > 0 else None,
                                lasting if config.back_ratio > 0 else None, scale, end_anyway,
                                restart_scale if config.bias else None,
                                final if config.min_duration_s > 0 or config.confirm_final else None,
-                               _sequential_alarms(cal, config, dt), int(round(window_lookahead / dt)))
+                               _sequential_alarms(cal, config, dt), _window_lookahead(config, dt))
     found = [(span, isolate(span, v)) for span in spans]
     if config.isolation == "posterior" and config.later_failures:
         for span, iso in list(found):
@@ -279,6 +278,11 @@ def _detect(voyage: Voyage, config: MethodConfig, cal: Calibration):
              if not any(sp.detected_sample < (f.end_sample if f.end_sample is not None else np.inf)
                         and sp.end_sample > f.detected_sample for f, _ in found)]
     return v, found, short, S, step
+
+
+def _window_lookahead(config: MethodConfig, dt: float) -> int:
+    """Samples past its start before a window's alarm is known (detection.lookahead_s)."""
+    return int(round(lookahead_s(config.init, config.bias) / dt))
 
 
 GLR_QUIET_MEMORIES = 3.0  # after an episode, the sequential test counts onsets this many of its memories after the end
@@ -446,8 +450,7 @@ def _later_failures(span: EpisodeSpan, iso: Isolation, v: WindowVerdicts, run: _
         return []
     k = int(idx[onset[0]])
     over = ratio[onset[0]] > 1.0
-    lookahead = int(round(lookahead_s(config.init, config.bias) / voyage.dt))
-    detected = int(v.starts[k] + (max(int(over.argmax()), lookahead) if onset[1] else S - 1))
+    detected = int(v.starts[k] + (max(int(over.argmax()), _window_lookahead(config, voyage.dt)) if onset[1] else S - 1))
     new_span = EpisodeSpan(k, span.last if span.last >= k else end - 1, detected, span.end_sample,
                            alarm="later failure")
     if _over_within(detected, span.end_sample, voyage.dt, config.min_duration_s):

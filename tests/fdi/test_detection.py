@@ -217,4 +217,3 @@ def test_the_sequential_test_finds_a_dead_thruster_sooner_than_the_windows():
         assert onset < ep[0].detected_at_s <= onset + 30.0, (name, ep[0].detected_at_s)
         assert late[0].detected_at_s >= ep[0].detected_at_s + 5.0, (name, late[0].detected_at_s)
         assert ep[0].onset_s is not None and abs(ep[0].onset_s - onset) <= 30.0
-
