@@ -8,9 +8,9 @@ minutes), fdi-window-length.json (longer windows, other bias memories), fdi-loss
 sequential test) and health-detectable.json (whether `detectable_loss` says which losses are found), and
 replaces what stands between the `<!-- fdi-anywhere:begin -->` and `<!-- fdi-anywhere:end -->` markers of
 docs/BENCHMARKS.md (and between its `fdi-episode-end` and `fdi-glr-memory` markers, from the files of
-EPISODE_END_RUNS, GLR_MEMORY_TUNING and GLR_MEMORY_RUNS) and between
-`<!-- fdi-headline:begin -->` and `<!-- fdi-headline:end -->` of README.md, so that
-every number there is backed by a file in the repository.
+EPISODE_END_RUNS, GLR_MEMORY_TUNING and GLR_MEMORY_RUNS, and its `fdi-targets` markers, issue 11's targets with
+whether each is met, also from UNTUNED_FALSE_ALARMS) and between the `fdi-headline` and `fdi-targets` markers of
+README.md, so that every number there is backed by a file in the repository.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ import re
 from pathlib import Path
 
 from .matrix import FRESH_SEEDS
-from .run import ROOT, SEVENTH_DEFAULT, _fmt, md_table
+from .run import PAIR_MEAN, ROOT, SEVENTH_DEFAULT, _fmt, md_table
 
 RESULTS = ROOT / "benchmarks" / "results"
 COLUMNS = ("method", "failures", "detection_rate", "false_alarms_per_hour", "fault_free_hours", "repeats_per_failure",
@@ -131,8 +131,10 @@ EPISODE_END_RUNS = (
     ("tuning 1, 2 (chosen here)", "fdi-tune-standing-back.json", "default", "default, standing back ratio 1"),
     ("reporting 3, 4", "fdi-report-only.json", "default, standing back ratio 0.8",
      "default, sequential test memory 60 s, ratio 6"),
-    ("7, 8", "fdi-unseen-standing-back.json", "default, standing back ratio 0.8", "default"),
-    ("9, 10", "fdi-unseen2-standing-back.json", "default, standing back ratio 0.8", "default"),
+    ("7, 8", "fdi-unseen-standing-back.json", "default, standing back ratio 0.8",
+     "default, sequential test memory 60 s, ratio 6"),
+    ("9, 10", "fdi-unseen2-standing-back.json", "default, standing back ratio 0.8",
+     "default, sequential test memory 60 s, ratio 6"),
 )
 
 
@@ -154,12 +156,17 @@ def _permanent_kept(doc: dict, method: str) -> tuple[int, int]:
     return kept, total
 
 
+def _permanent_pair(doc: dict, before: str, since: str) -> str:
+    """Detected permanent failures kept as one episode, the method before -> since."""
+    (k0, n0), (k1, n1) = _permanent_kept(doc, before), _permanent_kept(doc, since)
+    return f"{k0} of {n0} -> {k1} of {n1}" if n0 or n1 else "-"
+
+
 def _episode_end_row(seeds: str, name: str, doc: dict, before: str, since: str) -> dict:
     """One seed set's figures of the episode end, the rule before -> the rule since."""
     overall = {r["method"]: r for r in doc["tables"]["overall"]}
     b, a = overall[before], overall[since]
-    (k0, n0), (k1, n1) = _permanent_kept(doc, before), _permanent_kept(doc, since)
-    return {"seeds": seeds, "permanent failures kept as one episode": f"{k0} of {n0} -> {k1} of {n1}",
+    return {"seeds": seeds, "permanent failures kept as one episode": _permanent_pair(doc, before, since),
             **{label: f"{_fmt(b[key])} -> {_fmt(a[key])}" for label, key in (
                 ("recoveries ended within 120 s", "recovery_ended_within_120s"),
                 ("of those judgeable", "judgeable_ended_within_120s"),
@@ -208,7 +215,7 @@ def _glr_memory_row(seeds: str, name: str, doc: dict, before: str, since: str) -
             "50 % losses": pair("loss50", "detection_rate"), "30 % losses": pair("loss30", "detection_rate"),
             "false alarms": f"{_alarms(b)} -> {_alarms(a)} in {a['fault_free_hours']:.0f} h",
             "all failures found": overall_pair("detection_rate"), "group right (all)": overall_pair("group_accuracy"),
-            "file": f"`{name}`"}
+            "permanent failures kept as one episode": _permanent_pair(doc, before, since), "file": f"`{name}`"}
 
 
 def glr_memory_lines(results: Path) -> list[str]:
@@ -252,9 +259,9 @@ def episode_end_lines(results: Path) -> list[str]:
         return []
     return ["Each seed set's results file runs both rules on the same logs (the rule before: `default, standing back "
             "ratio 0.8`, the ratio a passing alarm is judged at; the tuning seeds' file was run before the change, "
-            "when that was `default`; the reporting seeds' since the eighth change, the rule since being the default "
-            "of then, `default, sequential test memory 60 s, ratio 6`; the files of 7, 8 and 9, 10 before it, their "
-            "alarms dated at the test's crossing):", "", *md_table(rows, tuple(rows[0]))]
+            "when that was `default`; the other sets' since the eighth change, the rule since being the default of "
+            "then, `default, sequential test memory 60 s, ratio 6`, with alarms dated as since that change):", "",
+            *md_table(rows, tuple(rows[0]))]
 
 
 def section(report: dict, tune: dict | None, ident: dict | None = None, true_wind: dict | None = None,
@@ -352,13 +359,93 @@ def headline(report: dict, fresh: dict | None = None) -> str:
     return "\n".join(out)
 
 
+# Issue 11's targets: (what, the target, where the figure is, its test). `where` is (table, severity or None, key):
+# the reporting seeds' targets table (thrusters at 15 % load or more) by severity, or the overall table.
+TARGETS = (
+    ("total loss at >= 15 % load: detected", ">= 0.98", ("targets", "total", "detection_rate"), lambda v: v >= 0.98),
+    ("...its median delay (s)", "<= 30", ("targets", "total", "delay_median_s"), lambda v: v <= 30.0),
+    ("...its 95th percentile delay (s)", "<= 90", ("targets", "total", "delay_p95_s"), lambda v: v <= 90.0),
+    ("50 % loss at >= 15 % load: detected", ">= 0.90", ("targets", "loss50", "detection_rate"), lambda v: v >= 0.9),
+    ("30 % loss at >= 15 % load: detected", "reported", ("targets", "loss30", "detection_rate"), None),
+    ("false alarms per fault-free hour (default: its test's limit set after reading them)", "<= 0.02",
+     ("overall", None, "false_alarms_per_hour"), lambda v: v <= 0.02),
+    ("group right, all detections", ">= 0.99", ("overall", None, "group_accuracy"), lambda v: v >= 0.99),
+    ("named thruster right", ">= 0.90", ("overall", None, "named_right"), lambda v: v >= 0.9),
+    ("wrong thruster stated at p >= 0.8", "0", ("overall", None, "wrong_at_p08"), lambda v: v == 0),
+    ("effectiveness error (MAE)", "<= 0.10", ("overall", None, "effectiveness_mae"), lambda v: v <= 0.1),
+)
+HEALTH_TARGET = ("failed in the log (alone in its group)", "failed in the log (shares its group)", PAIR_MEAN,
+                 "healthy (alone in its group)", "healthy (shares its group)")
+UNTUNED_FALSE_ALARMS = ("fdi-unseen-glr-memory.json", "fdi-unseen2-glr-memory.json", "fdi-fresh-only.json")
+
+
+def _verdict(value, test) -> str:
+    if value is None:
+        return "-"
+    return "reported" if test is None else "met" if test(value) else "not met"
+
+
+def scorecard_lines(report: dict, results: Path, methods: tuple[str, ...] = ("default", "paper")) -> list[str]:
+    """Issue 11's targets against the reporting seeds' figures, per method, with whether each is met; the health
+    target per kind of thruster (each thruster within 0.1 of the truth: met only where all are); false alarms also
+    pooled over the seed sets no parameter was read on."""
+    t = report["tables"]
+    rows = {("targets", r["severity"], r["method"]): r for r in t["targets"]}
+    rows |= {("overall", None, r["method"]): r for r in t["overall"]}
+    head = "| target | required | " + " | ".join(f"{m} | met" for m in methods) + " |"
+    out = [f"Issue 11's targets on the reporting seeds (`fdi-report-only.json`, {report['meta']['date']}):", "",
+           head, "|" + "---|" * (2 + 2 * len(methods))]
+    for what, required, (table, sev, key), test in TARGETS:
+        cells = []
+        for m in methods:
+            v = rows.get((table, sev, m), {}).get(key)
+            cells += [_fmt(v), _verdict(v, test)]
+        out.append(f"| {what} | {required} | " + " | ".join(cells) + " |")
+    health = {(r["method"], r["thrusters"]): r for r in t.get("health", [])}
+    for kind in HEALTH_TARGET:
+        cells = []
+        for m in methods:
+            h = health.get((m, kind))
+            cells += (["-", "-"] if h is None else
+                      [f"{_fmt(h['mae'])} off, {h['within_0.1']:.0%} within 0.1 ({h['n']})",
+                       "met" if h["within_0.1"] == 1.0 else "on average" if h["mae"] <= 0.1 else "not met"])
+        out.append(f"| `thruster_health` at >= 15 % load, {kind} | within 0.1 | " + " | ".join(cells) + " |")
+    pooled = [doc for name in UNTUNED_FALSE_ALARMS if (doc := optional_json(results / name)) is not None]
+    if pooled:
+        cells = []
+        for m in methods:
+            have = [r for doc in pooled for r in doc["tables"]["overall"] if r["method"] == m]
+            count = sum(round(r["false_alarms_per_hour"] * r["fault_free_hours"]) for r in have)
+            hours = sum(r["fault_free_hours"] for r in have)
+            files = f"{len(have)} file{'s' if len(have) > 1 else ''}"
+            cells += (["-", "-"] if not have else
+                      [f"{count} in {hours:.0f} h ({files})", _verdict(count / hours, lambda v: v <= 0.02)])
+        out.append("| false alarms, seeds 7/8, 9/10 and the fresh fault-free logs (no limit read on them) | <= 0.02 "
+                   "per h | " + " | ".join(cells) + " |")
+        out += ["", "Those files: " + ", ".join(f"`{name}`" for name in UNTUNED_FALSE_ALARMS) + " (a method not in "
+                "one of them is counted over the others)."]
+    return out
+
+
+def _markers(name: str) -> tuple[str, str]:
+    return f"<!-- {name}:begin -->", f"<!-- {name}:end -->"
+
+
 def replace_block(path: Path, name: str, text: str) -> None:
+    """Put `text` between the `name` markers of the file at `path`."""
     doc = path.read_text()
-    begin, end = f"<!-- {name}:begin -->", f"<!-- {name}:end -->"
+    begin, end = _markers(name)
     if begin not in doc:
         raise SystemExit(f"{path}: no {begin} marker")
     new = re.sub(re.escape(begin) + ".*?" + re.escape(end), lambda _: f"{begin}\n{text}\n{end}", doc, flags=re.S)
     path.write_text(new)
+
+
+def current_block(path: Path, name: str) -> str | None:
+    """What stands between the `name` markers of the file at `path` (None without them)."""
+    begin, end = _markers(name)
+    m = re.search(re.escape(begin) + "\n(.*?)\n" + re.escape(end), path.read_text(), flags=re.S)
+    return None if m is None else m.group(1)
 
 
 def results_folder(doc: str, argv=None) -> Path:
@@ -373,21 +460,30 @@ def optional_json(path: Path):
     return json.loads(path.read_text()) if path.exists() else None
 
 
-def main(argv=None) -> int:
-    results = results_folder(__doc__, argv)
+def blocks(results: Path) -> list[tuple[Path, str, str]]:
+    """Every block this generator writes, as (file, marker name, text), from the results files in `results`."""
     report = json.loads((results / "fdi-report-only.json").read_text())
-    replace_block(ROOT / "docs" / "BENCHMARKS.md", "fdi-anywhere",
-                  section(report, optional_json(results / "fdi-tune-only.json"),
-                          optional_json(results / "health-identifiability.json"),
-                          optional_json(results / "health-identifiability-truewind.json"),
-                          optional_json(results / "fdi-fresh-only.json"),
-                          optional_json(results / "fdi-trips-only.json"),
-                          optional_json(results / "fdi-window-length.json"),
-                          optional_json(results / "fdi-loss-statistic.json"),
-                          optional_json(results / "health-detectable.json")))
-    replace_block(ROOT / "docs" / "BENCHMARKS.md", "fdi-episode-end", "\n".join(episode_end_lines(results)))
-    replace_block(ROOT / "docs" / "BENCHMARKS.md", "fdi-glr-memory", "\n".join(glr_memory_lines(results)))
-    replace_block(ROOT / "README.md", "fdi-headline", headline(report, optional_json(results / "fdi-fresh-only.json")))
+    benchmarks_md, readme = ROOT / "docs" / "BENCHMARKS.md", ROOT / "README.md"
+    anywhere = section(report, optional_json(results / "fdi-tune-only.json"),
+                       optional_json(results / "health-identifiability.json"),
+                       optional_json(results / "health-identifiability-truewind.json"),
+                       optional_json(results / "fdi-fresh-only.json"),
+                       optional_json(results / "fdi-trips-only.json"),
+                       optional_json(results / "fdi-window-length.json"),
+                       optional_json(results / "fdi-loss-statistic.json"),
+                       optional_json(results / "health-detectable.json"))
+    targets = "\n".join(scorecard_lines(report, results))
+    return [(benchmarks_md, "fdi-anywhere", anywhere),
+            (benchmarks_md, "fdi-episode-end", "\n".join(episode_end_lines(results))),
+            (benchmarks_md, "fdi-glr-memory", "\n".join(glr_memory_lines(results))),
+            (benchmarks_md, "fdi-targets", targets),
+            (readme, "fdi-headline", headline(report, optional_json(results / "fdi-fresh-only.json"))),
+            (readme, "fdi-targets", targets)]
+
+
+def main(argv=None) -> int:
+    for path, name, text in blocks(results_folder(__doc__, argv)):
+        replace_block(path, name, text)
     return 0
 
 

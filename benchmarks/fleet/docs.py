@@ -7,6 +7,7 @@ fleet-fouling-*.json for other night lengths, where made).
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 from ..fdi.docs import ROOT, replace_block, results_folder
 
@@ -39,12 +40,17 @@ def section(docs: dict[str, dict]) -> str:
     return "\n".join(lines)
 
 
-def main(argv=None) -> int:
-    results = results_folder(__doc__, argv)
+def blocks(results: Path) -> list[tuple[Path, str, str]]:
+    """The block this generator writes, as (file, marker name, text), from the results files in `results`."""
     docs = {p.name: json.loads(p.read_text()) for p in sorted(results.glob("fleet-fouling*.json"))}
     if not docs:
         raise SystemExit(f"{results}: no fleet-fouling*.json; run python -m benchmarks.fleet.fouling first")
-    replace_block(ROOT / "docs" / "BENCHMARKS.md", "fleet-health", section(docs))
+    return [(ROOT / "docs" / "BENCHMARKS.md", "fleet-health", section(docs))]
+
+
+def main(argv=None) -> int:
+    for path, name, text in blocks(results_folder(__doc__, argv)):
+        replace_block(path, name, text)
     return 0
 
 

@@ -103,16 +103,21 @@ def section(rows: list[dict], writers: dict | None, encodings: list[dict] | None
     return "\n".join(lines).rstrip()
 
 
-def main(argv=None) -> int:
-    results = results_folder(__doc__, argv)
+def blocks(results: Path) -> list[tuple[Path, str, str]]:
+    """The block this generator writes, as (file, marker name, text), from the results files in `results`."""
     rows = json.loads((results / "speed.json").read_text()) + (optional_json(results / "speed-48h.json") or [])
 
     def optional(name: str):
         return optional_json(results / name)
 
-    replace_block(ROOT / "docs" / "BENCHMARKS.md", "speed",
-                  section(sorted(rows, key=lambda r: r["hours"]), optional("writers.json"), optional("encodings.json"),
-                          optional("fleet.json"), optional("fleet-night.json"), optional("fleet-ceiling.json")))
+    return [(ROOT / "docs" / "BENCHMARKS.md", "speed",
+             section(sorted(rows, key=lambda r: r["hours"]), optional("writers.json"), optional("encodings.json"),
+                     optional("fleet.json"), optional("fleet-night.json"), optional("fleet-ceiling.json")))]
+
+
+def main(argv=None) -> int:
+    for path, name, text in blocks(results_folder(__doc__, argv)):
+        replace_block(path, name, text)
     return 0
 
 
