@@ -441,6 +441,13 @@ def replace_block(path: Path, name: str, text: str) -> None:
     path.write_text(new)
 
 
+def write_blocks(made: list[tuple[Path, str, str]]) -> int:
+    """Write each (file, marker name, text) of a generator's `blocks`; 0, a command's exit status."""
+    for path, name, text in made:
+        replace_block(path, name, text)
+    return 0
+
+
 def current_block(path: Path, name: str) -> str | None:
     """What stands between the `name` markers of the file at `path` (None without them)."""
     begin, end = _markers(name)
@@ -482,9 +489,7 @@ def blocks(results: Path) -> list[tuple[Path, str, str]]:
 
 
 def main(argv=None) -> int:
-    for path, name, text in blocks(results_folder(__doc__, argv)):
-        replace_block(path, name, text)
-    return 0
+    return write_blocks(blocks(results_folder(__doc__, argv)))
 
 
 if __name__ == "__main__":

@@ -9,7 +9,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from ..fdi.docs import ROOT, replace_block, results_folder
+from ..fdi.docs import ROOT, results_folder, write_blocks
 
 
 def _row(name: str, doc: dict, subset: str) -> str:
@@ -49,9 +49,7 @@ def blocks(results: Path) -> list[tuple[Path, str, str]]:
 
 
 def main(argv=None) -> int:
-    for path, name, text in blocks(results_folder(__doc__, argv)):
-        replace_block(path, name, text)
-    return 0
+    return write_blocks(blocks(results_folder(__doc__, argv)))
 
 
 if __name__ == "__main__":

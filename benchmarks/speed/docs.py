@@ -12,7 +12,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from ..fdi.docs import optional_json, replace_block, results_folder
+from ..fdi.docs import optional_json, results_folder, write_blocks
 
 ROOT = Path(__file__).resolve().parents[2]
 STAGES = ("ingest", "analyze_summary_only", "analyze_with_report", "analyze_full")
@@ -116,9 +116,7 @@ def blocks(results: Path) -> list[tuple[Path, str, str]]:
 
 
 def main(argv=None) -> int:
-    for path, name, text in blocks(results_folder(__doc__, argv)):
-        replace_block(path, name, text)
-    return 0
+    return write_blocks(blocks(results_folder(__doc__, argv)))
 
 
 if __name__ == "__main__":
