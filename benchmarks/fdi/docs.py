@@ -138,9 +138,18 @@ EPISODE_END_RUNS = (
 )
 
 
-def _alarms(row: dict) -> str:
+def _alarm_count(row: dict) -> int:
     """False alarms of a method's overall row, a count."""
-    return f"{round(row['false_alarms_per_hour'] * row['fault_free_hours'])}"
+    return round(row["false_alarms_per_hour"] * row["fault_free_hours"])
+
+
+def _alarms(row: dict) -> str:
+    return str(_alarm_count(row))
+
+
+def _alarm_pair(before: dict, since: dict) -> str:
+    """False alarms of two overall rows of the same logs, before -> since, and the hours they were counted over."""
+    return f"{_alarms(before)} -> {_alarms(since)} in {since['fault_free_hours']:.0f} h"
 
 
 def _permanent_kept(doc: dict, method: str) -> tuple[int, int]:
@@ -171,7 +180,7 @@ def _episode_end_row(seeds: str, name: str, doc: dict, before: str, since: str) 
                 ("recoveries ended within 120 s", "recovery_ended_within_120s"),
                 ("of those judgeable", "judgeable_ended_within_120s"),
                 ("repeats per failure", "repeats_per_failure"))},
-            "false alarms": f"{_alarms(b)} -> {_alarms(a)} in {a['fault_free_hours']:.0f} h",
+            "false alarms": _alarm_pair(b, a),
             "detections": f"{round(b['detection_rate'] * b['failures'])} -> "
                           f"{round(a['detection_rate'] * a['failures'])} of {a['failures']}",
             "file": f"`{name}`"}
@@ -213,7 +222,7 @@ def _glr_memory_row(seeds: str, name: str, doc: dict, before: str, since: str) -
             "their median delay (s)": pair("total", "delay_median_s"),
             "their p95 delay (s)": pair("total", "delay_p95_s"),
             "50 % losses": pair("loss50", "detection_rate"), "30 % losses": pair("loss30", "detection_rate"),
-            "false alarms": f"{_alarms(b)} -> {_alarms(a)} in {a['fault_free_hours']:.0f} h",
+            "false alarms": _alarm_pair(b, a),
             "all failures found": overall_pair("detection_rate"), "group right (all)": overall_pair("group_accuracy"),
             "permanent failures kept as one episode": _permanent_pair(doc, before, since), "file": f"`{name}`"}
 
@@ -415,7 +424,7 @@ def scorecard_lines(report: dict, results: Path, methods: tuple[str, ...] = ("de
         cells = []
         for m in methods:
             have = [r for doc in pooled for r in doc["tables"]["overall"] if r["method"] == m]
-            count = sum(round(r["false_alarms_per_hour"] * r["fault_free_hours"]) for r in have)
+            count = sum(_alarm_count(r) for r in have)
             hours = sum(r["fault_free_hours"] for r in have)
             files = f"{len(have)} file{'s' if len(have) > 1 else ''}"
             cells += (["-", "-"] if not have else
