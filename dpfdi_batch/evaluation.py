@@ -142,7 +142,7 @@ class Metrics:
             exc = r.excursion_s[k] if k < len(r.excursion_s) else None
             if exc is None or e["detected_at_s"] <= exc:
                 self.before_excursion += 1
-            said = e["thruster"] or f"{e['group']} (group)"
+            said = e["thruster"] or (f"{e['group']} (group)" if e["group"] else "undecided")
             self.confusion[(f.thruster, said)] = self.confusion.get((f.thruster, said), 0) + 1
             if e["thruster"] is not None:
                 self.thruster_named += 1

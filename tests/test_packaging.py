@@ -57,3 +57,29 @@ def test_both_module_entry_points_run_the_cli():
                               check=False)
         assert done.returncode == 0, (module, done.stderr)
         assert "--pipeline" in done.stdout, module
+
+
+def _imports(folder) -> dict[str, set[str]]:
+    """Every module each .py file below `folder` imports (absolute names, relative ones as '.')."""
+    import ast
+
+    out = {}
+    for path in folder.rglob("*.py"):
+        names = set()
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Import):
+                names |= {a.name for a in node.names}
+            elif isinstance(node, ast.ImportFrom):
+                names.add("." if node.level else node.module or "")
+        out[str(path.relative_to(ROOT))] = names
+    return out
+
+
+def test_the_package_never_imports_the_gpl_simulator_and_the_outside_benchmark_takes_nothing_of_the_package():
+    """MCSimPython is GPL-3.0: only benchmarks/outside may import it (the tool stays MIT); and the outside simulator
+    is independent of the detector: it takes no class of dpfdi_batch."""
+    package = _imports(ROOT / "dpfdi_batch")
+    assert package and not [p for p, names in package.items() if any(n.startswith("MCSimPython") for n in names)]
+    outside = _imports(ROOT / "benchmarks" / "outside")
+    assert any(n.startswith("MCSimPython") for names in outside.values() for n in names)
+    assert not [p for p, names in outside.items() if any(n.startswith("dpfdi_batch") for n in names)]

@@ -417,7 +417,7 @@ def scorecard_lines(report: dict, results: Path, methods: tuple[str, ...] = ("de
             h = health.get((m, kind))
             cells += (["-", "-"] if h is None else
                       [f"{_fmt(h['mae'])} off, {h['within_0.1']:.0%} within 0.1 ({h['n']})",
-                       "met" if h["within_0.1"] == 1.0 else "on average" if h["mae"] <= 0.1 else "not met"])
+                       "met" if h["within_0.1"] == 1.0 else "not met"])  # met or not: no softer word
         out.append(f"| `thruster_health` at >= 15 % load, {kind} | within 0.1 | " + " | ".join(cells) + " |")
     pooled = [doc for name in UNTUNED_FALSE_ALARMS if (doc := optional_json(results / name)) is not None]
     if pooled:
@@ -434,6 +434,153 @@ def scorecard_lines(report: dict, results: Path, methods: tuple[str, ...] = ("de
         out += ["", "Those files: " + ", ".join(f"`{name}`" for name in UNTUNED_FALSE_ALARMS) + " (a method not in "
                 "one of them is counted over the others)."]
     return out
+
+
+OUTSIDE_RUNS = (("fdi-outside-tune-baseline.json", "tuning seeds, the default of before 2026-12-21"),
+                ("fdi-outside-tune-excursion.json", "tuning seeds, 2026-12-21"),
+                ("fdi-outside-tune-learnt.json", "tuning seeds, 2026-12-21"),
+                ("fdi-outside-tune-confirm.json", "tuning seeds, 2026-12-21"))
+SEAS_RUNS = (("fdi-tune-seas-excursion.json", "tuning seeds, 2026-12-21"),
+             ("fdi-tune-seas-learnt.json", "tuning seeds, 2026-12-21"),
+             ("fdi-tune-seas-confirm.json", "tuning seeds, 2026-12-21"))
+CALM_RUNS = (("fdi-tune-learnt.json", "tuning seeds, 2026-12-21"),)
+OUTSIDE_HEADLINE = "fdi-outside-tune-excursion.json"  # the README's outside targets: the latest outside run
+OUTSIDE_COLUMNS = ("run", "method", "vessel", "failures", "detected", "total >= 15 % load", "50 % >= 15 % load",
+                   "delay median (s)", "off station within 300 s: an episode", "false alarms",
+                   "false alarms per h")
+EXCURSION_WITHIN_S = 300.0  # an excursion this soon after an onset is the failure's (the scoring's detection span)
+
+
+def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """Wilson's 95 % interval of a proportion k / n."""
+    if n == 0:
+        return (float("nan"), float("nan"))
+    p = k / n
+    c = (p + z * z / (2 * n)) / (1 + z * z / n)
+    h = z * ((p * (1 - p) + z * z / (4 * n)) / n) ** 0.5 / (1 + z * z / n)
+    return (max(0.0, c - h), min(1.0, c + h))
+
+
+def poisson_rate(k: int, hours: float) -> tuple[float, float]:
+    """The exact (Garwood) 95 % interval of a rate of k events in `hours`."""
+    from scipy.stats import chi2
+
+    lo = 0.0 if k == 0 else chi2.ppf(0.025, 2 * k) / 2
+    return (lo / hours, chi2.ppf(0.975, 2 * k + 2) / 2 / hours)
+
+
+def _severity(f: dict) -> str:
+    """A failure's severity from the effectiveness of its command (the hull's thrust factor, 0.95 to 1.05, in it)."""
+    e = f["effectiveness"]
+    return "total" if e < 0.25 else "loss50" if 0.35 <= e < 0.65 else "loss30" if 0.65 <= e < 0.8 else "other"
+
+
+def _share(k: int, n: int) -> str:
+    if not n:
+        return "-"
+    lo, hi = wilson(k, n)
+    return f"{k} of {n} ({k / n:.2f}, {lo:.2f}-{hi:.2f})"
+
+
+def _outside_row(run: str, method: str, hull: str, cases: list[dict]) -> dict:
+    fails = [(f, m, x) for c in cases for f, m, x in zip(c["failures"], c["matched"], c["excursion_s"], strict=True)]
+    found = [m for _, m, _ in fails if m]
+    loaded = {sev: [(f, m) for f, m, _ in fails if (f["load"] or 0) >= 0.15 and _severity(f) == sev]
+              for sev in ("total", "loss50")}
+    off = [(f, m) for f, m, x in fails if x is not None and x - f["onset_s"] <= EXCURSION_WITHIN_S]
+    alarms = sum(c["false_alarms"] for c in cases)
+    hours = sum(c.get("fault_free_hours") or 0.0 for c in cases)
+    lo, hi = poisson_rate(alarms, hours) if hours else (float("nan"), float("nan"))
+    delays = sorted(m["detected_at_s"] - f["onset_s"] for f, m, _ in fails if m)
+    return {"run": run, "method": method, "vessel": hull, "failures": len(fails),
+            "detected": _share(len(found), len(fails)),
+            "total >= 15 % load": _share(sum(1 for _, m in loaded["total"] if m), len(loaded["total"])),
+            "50 % >= 15 % load": _share(sum(1 for _, m in loaded["loss50"] if m), len(loaded["loss50"])),
+            "delay median (s)": f"{delays[len(delays) // 2]:.0f}" if delays else "-",
+            "off station within 300 s: an episode": _share(sum(1 for _, m in off if m), len(off)),
+            "false alarms": f"{alarms} in {hours:.1f} h",
+            "false alarms per h": f"{alarms / hours:.3f} ({lo:.3f}-{hi:.3f})" if hours else "-"}
+
+
+def outside_lines(results: Path, runs=OUTSIDE_RUNS) -> list[str]:
+    """Subsets in rough seas (the outside simulator's hulls, or the project's in `tune-seas`): per run, method and
+    vessel, with 95 % intervals (Wilson for shares, exact Poisson for false alarms per fault-free hour)."""
+    rows = []
+    for name, run in runs:
+        doc = optional_json(results / name)
+        if doc is None:
+            continue
+        methods = [m for m in dict.fromkeys(c["method"] for c in doc["cases"]) if not m.startswith("dp warning")]
+        for method in methods:
+            for hull in dict.fromkeys(c["condition"]["vessel"] for c in doc["cases"]):
+                cases = [c for c in doc["cases"] if c["method"] == method and c["condition"]["vessel"] == hull]
+                rows.append(_outside_row(f"`{name}` ({run})", method, hull, cases))
+    return md_table(rows, OUTSIDE_COLUMNS) if rows else ["(no results yet)"]
+
+
+OUTSIDE_CALM_ENOUGH = ("Hs 1-2 m", "Hs 2-3 m", "Hs 3-4 m")  # issue 34's false-alarm target: seas up to Hs 4 m
+
+
+def _met(ok: bool) -> str:
+    return "met" if ok else "not met"
+
+
+def outside_target_lines(results: Path, name: str, method: str = "default") -> list[str]:
+    """Issue 34's targets on one outside results file, for one method: each with its 95 % interval and whether the
+    point meets it (and whether the interval does)."""
+    doc = optional_json(results / name)
+    if doc is None:
+        return ["(no outside results yet)"]
+    cases = [c for c in doc["cases"] if c["method"] == method]
+    fails = [(f, m, x) for c in cases for f, m, x in zip(c["failures"], c["matched"], c["excursion_s"], strict=True)]
+    calm = [c for c in cases if c["condition"]["sea"] in OUTSIDE_CALM_ENOUGH]
+    alarms, hours = sum(c["false_alarms"] for c in calm), sum(c.get("fault_free_hours") or 0.0 for c in calm)
+    rows = []
+
+    def share(label: str, sel: list, target: float):
+        k, n = sum(1 for m in sel if m), len(sel)
+        lo = wilson(k, n)[0]
+        rows.append({"target": label, "required": f">= {target:g}", "measured": _share(k, n),
+                     "met": "-" if not n else f"{_met(k / n >= target)} (interval: {_met(lo >= target)})"})
+
+    lo, hi = poisson_rate(alarms, hours) if hours else (float("nan"), float("nan"))
+    rows.append({"target": "false alarms per fault-free hour, Hs up to 4 m, all fault-free time",
+                 "required": "<= 0.02", "measured": f"{alarms} in {hours:.1f} h: {alarms / hours:.3f} "
+                 f"({lo:.3f}-{hi:.3f})" if hours else "-",
+                 "met": f"{_met(alarms / hours <= 0.02)} (interval: {_met(hi <= 0.02)})" if hours else "-"})
+    total = [m for f, m, _ in fails if (f["load"] or 0) >= 0.15 and _severity(f) == "total"]
+    share("total loss at >= 15 % load: detected", total, 0.98)
+    delays = sorted(m["detected_at_s"] - f["onset_s"] for f, m, _ in fails
+                    if m and (f["load"] or 0) >= 0.15 and _severity(f) == "total")
+    med = delays[len(delays) // 2] if delays else None
+    rows.append({"target": "...its median delay (s)", "required": "<= 30", "measured": "-" if med is None else
+                 f"{med:.0f}", "met": "-" if med is None else _met(med <= 30.0)})
+    share("50 % loss at >= 15 % load: detected",
+          [m for f, m, _ in fails if (f["load"] or 0) >= 0.15 and _severity(f) == "loss50"], 0.90)
+    off = [m for f, m, x in fails if x is not None and x - f["onset_s"] <= EXCURSION_WITHIN_S]
+    k = sum(1 for m in off if m)
+    rows.append({"target": "a failure with a >= 3 m or 3 deg excursion within 300 s: an episode",
+                 "required": "every one", "measured": _share(k, len(off)), "met": _met(k == len(off))})
+    back = [(f, m) for f, m, _ in fails if m and f.get("end_s") is not None]
+    share("recoveries: episode ended within 120 s of the thruster's return",
+          [m["ended_at_s"] is not None and abs(m["ended_at_s"] - f["end_s"]) <= 120.0 for f, m in back], 0.90)
+    head = [f"Issue 34's targets for `{method}` on `{name}` ({doc['meta']['date']}, {doc['meta']['cases']} logs, "
+            "both hulls; 95 % intervals, Wilson and exact Poisson; \"interval: met\" where the whole interval meets "
+            "the target):", ""]
+    return head + md_table(rows, ("target", "required", "measured", "met"))
+
+
+def sealed_lines() -> list[str]:
+    """Every run of a sealed reporting set (benchmarks/results/sealed.json), with its commit and sha256."""
+    from benchmarks.sealed import load
+
+    doc = load()
+    sets = [f"- `{n}`: seeds {', '.join(map(str, s['seeds']))}, drawn {s['drawn']} at commit {s['commit'][:10]}"
+            for n, s in doc["sets"].items()]
+    rows = [{"set": r["set"], "file": f"`{r['file']}`", "date": r["date"], "commit": r["commit"][:12],
+             "sha256": r["sha256"][:16]} for r in doc["runs"]]
+    return (sets or ["(no sealed set drawn yet)"]) + [""] + (md_table(rows, ("set", "file", "date", "commit", "sha256"))
+                                                          if rows else ["(no run of a sealed set yet)"])
 
 
 def _markers(name: str) -> tuple[str, str]:
@@ -493,6 +640,11 @@ def blocks(results: Path) -> list[tuple[Path, str, str]]:
             (benchmarks_md, "fdi-episode-end", "\n".join(episode_end_lines(results))),
             (benchmarks_md, "fdi-glr-memory", "\n".join(glr_memory_lines(results))),
             (benchmarks_md, "fdi-targets", targets),
+            (benchmarks_md, "fdi-outside", "\n".join(outside_lines(results))),
+            (benchmarks_md, "sealed-runs", "\n".join(sealed_lines())),
+            (benchmarks_md, "fdi-seas", "\n".join(outside_lines(results, SEAS_RUNS))),
+            (benchmarks_md, "fdi-calm-check", "\n".join(outside_lines(results, CALM_RUNS))),
+            (readme, "fdi-outside-targets", "\n".join(outside_target_lines(results, OUTSIDE_HEADLINE))),
             (readme, "fdi-headline", headline(report, optional_json(results / "fdi-fresh-only.json"))),
             (readme, "fdi-targets", targets)]
 

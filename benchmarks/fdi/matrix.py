@@ -242,6 +242,27 @@ def without_wave_drift(cases: list[Case]) -> list[Case]:
     return out
 
 
+SEA_HS_M = (1.0, 4.0)  # tune-seas: significant wave heights drawn from this range
+
+
+def with_seas(cases: list[Case]) -> list[Case]:
+    """The cases in a JONSWAP sea whose slow wave drift grows with it (Scenario.sea_hs_m: Newman's approximation
+    from a drift-coefficient curve of the hull's size), Hs drawn from SEA_HS_M, the waves from within 20 deg of the
+    wind, their wave-frequency motion in the measured pose 5 % of Hs; names end in `-seas`."""
+    out = []
+    for c in cases:
+        name = f"{c.name}-seas"
+        rng = np.random.default_rng(70_000 + hash_small(name))
+        hs = round(float(rng.uniform(*SEA_HS_M)), 2)
+        tp = round(float(4.8 * np.sqrt(hs) + rng.uniform(0.0, 2.0)), 2)
+        waves = {**c.doc.get("waves", {}), "hs_m": hs, "tp_s": tp,
+                 "from_deg": round(c.doc["wind"]["from_deg"] + float(rng.uniform(-20.0, 20.0)), 1),
+                 "amplitude_m": round(0.05 * hs, 3), "period_s": tp, "yaw_amplitude_deg": round(0.1 * hs, 2)}
+        doc = {**c.doc, "scenario": {**c.doc["scenario"], "name": name}, "waves": waves}
+        out.append(Case(name, c.vessel, doc, {**c.condition, "sea": f"Hs {int(hs)}-{int(hs) + 1} m"}))
+    return out
+
+
 def hash_small(text: str) -> int:
     """A stable small integer from a name (Python's hash() is salted per process)."""
     return sum((i + 1) * ord(c) for i, c in enumerate(text)) % 100_000
@@ -249,6 +270,29 @@ def hash_small(text: str) -> int:
 
 OSV = ("bow1", "bow2", "stern1", "stern2", "main_port", "main_stbd")
 PSV = ("bow", "azi_fwd", "stern", "main_port", "main_stbd")
+
+
+OUTSIDE_TUNING_SEEDS = (1, 2)
+
+
+def hs_bin(hs: float) -> str:
+    lo = int(np.floor(hs))
+    return f"Hs {lo}-{lo + 1} m"
+
+
+def outside(seeds) -> list[Case]:
+    """The outside subsets (benchmarks/outside): MCSimPython hulls in seas of Hs 1 to 5 m."""
+    from benchmarks.outside.cases import subset_docs
+
+    out = []
+    for d in subset_docs(seeds):
+        f = d["failures"][0] if d["failures"] else None
+        cond = {"sea": hs_bin(d["hs_m"]), "wind": round(d["wind_mps"]), "vessel": d["hull"],
+                "kind": "single" if f else "fault_free"}
+        if f:
+            cond |= {"thruster": f["thruster"], "severity": "total" if f["effectiveness"] == 0.0 else "loss50"}
+        out.append(Case(d["name"], d["hull"], d, cond))
+    return out
 
 
 def matrix(subset: str) -> list[Case]:
@@ -291,6 +335,18 @@ def matrix(subset: str) -> list[Case]:
         return (anywhere_cases(OSV, seeds, (10.0, 15.0), tuple(SEAS), tuple(SEVERITIES))
                 + anywhere_cases(PSV, seeds, (12.0,), tuple(SEAS), ("total", "loss50"), vessel="psv5")
                 + predegraded_cases(("bow1", "stern2", "main_port"), seeds))
+    if subset == "tune-seas":  # the project's simulator in seas of Hs 1 to 4 m (slow drift growing with the sea)
+        weather = ((12.0, "calm"), (15.0, "calm"))
+        return with_seas(anywhere_cases(OSV, TUNING_SEEDS, (12.0,), ("calm",), ("total", "loss50"))
+                         + anywhere_cases(PSV, TUNING_SEEDS, (12.0,), ("calm",), ("total", "loss50"), vessel="psv5")
+                         + mismatched_fault_free(3.0, TUNING_SEEDS, weather)
+                         + mismatched_fault_free(3.0, TUNING_SEEDS, weather, vessel="psv5"))
+    if subset == "outside-tune":  # outside physics on the seeds choices are made on
+        return outside(OUTSIDE_TUNING_SEEDS)
+    if subset == "outside-report":  # ...on seeds drawn once after the choices (benchmarks/sealed.py)
+        from benchmarks.sealed import seeds
+
+        return outside(seeds("outside-report"))
     raise ValueError(f"unknown subset {subset!r}: {', '.join(SUBSETS)}")
 
 
@@ -302,4 +358,5 @@ def matrix_case(subset: str, name: str) -> Case:
     raise ValueError(f"no case {name!r} in subset {subset!r}")
 
 
-SUBSETS = ("ci", "full", "holdout", "long", "tune", "tune-nodrift", "shapes", "report", "fresh", "trips", *UNSEEN_SEEDS)
+SUBSETS = ("ci", "full", "holdout", "long", "tune", "tune-nodrift", "shapes", "report", "fresh", "trips", *UNSEEN_SEEDS,
+           "tune-seas", "outside-tune", "outside-report")

@@ -18,7 +18,7 @@ import re
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import asdict, replace
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -186,6 +186,16 @@ CANDIDATES = {
     **{f"default, sequential test memory {m:g} s, ratio {r:g}": replace(
         METHODS["default"], glr_memory_s=m, glr_ratio=r, name=f"default, sequential test memory {m:g} s, ratio {r:g}")
        for m, r in ((15.0, 4.0), (20.0, 4.0), (20.0, 4.5), (20.0, 5.0), (25.0, 4.5), (30.0, 5.5))},
+    # issue 34: the bias memory learnt per voyage (the drift's own time scale) among these candidates
+    **{(nm := f"default, bias memory learnt from {', '.join(f'{m:g}' for m in ms)} s"): replace(
+        METHODS["default"], bias_memories=ms, name=nm)
+       for ms in ((300.0, 600.0, 900.0, 1800.0), (150.0, 300.0, 600.0, 900.0, 1800.0))},
+    "default, bias memory learnt, confirmed on its final span": replace(
+        METHODS["default"], bias_memories=(300.0, 600.0, 900.0, 1800.0), confirm_final=True,
+        name="default, bias memory learnt, confirmed on its final span"),
+    # issue 34: a confirmed alarm during which the vessel went 3 m or 3 deg off station is an episode however short
+    "default, excursion episodes": replace(METHODS["default"], excursion_episodes=True,
+                                           name="default, excursion episodes"),
     "leading, 30 s windows, 10 s step": replace(_D, step_s=10.0, window_s=30.0,
                                                 name="leading, 30 s windows, 10 s step"),
     "leading, 60 s windows, 10 s step": replace(_D, step_s=10.0, window_s=60.0,
@@ -212,12 +222,75 @@ def _setpoint_on_grid(raw, voyage) -> np.ndarray:
     return sp.frame.select("x", "y", "psi").to_numpy()[np.argsort(sp.log_time_ns, kind="stable")][idx]
 
 
+OUTSIDE_VESSELS = ROOT / "benchmarks" / "outside" / "vessels"
+
+
+def vessel_of(ref: str) -> tuple:
+    """A case's vessel and its file's text: a shipped vessel by name, or an outside hull's vessel file."""
+    outside = OUTSIDE_VESSELS / f"{ref}.toml"
+    return resolve_vessel(str(outside) if outside.is_file() else ref)
+
+
+@dataclass(frozen=True)
+class OutsideTruth:
+    """What scoring reads of an outside case's truth (the project's own cases have their Scenario)."""
+
+    doc: dict
+
+    def thrust_factor_array(self, n_thrusters: int) -> np.ndarray:
+        return np.asarray(self.doc["thrust_factors"], dtype=float)
+
+    def wind_curve(self, frontal_area_m2: float, lateral_area_m2: float):
+        return None  # not Blendermann's form: the 'true wind' ablation does not apply
+
+
+def case_truth(case: Case):
+    """The case's scenario (the project's simulator) or its outside truth."""
+    return OutsideTruth(case.doc) if case.doc.get("outside") else parse_scenario(case.doc, case.name)
+
+
+SIMULATOR_SOURCES = {"project": ROOT / "dpfdi_batch" / "simulator", "outside": ROOT / "benchmarks" / "outside"}
+
+
+@functools.cache
+def simulator_sha256(which: str) -> str:
+    """sha256 over the source files of a simulator (the project's, or the outside one), in name order."""
+    h = hashlib.sha256()
+    for path in sorted(SIMULATOR_SOURCES[which].glob("*.py")):
+        h.update(path.name.encode() + b"\0" + path.read_bytes())
+    return h.hexdigest()
+
+
+def provenance(methods: dict) -> dict:
+    """What a results file was made with: the commit (marked dirty when the work tree differs from it), the tool's
+    version, each method's configuration hash and each simulator's source hash."""
+    from dpfdi_batch import __version__
+
+    def git(*args) -> str:
+        import subprocess
+
+        out = subprocess.run(["git", *args], cwd=ROOT, capture_output=True, text=True)
+        return out.stdout.strip() if out.returncode == 0 else ""
+
+    commit = git("rev-parse", "HEAD") or "unknown"
+    dirty = bool(git("status", "--porcelain", "--untracked-files=no"))
+    return {"commit": commit + ("-dirty" if dirty else ""), "tool_version": __version__,
+            "methods_sha256": {m: hashlib.sha256(json.dumps(asdict(c), sort_keys=True, default=str).encode())
+                               .hexdigest() for m, c in methods.items()},
+            "simulators_sha256": {w: simulator_sha256(w) for w in SIMULATOR_SOURCES}}
+
+
 def case_log(case: Case, data_dir: Path) -> Path:
-    """The case's log in the cache, simulated first if missing; the content is in the name, so a changed case
-    is regenerated."""
-    digest = hashlib.sha1(json.dumps(case.doc, sort_keys=True).encode()).hexdigest()[:10]
+    """The case's log in the cache, simulated first if missing; the case and its simulator's source are in the
+    name, so a changed case, or a changed simulator, is simulated again."""
+    which = "outside" if case.doc.get("outside") else "project"
+    digest = hashlib.sha1((json.dumps(case.doc, sort_keys=True) + simulator_sha256(which)).encode()).hexdigest()[:10]
     path = data_dir / f"{case.name}-{digest}.mcap"
-    if not path.exists():
+    if not path.exists() and case.doc.get("outside"):
+        from benchmarks.outside.cases import write_case  # needs MCSimPython (the bench extra)
+
+        write_case(case.doc, path)
+    elif not path.exists():
         vessel, vessel_text = resolve_vessel(case.vessel)
         write_simulated_log(parse_scenario(case.doc, case.name), json.dumps(case.doc), vessel, vessel_text, path)
     return path
@@ -237,8 +310,8 @@ def write_probe_results(name: str, doc: dict) -> int:
 def load_case(case: Case, data_dir: Path = DATA_DIR):
     """A case's vessel, scenario and voyage (its log simulated first if missing): what every probe of the matrix
     starts from."""
-    vessel, _ = resolve_vessel(case.vessel)
-    return vessel, parse_scenario(case.doc, case.name), build_voyage(read_log(case_log(case, data_dir)), vessel)
+    vessel, _ = vessel_of(case.vessel)
+    return vessel, case_truth(case), build_voyage(read_log(case_log(case, data_dir)), vessel)
 
 
 LOAD_BINS = (0.05, 0.15, 0.30)  # share of the failed thruster's rating it was commanded
@@ -295,8 +368,8 @@ def _health(summary: dict, truth: np.ndarray, names) -> dict | None:
 
 def run_case(case: Case, data_dir: Path, methods: dict) -> list[dict]:
     path = case_log(case, data_dir)
-    vessel, _ = resolve_vessel(case.vessel)
-    sc = parse_scenario(case.doc, case.name)
+    vessel, _ = vessel_of(case.vessel)
+    sc = case_truth(case)
     raw = read_log(path)
     voyage = build_voyage(raw, vessel)
     groups = dict(zip(vessel.names, vessel.groups, strict=True))
@@ -468,8 +541,8 @@ _HEALTH_ORDER = ("failed in the log (alone in its group)", "failed in the log (s
 
 @functools.cache
 def _group_of(vessel: str) -> dict[str, str]:
-    """Each thruster's group on a shipped vessel."""
-    v, _ = resolve_vessel(vessel)
+    """Each thruster's group on a vessel of the benchmark."""
+    v, _ = vessel_of(vessel)
     return dict(zip(v.names, v.groups, strict=True))
 
 
@@ -594,7 +667,8 @@ def main(argv=None) -> int:
                + (" --ablation" if args.ablation else "")
                + (" --only " + " ".join(f"'{m}'" for m in args.only) if args.only else "")
                + (f" --tag {args.tag}" if args.tag else ""))
-    meta = {"date": time.strftime("%Y-%m-%d"), "cases": len(cases), "seconds": round(seconds), "command": command}
+    meta = {"date": time.strftime("%Y-%m-%d"), "cases": len(cases), "seconds": round(seconds), "command": command,
+            **provenance(methods)}
     (args.results / f"fdi-{tag}.json").write_text(json.dumps({"meta": meta, "tables": tables, "cases": results},
                                                              indent=1))
     args.report.mkdir(parents=True, exist_ok=True)

@@ -30,6 +30,7 @@ from .detection import (
     trailing_bias,
     window_residuals,
 )
+from .excursion import excursion_samples
 from .health import ThrusterHealth, thruster_health
 from .isolation import (
     Isolation,
@@ -101,6 +102,7 @@ def analyze_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind_p
     (s since the log's start): only the episodes that overlap it are reported; the whole voyage given is analysed,
     so that a failure just before the window is left out of the calibration and the bias there as for a whole log."""
     check_config(config)
+    config = learn_bias_memory(voyage, config, wind_curve, wind_prior)
     n = voyage.frame.height
     passes = config.calibration_passes if config.calibration == "whole" else 1
     # An episode too short to report still marks a span the next calibration leaves out (a failure's first windows
@@ -138,6 +140,28 @@ def analyze_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind_p
                         tuple(warnings), cal.model, cal.drive, cal.curve_source, cal, detect_between=detect_between,
                         transients=transients)
     return replace(analysis, health=thruster_health(analysis))
+
+
+def learn_bias_memory(voyage: Voyage, config: MethodConfig, wind_curve=None,
+                      wind_prior: WindPrior | None = None) -> MethodConfig:
+    """The method with bias_memory_s set to the candidate of `bias_memories` whose calibration windows the healthy
+    model fits best (least mean square residual of the windows the envelope keeps), on the voyage's own wind fit;
+    a candidate the log is too short for is passed over. Unchanged without candidates."""
+    if not config.bias or not config.bias_memories:
+        return config
+    first = calibrate_voyage(voyage, config, wind_curve, wind_prior)
+    curve = first.model.wind_curve  # the fit does not depend on the bias memory: made once
+    best, best_misfit = config.bias_memory_s, first.misfit0
+    for memory in config.bias_memories:
+        if memory == config.bias_memory_s:
+            continue
+        try:
+            misfit = calibrate_voyage(voyage, replace(config, bias_memory_s=memory), curve).misfit0
+        except AnalysisError:
+            continue
+        if misfit < best_misfit:
+            best, best_misfit = memory, misfit
+    return replace(config, bias_memory_s=best)
 
 
 def with_baseline(analysis: Analysis, curve) -> Analysis:
@@ -249,10 +273,13 @@ def _detect(voyage: Voyage, config: MethodConfig, cal: Calibration):
         return lasting(span, verdicts, _after_isolation_windows(span, S, step, config))
 
     too_short: list[EpisodeSpan] = []
+    off_station = excursion_samples(voyage) if config.excursion_episodes else np.zeros(n, dtype=bool)
 
     def final(span: EpisodeSpan, verdicts: WindowVerdicts) -> bool:
-        """An episode with its end known: long enough, and still confirmed on the windows it now spans."""
-        if _over_within(span.detected_sample, span.end_sample, dt, config.min_duration_s):
+        """An episode with its end known: long enough (or the vessel went off station during it), and still
+        confirmed on the windows it now spans."""
+        went_off = off_station[verdicts.starts[span.first]: (n if span.end_sample is None else span.end_sample + 1)]
+        if _over_within(span.detected_sample, span.end_sample, dt, config.min_duration_s) and not went_off.any():
             isolate(span, verdicts)  # as it was confirmed: what the summary says of it
             if not too_short or too_short[-1].end_sample < span.detected_sample:  # the scan raises one again
                 too_short.append(span)  # from the next window while the disturbance lasts: keep the first
@@ -479,9 +506,10 @@ def _episode(span: EpisodeSpan, iso: Isolation, config: MethodConfig, voyage: Vo
     names, groups = vessel.names, vessel.groups
     p = iso.probabilities
     best = int(np.argmax(p))
-    group = groups[best]
-    group_p = float(sum(pi for pi, g in zip(p, groups, strict=True) if g == group))
+    group_p = float(sum(pi for pi, g in zip(p, groups, strict=True) if g == groups[best]))
     decided = config.isolation == "paper" or p[best] >= config.decide_probability
+    # a group is named only when it is decided too: a group of one is its thruster, named at the same probability
+    group = groups[best] if config.isolation == "paper" or group_p >= config.decide_probability else None
     eff = float(iso.effectiveness[best]) if np.isfinite(iso.effectiveness[best]) else None
     t = voyage.t_s
     onset = interval = None

@@ -17,7 +17,15 @@ from ..model.dynamics import Model, relative_wind, wrap
 from ..model.windcoef import NoWind
 from ..model.windfit import WindFit, WindPrior, fit_wind
 from ..model.windows import Drive, predict, valid_starts
-from .detection import Threshold, calibrate, equation_error, make_drive, trailing_bias, window_residuals
+from .detection import (
+    Threshold,
+    calibrate,
+    equation_error,
+    equation_interior,
+    make_drive,
+    trailing_bias,
+    window_residuals,
+)
 from .glr import LossEvidence, loss_evidence, loss_limit
 from .methods import MethodConfig
 
@@ -153,8 +161,10 @@ def calibrate_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind
     misfit0 = float(np.mean((r_cal[keep] ** 2).mean(axis=1)))
     loss, limit = None, np.inf
     if config.glr_ratio > 0:
-        loss = loss_evidence(err, drive.forces_each(), valid, dt, config.glr_memory_s, config.glr_horizon_s,
-                             config.glr_grid_s)
+        # the sequential test takes no evidence where the error is held (equation_error): an alarm at a log's
+        # first or last samples would be the smoothing's edge, not a thruster
+        loss = loss_evidence(err, drive.forces_each(), valid & equation_interior(n, dt), dt, config.glr_memory_s,
+                             config.glr_horizon_s, config.glr_grid_s)
         limit = loss_limit(loss, usable & (np.arange(n) < cal_end), config.glr_ratio)
     return Calibration(fit, curve_source, model, drive, err, validation, threshold, misfit0, float(t[cal_end - 1]),
                        int(keep.sum()), int((~keep).sum()), float(excluded.sum() * dt), loss, limit)

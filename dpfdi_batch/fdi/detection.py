@@ -105,12 +105,28 @@ def equation_wind_load(model: Model, drive: Drive) -> np.ndarray:
 
 def equation_error(model: Model, drive: Drive, tau_w: np.ndarray | None = None) -> np.ndarray:
     """Body force the healthy model cannot explain, per sample (N, N, N m): M nu' + D nu - T u - tau_w;
-    `tau_w` where the caller has it already (equation_wind_load)."""
+    `tau_w` where the caller has it already (equation_wind_load). Within half the smoothing span of the log's
+    first and last sample, where Savitzky-Golay extrapolates the accelerations (a few MN on a big hull), it holds
+    the value a half span in: the bias and the sequential test would otherwise take that ramp for a force."""
     nu = drive.x0[:, 3:]
     nu_s = smooth(nu, drive.dt, EQUATION_SMOOTH_S)
     nu_dot = smooth(nu, drive.dt, EQUATION_SMOOTH_S, deriv=1)
     tau_w = equation_wind_load(model, drive) if tau_w is None else tau_w
-    return nu_dot @ model.M.T + nu_s @ model.D.T - drive.force() - tau_w
+    err = nu_dot @ model.M.T + nu_s @ model.D.T - drive.force() - tau_w
+    inside = equation_interior(len(err), drive.dt)
+    if inside.any():
+        first, last = np.flatnonzero(inside)[[0, -1]]
+        err[:first], err[last + 1:] = err[first], err[last]
+    return err
+
+
+def equation_interior(n: int, dt: float) -> np.ndarray:
+    """(n,) the samples at least half the equation error's smoothing span from either end of the log (all of them
+    in a log too short to have any)."""
+    half = int(round(EQUATION_SMOOTH_S / 2 / dt))
+    inside = np.zeros(n, dtype=bool)
+    inside[half: n - half] = True
+    return inside if inside.any() else ~inside
 
 
 def trailing_bias(err: np.ndarray, usable: np.ndarray, starts: np.ndarray, memory: int,

@@ -26,6 +26,18 @@ AS_WELL = 1.0  # an alternative explains "as well" when its misfit is at most th
 ALIKE = 0.98  # two thrusters push alike when their force columns (yaw over Lpp) are this close in cosine
 
 
+CLOSE = 0.1  # of the length between perpendiculars: thrusters this near each other "sit close together"
+
+
+def _placed(vessel, idx: list[int]) -> str:
+    """How thrusters that push alike sit: close together, or that far apart (along one line of force)."""
+    xy = np.array([[vessel.thrusters[i].x_m, vessel.thrusters[i].y_m] for i in idx])
+    span = float(np.max(np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1))))
+    if span <= CLOSE * vessel.length_pp_m:
+        return "sit close together and push the same way"
+    return f"sit up to {span:.0f} m apart but pushed along the same line"
+
+
 def caveats(analysis, k: int) -> list[str]:
     """Statements for episode k (0-based); empty when nothing else could explain it."""
     ep = analysis.episodes[k]
@@ -47,12 +59,14 @@ def caveats(analysis, k: int) -> list[str]:
     if rivals and p[best] < analysis.method.decide_probability:
         who, odds = who_and_odds(rivals)
         if all(groups[i] == groups[best] for i in rivals):
-            out.append(f"{who} sit close together and push the same way: the evidence cannot tell them apart "
-                       f"(p = {odds}); the group is certain (p = {ep.group_probability:.2f})")
+            out.append(f"{who} {_placed(vessel, [best, *rivals])}: the evidence cannot tell them apart (p = {odds}); "
+                       f"together they hold p = {ep.group_probability:.2f} for their group")
         else:  # a turned azimuth beside a tunnel thruster, say: alike now, though the vessel file groups them apart
-            out.append(f"{who} pushed alike during the episode, though in different groups: the evidence cannot "
-                       f"tell them apart (p = {odds}), so the group named ({groups[best]}, p = "
-                       f"{ep.group_probability:.2f}) is as uncertain as the thruster")
+            named = (f"so the group named ({ep.group}, p = {ep.group_probability:.2f}) is as uncertain as the "
+                     "thruster") if ep.group else "so neither a thruster nor a group is named"
+            out.append(f"{who} pushed alike during the episode, though in different groups "
+                       f"({_placed(vessel, [best, *rivals])}): the evidence cannot tell them apart (p = {odds}), "
+                       + named)
     elif rivals:  # named, but a thruster of another group that pushed alike takes a real share
         cos = {i: _alike(voyage, during, best, i) for i in rivals if groups[i] != groups[best]}
         alike = [i for i, c in cos.items() if c >= ALIKE]

@@ -26,6 +26,9 @@ class MethodConfig:
     init: str = "measured"  # measured (paper: r(t0) = 0) | smoothed (Savitzky-Golay state, as a DP observer)
     bias: bool = False  # estimate a slowly varying body-frame force (current, wave drift) from past windows
     bias_memory_s: float = 900.0
+    bias_memories: tuple[float, ...] = ()  # candidates for bias_memory_s: the one whose calibration windows the
+    # healthy model fits best on the voyage is taken (the drift's own time scale: a wave drift's groups average out
+    # over a longer memory than a current that turns); empty: bias_memory_s as given
     bias_least_s: float = 0.0  # > 0: windows with less past than this learn the bias from the log's first
     # bias_least_s, not its first bias_memory_s (which, for a failure in the first minutes, holds the failure)
     bias_short_margin: float = 0.0  # the limit of a window with less than bias_memory_s of past is widened by up
@@ -63,6 +66,8 @@ class MethodConfig:
     min_duration_s: float = 0.0  # reject any episode over sooner than this after its detection (end known, lasting
     # applied; a later failure's too): a passing excursion (wave drift, a gust), not a thruster that is down; earlier
     # calibration passes keep such episodes all the same, to leave them out of the next calibration
+    excursion_episodes: bool = False  # with min_duration_s: an alarm during which the vessel went 3 m or 3 deg off
+    # station (fdi/excursion.py) is an episode however soon it is over, never only a shorter alarm
     confirm_final: bool = False  # check an episode's confirmation (min_explained, gain_grid) again on its final span,
     # whose isolation is the one reported, not only on the windows of the first alarm
     later_failures: bool = False  # look for a second failure while an episode lasts (posterior isolation only)

@@ -16,6 +16,7 @@ from pathlib import Path
 from .. import __version__
 from ..errors import DpfdiError
 from ..logio.writer import write_bytes_atomic
+from ..report.culprit import short_culprit
 from ..safetext import file_name, for_html
 
 INDEX_FORMAT = "dpfdi.batch/1"
@@ -321,7 +322,7 @@ def exit_status(items: list[BatchItem]) -> int:
 
 
 def _episode_text(e: dict) -> str:
-    who = e["thruster"] or f"{e['group']} group"
+    who = short_culprit(e["thruster"], e["group"])
     end = "to the end" if e["ended_at_s"] is None else f"to {e['ended_at_s']:.0f} s"
     return f"{who} from {e['detected_at_s']:.0f} s {end}"
 
@@ -342,7 +343,7 @@ def thrusters_in_trouble(items: list[BatchItem]) -> dict[str, dict[str, dict]]:
     out: dict[str, dict[str, dict]] = {}
     for it in items:
         for x in it.episodes:
-            who = x["thruster"] or f"{x['group']} group"
+            who = short_culprit(x["thruster"], x["group"])
             row = out.setdefault(it.vessel or "unknown vessel", {}).setdefault(who, {"episodes": 0, "logs": [],
                                                                                     "lowest": None})
             row["episodes"] += 1
@@ -451,10 +452,10 @@ def fleet_table(items: list[BatchItem]):
                                                                          time.gmtime(it.start_ns / 1e9)),
             "duration_h": None if it.duration_s is None else round(it.duration_s / 3600.0, 4),
             "status": it.status, "episodes": len(eps),
-            "thrusters": joined(e["thruster"] or f"{e['group']} group" for e in eps),
+            "thrusters": joined(short_culprit(e["thruster"], e["group"]) for e in eps),
             "probabilities": joined(f"{max(e['probabilities'].values()):.2f}" for e in eps),
             "effectiveness": joined("" if e.get("effectiveness") is None else f"{e['effectiveness']:.2f}" for e in eps),
-            "shorter_alarms": joined(f"{t['group']} {t['detected_at_s']:.0f}-{t['ended_at_s']:.0f} s"
+            "shorter_alarms": joined(f"{t['group'] or 'undecided'} {t['detected_at_s']:.0f}-{t['ended_at_s']:.0f} s"
                                      for t in it.transients),
             "health": joined(f"{nm} {h['effectiveness']:.2f}+-{h.get('stderr') or 0:.2f}"
                              for nm, h in (it.health or {}).items()),

@@ -17,6 +17,7 @@ from ..logio.copying import CopyPlan, copy_log
 from ..logio.records import Payloads, RecordWriter, concat_payloads
 from ..logio.writer import atomic_output, commit_atomic
 from ..resources import schema_text
+from .culprit import culprit
 
 LOG_LEVEL = {"INFO": 2, "WARNING": 3, "ERROR": 4}
 
@@ -66,10 +67,10 @@ def analysis_topics(analysis: Analysis, ev: Evidence) -> list[NewTopic]:
             res = {n: round(float(iso.mode_residuals[i, j]), 4) for i, n in enumerate(names)}
             modes.append((t0 + int(round(off * 1e9)),
                           json.dumps({"episode": k, "offset_s": off, "residual_m": res}).encode()))
-        who = e.thruster or f"{e.group} group (thruster undecided)"
+        who = culprit(e.thruster, e.group, e.probabilities)
         eff = "" if e.effectiveness is None else f", delivering about {e.effectiveness:.0%}"
-        text = (f"episode {k}: {who} failed (p = {max(e.probabilities.values()):.2f}, group {e.group} "
-                f"p = {e.group_probability:.2f}{eff})")
+        group = f"group {e.group} p = {e.group_probability:.2f}" if e.group else "no group decided"
+        text = f"episode {k}: {who} failed (p = {max(e.probabilities.values()):.2f}, {group}{eff})"
         logs.append((t0, _log(t0, "ERROR", text)))
         if e.ended_at_s is not None:
             t1 = voy.start_ns + int(round(e.ended_at_s * 1e9))

@@ -13,6 +13,7 @@ import numpy as np
 from ..fdi.analysis import Analysis
 from ..fdi.evidence import Evidence
 from ..model.windfit import BLENDERMANN_PRIOR
+from .culprit import culprit
 from .decimate import extremes, minmax
 
 LONG_LOG_S = 2 * 3600.0  # longer logs get an overview per window and zooms instead of every sample
@@ -107,7 +108,7 @@ def zoom_targets(analysis: Analysis, span_s: float = ZOOM_S) -> list[tuple[str, 
     end = voy.duration_s
     out = []
     for k, e in enumerate(analysis.episodes[:MAX_ZOOMS]):
-        who = e.thruster or f"{e.group} group"
+        who = culprit(e.thruster, e.group, e.probabilities)
         out.append((f"episode {k + 1} ({who}), detected at {e.detected_at_s:.0f} s", e.detected_at_s))
     t0 = voy.t_s[v.starts]
     free = np.isfinite(v.ratio_max)
@@ -201,7 +202,7 @@ def probability_figure(analysis: Analysis) -> bytes:
         ax.set_xticks(range(len(names)), names, rotation=45, ha="right", fontsize=8)
         ax.set_ylim(0, 1)
         ax.set_ylabel("probability [-]")
-        who = e.thruster or f"{e.group} group"
+        who = culprit(e.thruster, e.group, e.probabilities)
         ax.set_title(f"Episode {k + 1} at {e.detected_at_s:.0f} s: {who}", fontsize=9)
         ax.grid(axis="y", alpha=0.3)
     handles = [plt.Rectangle((0, 0), 1, 1, color=c) for c in colour.values()]
@@ -326,7 +327,7 @@ def thrust_figure(analysis: Analysis) -> bytes:
     plt = pyplot()
     voy = analysis.voyage
     named = {e.thruster for e in analysis.episodes if e.thruster}
-    groups = {e.group for e in analysis.episodes if not e.thruster}
+    groups = {e.group for e in analysis.episodes if not e.thruster and e.group}
     fig, ax = plt.subplots(figsize=(11, 3.8))
     t, kn = minmax(voy.t_s, voy.thrust / 1e3)
     for j, th in enumerate(voy.vessel.thrusters):

@@ -39,6 +39,13 @@ code{background:#f3f3f3;padding:0 .2em}
 """
 
 
+
+def _group_cell(e: dict) -> str:
+    """The group column: the decided group and its probability, or that none was decided."""
+    if not e.get("group"):
+        return "undecided"
+    return f"{_e(e['group'])} ({e.get('group_probability') or 0:.2f})"
+
 def _e(x) -> str:
     return for_html(x)
 
@@ -87,7 +94,7 @@ def render(summary: dict, verdict: str, figures: dict[str, bytes], command: str,
                 f"<small>{_e(_utc(summary['start_ns'], e['detected_at_s']))}"
                 f"{'<br>by ' + _e(e['alarm']) if e.get('alarm') else ''}</small></td><td>{_e(ended)}</td>"
                 f"<td>{_e(e['thruster'] or 'undecided')}</td>"
-                f"<td>{_e(e['group'])} ({e.get('group_probability') or 0:.2f})</td><td>{_e(eff)}</td>"
+                f"<td>{_group_cell(e)}</td><td>{_e(eff)}</td>"
                 f"<td>{_e(', '.join(f'{n} {p:.2f}' for n, p in top))}</td></tr>")
         parts.append("</table>")
         for k, e in enumerate(eps, 1):
@@ -161,8 +168,8 @@ def _transients_table(summary: dict) -> list[str]:
     for e in short:
         eff = "-" if e["effectiveness"] is None else f"{e['effectiveness']:.0%}"
         rows.append(f"<tr><td>{e['detected_at_s']:.1f} s<br><small>{_e(_utc(summary['start_ns'], e['detected_at_s']))}"
-                    f"</small></td><td>{e['ended_at_s']:.1f} s</td><td>{_e(e['group'])} "
-                    f"({e['group_probability'] or 0:.2f})</td><td>{_e(e['thruster'] or 'undecided')}</td>"
+                    f"</small></td><td>{e['ended_at_s']:.1f} s</td><td>{_group_cell(e)}"
+                    f"</td><td>{_e(e['thruster'] or 'undecided')}</td>"
                     f"<td>{_e(eff)}</td><td>{e['explained']:.0%}</td></tr>")
     rows.append("</table>")
     return rows

@@ -15,6 +15,7 @@ from ..fdi.baseline import BaselineHealth
 from ..fdi.explain import caveats
 from ..fdi.health import BASIS as HEALTH_BASIS
 from ..model.windstore import STORE_PRIOR
+from .culprit import culprit
 
 FORMAT = "dpfdi.summary/1"
 
@@ -142,18 +143,22 @@ def verdict_text(doc: dict) -> str:
     else:
         parts = []
         for e in eps:
-            who = e["thruster"] or f"{e['group']} group (thruster undecided)"
-            # undecided: the group's probability (the pair's sum), said so, not one thruster's
+            who = culprit(e["thruster"], e["group"], e["probabilities"])
+            # undecided: the group's probability (the pair's sum), said so, not one thruster's; with no group
+            # decided either, the candidates' own probabilities are in `who`
             said, p = (("p", e["probabilities"].get(e["thruster"], e.get("group_probability"))) if e["thruster"]
-                       else ("the group's p", e.get("group_probability")))
+                       else ("the group's p", e.get("group_probability")) if e["group"] else (None, None))
             end = "to the end of the log" if e["ended_at_s"] is None else f"until {e['ended_at_s']:.0f} s"
-            eff = "" if e["effectiveness"] is None else f", delivering about {e['effectiveness']:.0%} of command"
-            parts.append(f"{who} from {e['detected_at_s']:.1f} s {end} ({said} = {p:.2f}{eff})")
+            eff = "" if e["effectiveness"] is None else f"delivering about {e['effectiveness']:.0%} of command"
+            how = ", ".join(x for x in (f"{said} = {p:.2f}" if said else "", eff) if x)
+            parts.append(f"{who} from {e['detected_at_s']:.1f} s {end}" + (f" ({how})" if how else ""))
         text = head + f"{len(eps)} episode(s): " + "; ".join(parts) + "."
     if doc.get("transients"):
         least = doc.get("parameters", {}).get("min_duration_s", 0.0)
         text += (f" {len(doc['transients'])} shorter alarm(s), over within {least:.0f} s: "
-                 + "; ".join(f"{t['group']} at {t['detected_at_s']:.0f} s" for t in doc["transients"])
+                 + "; ".join(f"{culprit(t['thruster'], t['group'], t.get('probabilities', {}))} at "
+                             f"{t['detected_at_s']:.0f} s"
+                             for t in doc["transients"])
                  + " (see `transients`).")
     prior = doc.get("wind_fit", {}).get("prior", "")
     if prior.startswith(STORE_PRIOR):

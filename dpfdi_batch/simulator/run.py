@@ -15,7 +15,7 @@ from ..model.dynamics import wrap
 from ..model.vessel import Vessel
 from ..model.windcoef import Blendermann
 from .control import allocation_matrix, pole_placement, turning_allocation
-from .environment import gauss_markov, wind_series
+from .environment import gauss_markov, wave_drift, wind_series
 from .scenario import Scenario
 
 THRUSTER_TIME_CONSTANT_S = 1.5
@@ -84,6 +84,11 @@ def simulate_run(scenario: Scenario, vessel: Vessel, curve: Blendermann | None =
                          np.deg2rad(scenario.wind_wander_deg), scenario.wind_wander_time_constant_s)
     wind_n, wind_e = ws * np.cos(wf + np.pi), ws * np.sin(wf + np.pi)
     drift = gauss_markov(rng, n, dt, scenario.drift_time_constant_s, 1.0, 3) * np.asarray(scenario.drift_force_std_n)
+    if scenario.sea_hs_m > 0:  # its own generator, so that a scenario without a sea keeps every number it had
+        tp = scenario.sea_tp_s or 4.8 * np.sqrt(scenario.sea_hs_m) + 1.0
+        rel = np.deg2rad(scenario.sea_from_deg - scenario.initial_psi_deg)
+        drift = drift + wave_drift(np.random.default_rng([scenario.seed, 15485863]), t_all, scenario.sea_hs_m, tp,
+                                   rel, vessel.length_pp_m, vessel.beam_m)
     cur_to = np.deg2rad(scenario.current_to_deg)
     vc_n, vc_e = scenario.current_speed_mps * np.cos(cur_to), scenario.current_speed_mps * np.sin(cur_to)
     eff = effectiveness_history(scenario, vessel, t)

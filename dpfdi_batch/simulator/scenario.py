@@ -73,6 +73,9 @@ class Scenario:
     current_to_deg: float = 0.0
     drift_force_std_n: tuple[float, float, float] = (4.0e3, 8.0e3, 1.5e5)
     drift_time_constant_s: float = 120.0
+    sea_hs_m: float = 0.0  # > 0: a JONSWAP sea of this significant height adds its slowly varying wave drift
+    sea_tp_s: float = 0.0  # ...of this peak period (0: 4.8 sqrt(Hs) + 1 s)
+    sea_from_deg: float = 0.0  # ...coming from this direction (NED, clockwise from north)
     wave_amplitude_m: float = 0.0
     wave_period_s: float = 8.0
     wave_yaw_amplitude_deg: float = 0.0
@@ -141,6 +144,7 @@ _SECTIONS = {
     "current": {"speed_mps": "current_speed_mps", "to_deg": "current_to_deg"},
     "dp": {"azimuths": "azimuths"},
     "waves": {"drift_force_std_n": "drift_force_std_n", "drift_time_constant_s": "drift_time_constant_s",
+              "hs_m": "sea_hs_m", "tp_s": "sea_tp_s", "from_deg": "sea_from_deg",
               "amplitude_m": "wave_amplitude_m", "period_s": "wave_period_s",
               "yaw_amplitude_deg": "wave_yaw_amplitude_deg"},
     "sensors": {"pose_rate_hz": "pose_rate_hz", "command_rate_hz": "command_rate_hz",

@@ -45,6 +45,7 @@ def test_a_named_thruster_with_a_look_alike_in_another_group_says_the_group_is_u
     assert ep.thruster in ("bow", "azi_fwd")  # named (bow at 0.62 on 2026-12-15), yet not settled:
     assert f"leans to {ep.thruster} without settling it" in said[0]
     default = analyze_voyage(voyage, METHODS["default"])
-    assert default.episodes[0].thruster is None and default.episodes[0].group in ("bow", "azi_fwd")
+    # neither is named, nor a group (the two are in different groups, so the likelier group is no likelier)
+    assert default.episodes[0].thruster is None and default.episodes[0].group is None
     said = [c for c in caveats(default, 0) if "pushed alike" in c]
-    assert len(said) == 1 and "cannot tell them apart" in said[0] and "as uncertain as the thruster" in said[0]
+    assert len(said) == 1 and "cannot tell them apart" in said[0] and "neither a thruster nor a group" in said[0]

@@ -94,3 +94,25 @@ def test_the_detectable_share_is_the_loss_that_reaches_the_limit():
             hits += bool(np.any(s[k: k + H] > limit))
         crossed[factor] = hits / len(onsets)
     assert crossed[2.0] >= 0.8 and crossed[0.5] <= 0.2, crossed
+
+
+def test_the_log_s_first_and_last_half_span_add_no_evidence():
+    """The equation error's accelerations are Savitzky-Golay over 20 s, which extrapolates within half of it of a
+    log's ends (a ramp of a few MN on a big hull, an alarm at the last sample): there the error is held and the test
+    takes no evidence, so its statistic cannot rise over the last 10 s of a log whose velocity comes from the pose."""
+    from dpfdi_batch.fdi.calibration import calibrate_voyage
+    from dpfdi_batch.fdi.detection import EQUATION_SMOOTH_S, equation_interior
+    from dpfdi_batch.fdi.methods import METHODS
+    from dpfdi_batch.runner import load_voyage
+
+    from ..conftest import sample_path
+
+    voyage = load_voyage(sample_path("vessel_style_main_port"))[0]
+    assert voyage.velocity_source == "derived from pose"
+    cal = calibrate_voyage(voyage, METHODS["default"])
+    inside = equation_interior(len(voyage.t_s), voyage.dt)
+    half = int(round(EQUATION_SMOOTH_S / 2 / voyage.dt))
+    assert not inside[:half].any() and not inside[-half:].any() and inside[half:-half].all()
+    tail = cal.loss.statistic[-half - 1:]
+    assert np.all(tail == tail[0])
+    assert np.all(cal.err[-half:] == cal.err[-half - 1]) and np.all(cal.err[:half] == cal.err[half])
