@@ -103,7 +103,8 @@ def test_an_episode_shorter_than_the_least_length_is_listed_as_a_transient(tmp_p
     short = doc["transients"][0]
     assert short["group"] == "bow" and 1500 <= short["detected_at_s"] <= 1560
     assert 1850 <= short["ended_at_s"] <= short["detected_at_s"] + 420 and short["explained"] >= 0.6
-    assert summary_problems(doc) == [] and "1 shorter alarm(s), over within 420 s: bow group (thruster undecided) at 15" in verdict_text(doc)
+    assert summary_problems(doc) == []
+    assert "1 shorter alarm(s), over within 420 s: bow group (thruster undecided) at 15" in verdict_text(doc)
     html = (tmp_path / "out" / "bow_two_episodes.report.html").read_text()
     assert "Shorter alarms, not reported as episodes" in html and f"{short['detected_at_s']:.1f} s" in html
     nightly = analyze_file(sample_path("bow_two_episodes"), tmp_path / "n", report=False, annotated=False).summary

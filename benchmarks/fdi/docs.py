@@ -349,8 +349,11 @@ def section(report: dict, tune: dict | None, ident: dict | None = None, true_win
 def headline(report: dict, fresh: dict | None = None) -> str:
     rows = {(r["method"], r["severity"]): r for r in report["tables"]["targets"]}
     overall = {r["method"]: r for r in report["tables"]["overall"]}
-    out = [f"Measured on seeds no parameter was chosen on ({report['meta']['cases']} simulated logs, onsets anywhere, "
-           f"hull and controller off the vessel file; `docs/BENCHMARKS.md`, {report['meta']['date']}):", "",
+    out = [f"Measured in calm water on the project simulator's reporting seeds 3 and 4 ({report['meta']['cases']} "
+           "simulated logs, onsets anywhere, hull and controller off the vessel file; `docs/BENCHMARKS.md`, "
+           f"{report['meta']['date']}), with the methods as they were then (`default` is the default until "
+           "2026-12-21). These seeds are not sealed: they were run again after changes, and the sequential test's "
+           "limit was raised after reading their false alarms (issue 35):", "",
            "| method | total loss, load >= 15 %: detected | its median delay | 50 % loss, load >= 15 %: detected | "
            "false alarms per fault-free hour | group right (all detections) |", "|---|---|---|---|---|---|"]
     for m in overall:
@@ -439,12 +442,16 @@ def scorecard_lines(report: dict, results: Path, methods: tuple[str, ...] = ("de
 OUTSIDE_RUNS = (("fdi-outside-tune-baseline.json", "tuning seeds, the default of before 2026-12-21"),
                 ("fdi-outside-tune-excursion.json", "tuning seeds, 2026-12-21"),
                 ("fdi-outside-tune-learnt.json", "tuning seeds, 2026-12-21"),
-                ("fdi-outside-tune-confirm.json", "tuning seeds, 2026-12-21"))
+                ("fdi-outside-tune-confirm.json", "tuning seeds, 2026-12-21"),
+                ("fdi-outside-report-sealed.json", "sealed reporting seeds, run once, 2026-12-21"))
 SEAS_RUNS = (("fdi-tune-seas-excursion.json", "tuning seeds, 2026-12-21"),
              ("fdi-tune-seas-learnt.json", "tuning seeds, 2026-12-21"),
              ("fdi-tune-seas-confirm.json", "tuning seeds, 2026-12-21"))
 CALM_RUNS = (("fdi-tune-learnt.json", "tuning seeds, 2026-12-21"),)
-OUTSIDE_HEADLINE = "fdi-outside-tune-excursion.json"  # the README's outside targets: the latest outside run
+OUTSIDE_HEADLINE = "fdi-outside-report-sealed.json"  # the README's outside targets: the sealed reporting run
+OUTSIDE_HEADLINE_METHODS = (
+    ("default", "the default"),
+    ("default, bias memory learnt, confirmed on its final span", "the candidate of 2026-12-21, not adopted"))
 OUTSIDE_COLUMNS = ("run", "method", "vessel", "failures", "detected", "total >= 15 % load", "50 % >= 15 % load",
                    "delay median (s)", "off station within 300 s: an episode", "false alarms",
                    "false alarms per h")
@@ -525,7 +532,7 @@ def _met(ok: bool) -> str:
     return "met" if ok else "not met"
 
 
-def outside_target_lines(results: Path, name: str, method: str = "default") -> list[str]:
+def outside_target_lines(results: Path, name: str, method: str = "default", label: str = "") -> list[str]:
     """Issue 34's targets on one outside results file, for one method: each with its 95 % interval and whether the
     point meets it (and whether the interval does)."""
     doc = optional_json(results / name)
@@ -564,7 +571,8 @@ def outside_target_lines(results: Path, name: str, method: str = "default") -> l
     back = [(f, m) for f, m, _ in fails if m and f.get("end_s") is not None]
     share("recoveries: episode ended within 120 s of the thruster's return",
           [m["ended_at_s"] is not None and abs(m["ended_at_s"] - f["end_s"]) <= 120.0 for f, m in back], 0.90)
-    head = [f"Issue 34's targets for `{method}` on `{name}` ({doc['meta']['date']}, {doc['meta']['cases']} logs, "
+    head = [f"Issue 34's targets for {label + ' (' if label else ''}`{method}`{' in that file)' if label else ''} "
+            f"on `{name}` ({doc['meta']['date']}, {doc['meta']['cases']} logs, "
             "both hulls; 95 % intervals, Wilson and exact Poisson; \"interval: met\" where the whole interval meets "
             "the target):", ""]
     return head + md_table(rows, ("target", "required", "measured", "met"))
@@ -636,6 +644,8 @@ def blocks(results: Path) -> list[tuple[Path, str, str]]:
                        optional_json(results / "fdi-loss-statistic.json"),
                        optional_json(results / "health-detectable.json"))
     targets = "\n".join(scorecard_lines(report, results))
+    outside = "\n\n".join("\n".join(outside_target_lines(results, OUTSIDE_HEADLINE, m, label))
+                          for m, label in OUTSIDE_HEADLINE_METHODS)
     return [(benchmarks_md, "fdi-anywhere", anywhere),
             (benchmarks_md, "fdi-episode-end", "\n".join(episode_end_lines(results))),
             (benchmarks_md, "fdi-glr-memory", "\n".join(glr_memory_lines(results))),
@@ -644,7 +654,7 @@ def blocks(results: Path) -> list[tuple[Path, str, str]]:
             (benchmarks_md, "sealed-runs", "\n".join(sealed_lines())),
             (benchmarks_md, "fdi-seas", "\n".join(outside_lines(results, SEAS_RUNS))),
             (benchmarks_md, "fdi-calm-check", "\n".join(outside_lines(results, CALM_RUNS))),
-            (readme, "fdi-outside-targets", "\n".join(outside_target_lines(results, OUTSIDE_HEADLINE))),
+            (readme, "fdi-outside-targets", outside),
             (readme, "fdi-headline", headline(report, optional_json(results / "fdi-fresh-only.json"))),
             (readme, "fdi-targets", targets)]
 

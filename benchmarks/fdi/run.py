@@ -643,6 +643,7 @@ def main(argv=None) -> int:
             ap.error(f"unknown method(s) {unknown}; known: {sorted(known)}")
         methods = {m: known[m] for m in args.only}
     args.data.mkdir(parents=True, exist_ok=True)
+    made_with = provenance(methods)  # the code as it is when the run starts
     t0 = time.time()
     results: list[dict] = []
     # spawn, not fork: polars' thread pool does not survive a fork (workers deadlock)
@@ -668,7 +669,7 @@ def main(argv=None) -> int:
                + (" --only " + " ".join(f"'{m}'" for m in args.only) if args.only else "")
                + (f" --tag {args.tag}" if args.tag else ""))
     meta = {"date": time.strftime("%Y-%m-%d"), "cases": len(cases), "seconds": round(seconds), "command": command,
-            **provenance(methods)}
+            **made_with}
     (args.results / f"fdi-{tag}.json").write_text(json.dumps({"meta": meta, "tables": tables, "cases": results},
                                                              indent=1))
     args.report.mkdir(parents=True, exist_ok=True)

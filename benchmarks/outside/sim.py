@@ -4,7 +4,7 @@ allocation, thruster lag and failures, at full scale.
 The hull (6-DOF, its mass, damping and restoring) and its first-order wave loads are MCSimPython's own classes. Its
 second-order slow drift is MCSimPython's QTF diagonal under Newman's approximation, evaluated in the factorised form
 Re[(sum_i a_i q_i z_i) conj(sum_j a_j z_j)], which equals its double sum over wave pairs (`WaveLoad.
-second_order_loads`) at O(N) a step instead of O(N^2): `benchmarks/outside/check.py` compares the two.
+second_order_loads`) by algebra, Newman's Q_ij being (q_i + q_j) / 2, at O(N) a step instead of O(N^2).
 """
 
 from __future__ import annotations

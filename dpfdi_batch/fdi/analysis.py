@@ -149,14 +149,15 @@ def learn_bias_memory(voyage: Voyage, config: MethodConfig, wind_curve=None,
     a candidate the log is too short for is passed over. Unchanged without candidates."""
     if not config.bias or not config.bias_memories:
         return config
-    first = calibrate_voyage(voyage, config, wind_curve, wind_prior)
-    curve = first.model.wind_curve  # the fit does not depend on the bias memory: made once
+    probe = replace(config, glr_ratio=0.0)  # the windows' misfit does not depend on the sequential test: left out
+    first = calibrate_voyage(voyage, probe, wind_curve, wind_prior)
+    curve = first.model.wind_curve  # nor does the wind fit on the bias memory: made once
     best, best_misfit = config.bias_memory_s, first.misfit0
     for memory in config.bias_memories:
         if memory == config.bias_memory_s:
             continue
         try:
-            misfit = calibrate_voyage(voyage, replace(config, bias_memory_s=memory), curve).misfit0
+            misfit = calibrate_voyage(voyage, replace(probe, bias_memory_s=memory), curve).misfit0
         except AnalysisError:
             continue
         if misfit < best_misfit:

@@ -3,9 +3,16 @@ the hull, and a realistic one raises no episode."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
+from dpfdi_batch.fdi.analysis import analyze_voyage
+from dpfdi_batch.fdi.methods import METHODS
+from dpfdi_batch.runner import load_voyage
 from dpfdi_batch.simulator.environment import drift_coefficients, jonswap, wave_drift
+
+from ..conftest import make_log
 
 T = np.arange(0.0, 7200.0, 0.5)
 OSV = (82.7, 23.058)  # OSV-83's length between perpendiculars and beam, m
@@ -45,3 +52,19 @@ def test_its_mean_is_newmans_mean_drift_and_it_wanders_with_the_wave_groups():
     assert abs(f[:, 0].mean()) > 5 * 4.0e3  # several times the fixed drift the simulator had whatever the sea
     assert abs(_drift(3.0, hull=(232.0, 40.0))[:, 0].mean()) > 3 * abs(_drift(3.0)[:, 0].mean())
 
+
+ROUGH_SEAS = replace(METHODS["default"], bias_memories=(300.0, 600.0, 900.0, 1800.0), confirm_final=True)
+
+
+def test_a_realistic_wave_drift_in_the_project_simulator_raises_no_episode_with_the_drift_options(tmp_path):
+    """OSV-83 in Hs 3 m from 20 deg off the bow with 12 m/s wind for an hour, nothing failing: its surge drift has a
+    standard deviation of tens of kN, several times the simulator's old fixed one. With the bias memory learnt on the
+    voyage and an episode confirmed on its final span (`bias_memories`, `confirm_final`) no episode is raised; the
+    default, which has neither, raises two here (a known limit: README, "Rough seas")."""
+    assert _drift(3.0, np.deg2rad(20.0))[:, 0].std() > 5 * 4.0e3
+    log = make_log(tmp_path / "seas.mcap", scenario={"duration_s": 3600.0, "seed": 1, "warmup_s": 300.0},
+                   wind={"speed_mps": 12.0, "from_deg": 20.0},
+                   waves={"hs_m": 3.0, "from_deg": 20.0, "amplitude_m": 0.15, "period_s": 9.3})
+    voyage = load_voyage(log)[0]
+    assert analyze_voyage(voyage, ROUGH_SEAS).episodes == ()
+    assert len(analyze_voyage(voyage, METHODS["default"]).episodes) > 0  # the limit it shows, for as long as it stands
