@@ -19,7 +19,8 @@ from .hulls import HULLS
 DURATION_S = 3600.0
 FAULT_FREE_S = 7200.0
 SEVERITIES = {"total": 0.0, "loss50": 0.5}
-HS_RANGE = {"csad": (1.0, 5.0), "gunnerus": (1.0, 3.0)}  # what each works in: Gunnerus (36 m) could not hold station at Hs 4 in a trial
+# the seas each works in: Gunnerus (36 m) could not hold station at Hs 4 in a trial
+HS_RANGE = {"csad": (1.0, 5.0), "gunnerus": (1.0, 3.0)}
 CURRENT_MAX = {"csad": 0.06, "gunnerus": 0.3}
 
 
