@@ -489,22 +489,48 @@ def _share(k: int, n: int) -> str:
     return f"{k} of {n} ({k / n:.2f}, {lo:.2f}-{hi:.2f})"
 
 
-def _outside_row(run: str, method: str, hull: str, cases: list[dict]) -> dict:
-    fails = [(f, m, x) for c in cases for f, m, x in zip(c["failures"], c["matched"], c["excursion_s"], strict=True)]
-    found = [m for _, m, _ in fails if m]
-    loaded = {sev: [(f, m) for f, m, _ in fails if (f["load"] or 0) >= 0.15 and _severity(f) == sev]
-              for sev in ("total", "loss50")}
-    off = [(f, m) for f, m, x in fails if x is not None and x - f["onset_s"] <= EXCURSION_WITHIN_S]
-    alarms = sum(c["false_alarms"] for c in cases)
-    hours = sum(c.get("fault_free_hours") or 0.0 for c in cases)
+def _failures(cases: list[dict]) -> list[tuple[dict, dict | None, float | None]]:
+    """Every failure of the cases with the episode that matched it (None: missed) and its first excursion."""
+    return [(f, m, x) for c in cases for f, m, x in zip(c["failures"], c["matched"], c["excursion_s"], strict=True)]
+
+
+def _matched(fails, severity: str | None = None, off_station: bool = False) -> list[dict | None]:
+    """The matches of the failures at 15 % load or more of a severity, or of those that went off station within
+    EXCURSION_WITHIN_S of their onset, or of all of them."""
+    if off_station:
+        return [m for f, m, x in fails if x is not None and x - f["onset_s"] <= EXCURSION_WITHIN_S]
+    if severity is None:
+        return [m for _, m, _ in fails]
+    return [m for f, m, _ in fails if (f["load"] or 0) >= 0.15 and _severity(f) == severity]
+
+
+def _found(matches: list) -> str:
+    return _share(sum(1 for m in matches if m), len(matches))
+
+
+def _median_delay(fails, severity: str | None = None) -> float | None:
+    delays = sorted(m["detected_at_s"] - f["onset_s"] for f, m, _ in fails
+                    if m and (severity is None or ((f["load"] or 0) >= 0.15 and _severity(f) == severity)))
+    return delays[len(delays) // 2] if delays else None
+
+
+def _alarm_rate(cases: list[dict]) -> tuple[int, float, float, float]:
+    """False alarms over every fault-free hour of the cases: count, hours and the rate's 95 % interval."""
+    alarms, hours = sum(c["false_alarms"] for c in cases), sum(c.get("fault_free_hours") or 0.0 for c in cases)
     lo, hi = poisson_rate(alarms, hours) if hours else (float("nan"), float("nan"))
-    delays = sorted(m["detected_at_s"] - f["onset_s"] for f, m, _ in fails if m)
+    return alarms, hours, lo, hi
+
+
+def _outside_row(run: str, method: str, hull: str, cases: list[dict]) -> dict:
+    fails = _failures(cases)
+    alarms, hours, lo, hi = _alarm_rate(cases)
+    delay = _median_delay(fails)
     return {"run": run, "method": method, "vessel": hull, "failures": len(fails),
-            "detected": _share(len(found), len(fails)),
-            "total >= 15 % load": _share(sum(1 for _, m in loaded["total"] if m), len(loaded["total"])),
-            "50 % >= 15 % load": _share(sum(1 for _, m in loaded["loss50"] if m), len(loaded["loss50"])),
-            "delay median (s)": f"{delays[len(delays) // 2]:.0f}" if delays else "-",
-            "off station within 300 s: an episode": _share(sum(1 for _, m in off if m), len(off)),
+            "detected": _found(_matched(fails)),
+            "total >= 15 % load": _found(_matched(fails, "total")),
+            "50 % >= 15 % load": _found(_matched(fails, "loss50")),
+            "delay median (s)": "-" if delay is None else f"{delay:.0f}",
+            "off station within 300 s: an episode": _found(_matched(fails, off_station=True)),
             "false alarms": f"{alarms} in {hours:.1f} h",
             "false alarms per h": f"{alarms / hours:.3f} ({lo:.3f}-{hi:.3f})" if hours else "-"}
 
@@ -539,9 +565,8 @@ def outside_target_lines(results: Path, name: str, method: str = "default", labe
     if doc is None:
         return ["(no outside results yet)"]
     cases = [c for c in doc["cases"] if c["method"] == method]
-    fails = [(f, m, x) for c in cases for f, m, x in zip(c["failures"], c["matched"], c["excursion_s"], strict=True)]
-    calm = [c for c in cases if c["condition"]["sea"] in OUTSIDE_CALM_ENOUGH]
-    alarms, hours = sum(c["false_alarms"] for c in calm), sum(c.get("fault_free_hours") or 0.0 for c in calm)
+    fails = _failures(cases)
+    alarms, hours, lo, hi = _alarm_rate([c for c in cases if c["condition"]["sea"] in OUTSIDE_CALM_ENOUGH])
     rows = []
 
     def share(label: str, sel: list, target: float):
@@ -550,21 +575,16 @@ def outside_target_lines(results: Path, name: str, method: str = "default", labe
         rows.append({"target": label, "required": f">= {target:g}", "measured": _share(k, n),
                      "met": "-" if not n else f"{_met(k / n >= target)} (interval: {_met(lo >= target)})"})
 
-    lo, hi = poisson_rate(alarms, hours) if hours else (float("nan"), float("nan"))
     rows.append({"target": "false alarms per fault-free hour, Hs up to 4 m, all fault-free time",
                  "required": "<= 0.02", "measured": f"{alarms} in {hours:.1f} h: {alarms / hours:.3f} "
                  f"({lo:.3f}-{hi:.3f})" if hours else "-",
                  "met": f"{_met(alarms / hours <= 0.02)} (interval: {_met(hi <= 0.02)})" if hours else "-"})
-    total = [m for f, m, _ in fails if (f["load"] or 0) >= 0.15 and _severity(f) == "total"]
-    share("total loss at >= 15 % load: detected", total, 0.98)
-    delays = sorted(m["detected_at_s"] - f["onset_s"] for f, m, _ in fails
-                    if m and (f["load"] or 0) >= 0.15 and _severity(f) == "total")
-    med = delays[len(delays) // 2] if delays else None
+    share("total loss at >= 15 % load: detected", _matched(fails, "total"), 0.98)
+    med = _median_delay(fails, "total")
     rows.append({"target": "...its median delay (s)", "required": "<= 30", "measured": "-" if med is None else
                  f"{med:.0f}", "met": "-" if med is None else _met(med <= 30.0)})
-    share("50 % loss at >= 15 % load: detected",
-          [m for f, m, _ in fails if (f["load"] or 0) >= 0.15 and _severity(f) == "loss50"], 0.90)
-    off = [m for f, m, x in fails if x is not None and x - f["onset_s"] <= EXCURSION_WITHIN_S]
+    share("50 % loss at >= 15 % load: detected", _matched(fails, "loss50"), 0.90)
+    off = _matched(fails, off_station=True)
     k = sum(1 for m in off if m)
     rows.append({"target": "a failure with a >= 3 m or 3 deg excursion within 300 s: an episode",
                  "required": "every one", "measured": _share(k, len(off)), "met": _met(k == len(off))})

@@ -259,7 +259,7 @@ def with_seas(cases: list[Case]) -> list[Case]:
                  "from_deg": round(c.doc["wind"]["from_deg"] + float(rng.uniform(-20.0, 20.0)), 1),
                  "amplitude_m": round(0.05 * hs, 3), "period_s": tp, "yaw_amplitude_deg": round(0.1 * hs, 2)}
         doc = {**c.doc, "scenario": {**c.doc["scenario"], "name": name}, "waves": waves}
-        out.append(Case(name, c.vessel, doc, {**c.condition, "sea": f"Hs {int(hs)}-{int(hs) + 1} m"}))
+        out.append(Case(name, c.vessel, doc, {**c.condition, "sea": hs_bin(hs)}))
     return out
 
 
