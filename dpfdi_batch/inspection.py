@@ -6,11 +6,13 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+import polars as pl
 
 from .errors import DpfdiError, LogReadError
 from .fdi.calibration import calibrate_voyage
 from .fdi.methods import DEFAULT
 from .ingest import build_voyage, detect_pipeline, load_pipeline
+from .ingest.pipeline import builtin_wants
 from .ingest.resample import invalid_spans
 from .logio.reader import read_log
 from .model.windcoef import Blendermann
@@ -20,17 +22,34 @@ from .runner import resolve_vessel
 from .safetext import for_terminal
 
 
+def _shown(value) -> str:
+    shown = repr(value)
+    return shown[:40] + "..." if len(shown) > 40 else shown
+
+
+def _leaves(name: str, dtype, value) -> list[str]:
+    """A field as a pipeline names it, with its type and value; a message inside an array by its element path
+    (`transforms[i].child_frame_id`, the value that of the first element), nested arrays likewise."""
+    if isinstance(dtype, pl.Struct):
+        return [leaf for f in dtype.fields
+                for leaf in _leaves(f"{name}.{f.name}", f.dtype, None if value is None else value.get(f.name))]
+    if isinstance(dtype, pl.List) and isinstance(dtype.inner, (pl.Struct, pl.List)):
+        count = "none" if not value else len(value)
+        inner = _leaves(f"{name}[i]", dtype.inner, value[0] if value else None)
+        return [f"{name} (array of {'messages' if isinstance(dtype.inner, pl.Struct) else 'arrays'}, {count} in "
+                f"the first message; [i] from 0, or [field=value])", *inner]
+    return [f"{name} ({dtype}) = {_shown(value)}"]
+
+
 def _fields(frame) -> str:
-    """The field paths of a topic as a pipeline file names them (dotted for nested messages), with their types
-    and the first message's values, so a pipeline can be written from what `inspect` prints."""
+    """The field paths of a topic as a pipeline file names them (dotted for nested messages, with [i] into arrays
+    of messages), with their types and the first message's values, so a pipeline can be written from what
+    `inspect` prints."""
     if not frame.width:
         return "none"
     first = frame.row(0)
-    out = []
-    for name, dtype, value in zip(frame.columns, frame.dtypes, first, strict=True):
-        shown = repr(value)
-        out.append(f"{name} ({dtype}) = {shown[:40] + '...' if len(shown) > 40 else shown}")
-    return "; ".join(out)
+    return "; ".join(leaf for name, dtype, value in zip(frame.columns, frame.dtypes, first, strict=True)
+                     for leaf in _leaves(name, dtype, value))
 
 
 def describe(log: Path, vessel_path: Path | None, pipeline: str | None) -> str:
@@ -75,9 +94,10 @@ def wind_fit_report(log: Path, vessel_path: Path | None, pipeline: str | None, s
                     out: Path | None, store: Path | None = None, form: str = DEFAULT.wind.form) -> str:
     if form not in WIND_FORMS:
         raise DpfdiError(f"unknown wind curve form {form!r}: one of {', '.join(WIND_FORMS)}")
-    raw = read_log(log)
+    pipe = load_pipeline(pipeline) if pipeline else None
+    raw = read_log(log, pipe.wants() if pipe else builtin_wants())  # the fit reads what the analysis reads
     vessel, source = resolve_vessel(raw, vessel_path)
-    voyage = build_voyage(raw, vessel, load_pipeline(pipeline) if pipeline else None)
+    voyage = build_voyage(raw, vessel, pipe)
     config = replace(DEFAULT, calibration="leading", calibration_s=span_s, wind=replace(DEFAULT.wind, form=form),
                      glr_ratio=0.0)  # the sequential test is detection's, not the fit's
     cal = calibrate_voyage(voyage, config)  # the fit and its validation: no detection needed

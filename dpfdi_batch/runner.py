@@ -16,6 +16,7 @@ from .errors import DpfdiError, LogReadError, VesselFileError
 from .fdi.analysis import Analysis, analyze_voyage, with_baseline
 from .fdi.methods import METHODS
 from .ingest import Voyage, build_voyage, load_pipeline
+from .ingest.pipeline import builtin_wants
 from .logio.reader import RawLog, read_log
 from .logio.writer import write_bytes_atomic
 from .model.vessel import Vessel, load_vessel, vessel_from_text
@@ -95,9 +96,9 @@ def _read_voyage(log: Path, vessel_path: Path | None, pipeline: Path | str | Non
                  processing: Processing | None = None) -> tuple[Voyage, str, FileFacts]:
     """The voyage, where its vessel came from, and the file's facts; the decoded log is dropped here. A processing
     pipeline's resampling (rate, longest gap) overrides the logger mapping's."""
-    raw = read_log(log)
-    vessel, source = resolve_vessel(raw, vessel_path)
     pipe = load_pipeline(pipeline) if pipeline else None
+    raw = read_log(log, pipe.wants() if pipe else builtin_wants())  # a topic the mapping does not read is not decoded
+    vessel, source = resolve_vessel(raw, vessel_path)
     grid = {} if processing is None else {"rate_hz": processing.rate_hz, "max_gap_s": processing.max_gap_s}
     return build_voyage(raw, vessel, pipe, **grid), source, FileFacts(raw.sha256, raw.intact)
 

@@ -32,6 +32,7 @@ class Hostile:
     build: Callable[[Path, Path], None]
     exit_codes: tuple[int, ...]
     told: str
+    unread: str = ""  # a topic the analysis does not read: its messages are never decoded, so never told of
 
 
 def rewrite(base: Path, out: Path, payload: Callable[[str, int, bytes], bytes] | None = None,
@@ -147,7 +148,7 @@ CORPUS = (
     Hostile("bomb", bomb, (0, 1), "decompression bomb"),
     Hostile("zero_chunk", zero_chunk, (0, 1), "zero-filled"),
     Hostile("concatenated", concatenated, (0, 1), "another MCAP recording"),
-    Hostile("deep_json_unused", deep_json_unused, (0, 1), "/junk could not be decoded"),
+    Hostile("deep_json_unused", deep_json_unused, (0, 1), "", unread="/junk"),
     Hostile("deep_json_wind", deep_json_wind, (2,), "nested too deeply"),
     Hostile("strings_in_thrust", strings_in_thrust, (0, 1), "/thrusters/command"),
     Hostile("pose_1e300", pose_1e300, (0, 1), "physically impossible"),

@@ -116,7 +116,10 @@ def _write_ros2(src: Path, dst: Path, msgdefs: dict[str, tuple[str, str]], conve
 
 
 def _thrust_array(d: dict) -> dict:
-    return {"layout": {"dim": [], "data_offset": 0}, "data": d["thrust"]}
+    """Float64MultiArray with its layout filled in as a publisher does (an array of MultiArrayDimension)."""
+    n = len(d["thrust"])
+    return {"layout": {"dim": [{"label": "thrusters", "size": n, "stride": n}], "data_offset": 0},
+            "data": d["thrust"]}
 
 
 def ros2_shape(src: Path, dst: Path) -> Path:

@@ -43,8 +43,13 @@ def test_a_hostile_log_is_answered_clearly(case: Hostile, base, tmp_path):
         assert not summary_path.exists()
     else:
         doc = json.loads(summary_path.read_text())
-        assert summary_problems(doc) == [] and doc["status"] == "degraded"
-        assert any(case.told in w for w in doc["warnings"]), doc["warnings"]
+        assert summary_problems(doc) == []
+        if case.unread:  # not decoded at all: the voyage's own topics are all the analysis reads
+            assert not any(case.unread in w for w in doc["warnings"]), doc["warnings"]
+            assert doc["input_sha256"] == sha
+        else:
+            assert doc["status"] == "degraded"
+            assert any(case.told in w for w in doc["warnings"]), doc["warnings"]
 
 
 def test_a_decompression_bomb_stays_within_memory(base, tmp_path):

@@ -3,6 +3,8 @@ analysis needs, with their units. The contract's two styles are pipelines like a
 
 from __future__ import annotations
 
+import re
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 from ..errors import PipelineFileError
@@ -108,6 +110,39 @@ class Pipeline:
         else:
             topics += [self.thrust.topic.format(name=n) for n in thruster_names]
         return list(dict.fromkeys(topics))
+
+    def fields_by_topic(self, topics: set[str]) -> dict[str, list[str]]:
+        """Every field path the mapping reads, by topic (a per-thruster field on each of `topics` it matches)."""
+        out: dict[str, list[str]] = {}
+
+        def add(topic: str, *fields: str) -> None:
+            out.setdefault(topic, []).extend(f for f in fields if f)
+
+        pos, hd, wd, th = self.position, self.heading, self.wind, self.thrust
+        add(pos.topic, pos.first, pos.second, pos.nmea)
+        add(hd.topic, hd.field, hd.nmea, *([f"{hd.quaternion}.{c}" for c in "xyzw"] if hd.quaternion else []))
+        add(wd.topic, wd.speed, wd.angle, wd.x, wd.y, wd.nmea)
+        if self.velocity is not None:
+            add(self.velocity.topic, self.velocity.u, self.velocity.v, self.velocity.r)
+        if self.setpoint is not None:
+            add(self.setpoint.topic, self.setpoint.north, self.setpoint.east, self.setpoint.heading)
+        wanted = self.wants()
+        per = [th.topic] if th.layout != "per_thruster" else [t for t in topics if wanted(t) and t not in out]
+        for topic in per:
+            add(topic, th.field, th.angle, th.key)
+        return out
+
+    def wants(self) -> Callable[[str], bool]:
+        """The test of a topic name the reader decodes by: every topic this mapping reads (optional ones too), a
+        per-thruster topic by its pattern, whatever the vessel's thruster names."""
+        named = {self.position.topic, self.heading.topic, self.wind.topic}
+        named |= {m.topic for m in (self.velocity, self.setpoint) if m is not None}
+        if self.thrust.layout in ("array", "keyed"):
+            named.add(self.thrust.topic)
+            return named.__contains__
+        head, _, tail = self.thrust.topic.partition("{name}")
+        pattern = re.compile(re.escape(head) + ".+" + re.escape(tail) + r"\Z", re.DOTALL)
+        return lambda topic: topic in named or pattern.match(topic) is not None
 
 
 _CHOICES = {("position", "frame"): ("ned", "enu", "geodetic"), ("heading", "unit"): ("rad", "deg"),
@@ -234,6 +269,12 @@ def load_pipeline(path) -> Pipeline:
     if "steps" in doc.get("pipeline", {}) and "position" not in doc:
         raise PipelineFileError(not_a_mapping)
     return parse_pipeline(doc, str(path))
+
+
+def builtin_wants() -> Callable[[str], bool]:
+    """The topics of any built-in style: what a log read without a mapping is decoded for."""
+    tests = [load_pipeline(name).wants() for name in BUILTIN]
+    return lambda topic: any(t(topic) for t in tests)
 
 
 def detect_pipeline(topics: set[str]) -> Pipeline | None:

@@ -4,7 +4,6 @@ here, through `units`, and nowhere else."""
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -18,6 +17,7 @@ from ..model.dynamics import wrap
 from ..model.vessel import Vessel
 from ..units import command_to_newton, deg_to_rad_wrapped, geodetic_to_ned, knots_to_mps
 from .conventions import apply_conventions
+from .fieldpath import resolve_paths, with_paths
 from .pipeline import Pipeline, detect_pipeline
 from .resample import SignalQuality, clean, hold, interpolate, invalid_spans
 
@@ -107,28 +107,6 @@ class Voyage:
         return self.frame.select(SETPOINT_COLUMNS).to_numpy()
 
 
-ELEMENT = re.compile(r"^(?P<base>.+)\[(?P<index>\d+)\]$")  # `ranges[3]`: one element of an array field
-
-
-def _elements(raw: RawLog, td: TopicData, fields: list[str]) -> TopicData:
-    """`td` with a column for each `field[i]` of `fields` that names an element of an array field."""
-    extra = []
-    for f in fields:
-        m = ELEMENT.match(f)
-        if f in td.frame.columns or m is None or m["base"] not in td.frame.columns:
-            continue
-        base, i = td.frame[m["base"]], int(m["index"])
-        if not isinstance(base.dtype, pl.List):
-            raise LogReadError(f"{raw.path}: topic {td.topic} field {m['base']!r} is {base.dtype}, not an array: "
-                               f"map it as {m['base']!r}, without [{i}]")
-        longest = base.list.len().max()
-        if longest is None or i >= longest:
-            raise LogReadError(f"{raw.path}: topic {td.topic} field {m['base']!r} has at most {longest or 0} "
-                               f"entries, so it has no element [{i}] (elements count from 0)")
-        extra.append(base.list.get(i, null_on_oob=True).alias(f))
-    return replace(td, frame=td.frame.with_columns(extra)) if extra else td
-
-
 def _topic(raw: RawLog, topic: str, fields: list[str], pipeline: Pipeline, array: bool = False) -> TopicData:
     """The topic's data with `fields` checked: present, numbers (`array`: arrays of numbers, as a thrust array);
     an array where a number is meant, or the reverse, is an error that says how to map it."""
@@ -136,10 +114,9 @@ def _topic(raw: RawLog, topic: str, fields: list[str], pipeline: Pipeline, array
         raise LogReadError(f"{raw.path}: topic {topic} (needed by pipeline {pipeline.name}) could not be decoded: "
                            f"{raw.undecodable[topic]}")
     if topic not in raw.topics or raw.topics[topic].count == 0:
-        have = ", ".join(sorted(raw.topics)) or "none"
         raise LogReadError(f"{raw.path}: missing topic {topic} (needed by pipeline {pipeline.name}); "
-                           f"the log has: {have}")
-    td = _elements(raw, raw.topics[topic], fields)
+                           f"the log has: {raw.topic_list()}")
+    td = with_paths(raw.topics[topic], fields, f"{raw.path}: topic {topic}")
     for f in fields:
         if f not in td.frame.columns:
             raise LogReadError(f"{raw.path}: topic {topic} (schema {td.schema_name or 'unnamed'}) has no field "
@@ -180,11 +157,11 @@ def build_voyage(raw: RawLog, vessel: Vessel, pipeline: Pipeline | None = None, 
                  max_gap_s: float | None = None) -> Voyage:
     """Resample a raw log onto the pipeline's grid (`rate_hz`, `max_gap_s` given: a processing pipeline's, instead
     of the mapping's) and convert it to SI; raises LogReadError when the log cannot be analysed at all."""
-    pipeline = pipeline or detect_pipeline(set(raw.topics))
+    pipeline = pipeline or detect_pipeline({*raw.topics, *raw.undecodable})
     if pipeline is None:
         raise LogReadError(f"{raw.path}: cannot tell the log style: it has neither /vessel/pose (osc) nor "
                            f"/gnss/fix with /gyro/heading (vessel); pass --pipeline FILE to map its topics. "
-                           f"Topics: {', '.join(sorted(raw.topics)) or 'none'}")
+                           f"Topics: {raw.topic_list()}")
     if rate_hz is not None or max_gap_s is not None:
         pipeline = replace(pipeline, rate_hz=rate_hz or pipeline.rate_hz, max_gap_s=max_gap_s or pipeline.max_gap_s)
     unusable = {t: raw.undecodable.get(t, "missing") for t in pipeline.required_topics(vessel.names)
@@ -192,7 +169,8 @@ def build_voyage(raw: RawLog, vessel: Vessel, pipeline: Pipeline | None = None, 
     if len(unusable) > 1:  # name them all at once; one alone gets its own message below
         raise LogReadError(f"{raw.path}: {len(unusable)} topics that pipeline {pipeline.name} needs cannot be used: "
                            + "; ".join(f"{t} ({why})" for t, why in unusable.items())
-                           + f". The log has: {', '.join(sorted(raw.topics)) or 'none'}")
+                           + f". The log has: {raw.topic_list()}")
+    raw = resolve_paths(raw, pipeline.fields_by_topic(set(raw.topics)))
     raw, pipeline = apply_conventions(raw, pipeline)
     warnings = list(raw.warnings)
     qualities: list[SignalQuality] = []

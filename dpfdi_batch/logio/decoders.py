@@ -91,6 +91,19 @@ def _message_type(message_encoding: str, schema_name: str, schema_data: bytes, s
     return _MESSAGE_TYPES[key]
 
 
+def schema_problem(message_encoding: str, schema_name: str, schema_data: bytes, schema_encoding: str) -> str | None:
+    """Why a channel's messages could not be decoded, found from its encoding and schema alone (for a topic not
+    read, whose messages are not decoded): None where its decoder can be built."""
+    if message_encoding not in DECODERS:
+        return f"message encoding {message_encoding!r} has no decoder (known: {sorted(DECODERS)})"
+    if message_encoding in ("cdr", "protobuf"):
+        try:
+            _message_type(message_encoding, schema_name, schema_data, schema_encoding)
+        except DecodeError as err:
+            return str(err)
+    return None
+
+
 def _ros2_plain(value):
     """A decoded ROS 2 message as plain dicts and lists (its fields are its __slots__)."""
     slots = getattr(value, "__slots__", None)
@@ -135,29 +148,47 @@ def _decode_messages(message_encoding: str, payloads: Sequence[bytes], schema_na
 
 
 def _leaf_paths(value, prefix: str = "") -> list[str]:
-    """Dotted paths of a decoded ROS 2 message's leaf fields (nested messages walked through their __slots__)."""
+    """Dotted paths of a decoded ROS 2 message's leaf fields (nested messages walked through their __slots__);
+    none for a message without fields."""
     slots = getattr(value, "__slots__", None)
     if slots is None:
-        return [prefix]
+        return [prefix] if prefix else []
     return [p for k in slots for p in _leaf_paths(getattr(value, k), f"{prefix}.{k}" if prefix else k)]
+
+
+def _message_array(values: list) -> bool:
+    """Whether a column of decoded values holds byte strings or arrays of messages (a field's type is fixed by
+    its schema, so the first row says whether it is an array, and an array's first element what it holds)."""
+    if not values or not isinstance(values[0], (list, tuple, bytes, bytearray)):
+        return False
+    return any(isinstance(v, (bytes, bytearray)) or (len(v) and (hasattr(v[0], "__slots__") or isinstance(
+        v[0], (list, tuple, bytes, bytearray)))) for v in values)
+
+
+def _column(path: str, values: list) -> pl.Series:
+    """One decoded field as a series: arrays of messages as lists of structs (nested arrays as nested lists)."""
+    if _message_array(values):
+        values = [_ros2_plain(v) for v in values]
+    try:
+        return pl.Series(path, values, strict=False)
+    except Exception as err:  # polars cannot hold some shapes (mixed nesting): name the field
+        raise DecodeError(f"field {path!r} cannot become a column ({type(err).__name__}: {err})") from err
 
 
 def decode_cdr(payloads: Sequence[bytes], schema_name: str, schema_data: bytes, schema_encoding: str = ""
                ) -> pl.DataFrame:
     """ROS 2 CDR by mcap-ros2-support, then every leaf taken by one attrgetter call per message (nested messages
-    become dotted columns without building a dict per message)."""
+    become dotted columns without building a dict per message; arrays of messages become lists of structs)."""
     if not payloads:
         return pl.DataFrame()
     msgs = _decode_messages("cdr", payloads, schema_name, schema_data, schema_encoding)
     paths = _leaf_paths(msgs[0])
+    if not paths:  # an empty message (std_msgs/Empty): its messages have times, no fields
+        return pl.DataFrame()
     get = operator.attrgetter(*paths)
     rows = [get(m) for m in msgs] if len(paths) > 1 else [(get(m),) for m in msgs]
-    frame = pl.DataFrame(rows, schema=paths, orient="row", infer_schema_length=None)
-    objects = [c for c, dt in zip(frame.columns, frame.dtypes, strict=True) if dt == pl.Object]
-    if objects:  # arrays of messages, byte strings: as plain lists and dicts
-        frame = frame.with_columns([pl.Series(c, [_ros2_plain(v) for v in frame[c].to_list()], strict=False)
-                                    for c in objects])
-    return flatten(frame)
+    columns = zip(*rows, strict=True)  # every row has a value for every path
+    return flatten(pl.DataFrame([_column(p, list(v)) for p, v in zip(paths, columns, strict=True)]))
 
 
 def decode_protobuf(payloads: Sequence[bytes], schema_name: str, schema_data: bytes, schema_encoding: str = ""
@@ -166,7 +197,10 @@ def decode_protobuf(payloads: Sequence[bytes], schema_name: str, schema_data: by
     if not payloads:
         return pl.DataFrame()
     msgs = _decode_messages("protobuf", payloads, schema_name, schema_data, schema_encoding)
-    return flatten(pl.DataFrame([_proto_plain(m) for m in msgs], infer_schema_length=None))
+    try:
+        return flatten(pl.DataFrame([_proto_plain(m) for m in msgs], infer_schema_length=None))
+    except Exception as err:  # a shape polars cannot hold
+        raise DecodeError(f"messages of {schema_name} cannot become columns ({type(err).__name__}: {err})") from err
 
 
 DECODERS: dict[str, Decoder] = {"json": decode_json, "cdr": decode_cdr, "protobuf": decode_protobuf}

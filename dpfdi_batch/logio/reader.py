@@ -13,7 +13,7 @@ import io
 import struct
 import zlib
 from array import array
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -24,7 +24,7 @@ from mcap.records import Attachment, Channel, Chunk, Footer, Message, Metadata, 
 from mcap.stream_reader import StreamReader
 
 from ..errors import LogReadError
-from .decoders import DECODERS, DecodeError
+from .decoders import DECODERS, DecodeError, schema_problem
 
 MAGIC = b"\x89MCAP0\r\n"
 OP_SCHEMA, OP_CHANNEL, OP_MESSAGE = 0x03, 0x04, 0x05
@@ -50,6 +50,17 @@ class TopicData:
 
 
 @dataclass(frozen=True)
+class SkippedTopic:
+    """A topic the reader was not asked for: counted and timed, its messages not decoded."""
+
+    schema_name: str
+    message_encoding: str
+    count: int
+    first_ns: int
+    last_ns: int
+
+
+@dataclass(frozen=True)
 class RawLog:
     """Everything read from one log file."""
 
@@ -63,16 +74,26 @@ class RawLog:
     undecodable: dict[str, str] = field(default_factory=dict)  # topics left out, and why
     intact: bool = True  # every chunk read whole, footer and closing magic in place, nothing after them
     sha256: str = ""  # of the whole file, hashed as it was read
+    skipped: dict[str, SkippedTopic] = field(default_factory=dict)  # topics not asked for, not decoded
 
     @property
     def start_ns(self) -> int:
+        """The first log time of any topic, decoded or skipped (the log's span does not depend on what is read)."""
         starts = [int(t.log_time_ns.min()) for t in self.topics.values() if t.count]
+        starts += [t.first_ns for t in self.skipped.values()]
         return min(starts) if starts else 0
 
     @property
     def end_ns(self) -> int:
         ends = [int(t.log_time_ns.max()) for t in self.topics.values() if t.count]
+        ends += [t.last_ns for t in self.skipped.values()]
         return max(ends) if ends else 0
+
+    def topic_list(self) -> str:
+        """Every topic of the log for a message: decoded, skipped, and those that could not be decoded (why)."""
+        names = sorted({*self.topics, *self.skipped})
+        names += [f"{t} (could not be decoded: {why})" for t, why in sorted(self.undecodable.items())]
+        return ", ".join(names) or "none"
 
 
 CHUNK_MAX_BYTES = 512 * 2**20  # no chunk decompresses to more than this, whatever it declares
@@ -109,7 +130,7 @@ class _Collector:
     """Mutable accumulation state of one pass; frozen results are built from it at the end."""
 
     path: Path
-    wanted: set[str] | None
+    wanted: Callable[[str], bool] | None
     schemas: dict[int, Schema] = field(default_factory=dict)
     channels: dict[int, Channel] = field(default_factory=dict)
     times: dict[int, array] = field(default_factory=dict)  # int64 log times: 8 bytes each, not a list
@@ -121,6 +142,7 @@ class _Collector:
     unknown_channel: int = 0
     dropped: dict[str, str] = field(default_factory=dict)  # topic -> why it could not be decoded
     bad_time: int = 0
+    skipped: dict[int, list[int]] = field(default_factory=dict)  # channel -> [count, first, last] log time
 
     def channel(self, ch: Channel) -> None:
         old = self.channels.get(ch.id)
@@ -139,7 +161,36 @@ class _Collector:
         if ch is None:
             self.unknown_channel += 1
             return False
-        return (self.wanted is None or ch.topic in self.wanted) and ch.topic not in self.dropped
+        if self.wanted is not None and not self.wanted(ch.topic):
+            return False
+        return ch.topic not in self.dropped
+
+    def skip(self, channel_id: int, log_time: int) -> None:
+        """Count and time a message of a topic not asked for (declared channels only)."""
+        if channel_id not in self.channels or log_time > INT64_MAX:
+            return
+        seen = self.skipped.setdefault(channel_id, [0, log_time, log_time])
+        seen[0] += 1
+        seen[1], seen[2] = min(seen[1], log_time), max(seen[2], log_time)
+
+    def skipped_topics(self) -> dict[str, SkippedTopic]:
+        """The topics not asked for; one whose schema no decoder can read is named undecodable instead, as it
+        would have been had it been read (the log's summary says so, whether the analysis needs it or not)."""
+        out: dict[str, SkippedTopic] = {}
+        for cid, (count, first, last) in self.skipped.items():
+            ch = self.channels[cid]
+            schema = self.schemas.get(ch.schema_id)
+            why = schema_problem(ch.message_encoding, schema.name if schema else "", schema.data if schema else b"",
+                                 schema.encoding if schema else "")
+            if why is not None or ch.topic in self.dropped:
+                if ch.topic not in self.dropped:
+                    self.undecodable(cid, why)
+                continue
+            have = out.get(ch.topic)
+            if have is not None:
+                count, first, last = have.count + count, min(have.first_ns, first), max(have.last_ns, last)
+            out[ch.topic] = SkippedTopic(schema.name if schema else "", ch.message_encoding, count, first, last)
+        return out
 
     def message(self, channel_id: int, log_time: int, data: bytes) -> None:
         if log_time > INT64_MAX:  # no clock reads 292 years past 1970: a corrupt time, not a message to keep
@@ -168,6 +219,9 @@ class _Collector:
         except DecodeError as err:
             self.undecodable(channel_id, str(err))
             return
+        except Exception as err:  # a decoder library's own failure: this topic is lost, never the log
+            self.undecodable(channel_id, f"the {ch.message_encoding} decoder failed ({type(err).__name__}: {err})")
+            return
         self.frames[channel_id].append(frame)
         self.pending[channel_id] = []
 
@@ -194,6 +248,8 @@ class _Collector:
                 ch, _seq, log_time, _pub = unpack_msg(data, body)
                 if self.keep(ch):
                     self.message(ch, log_time, data[body + 22: body + length])
+                elif self.wanted is not None:
+                    self.skip(ch, log_time)
             elif op == OP_SCHEMA:
                 s = Schema.read(ReadDataStream(io.BytesIO(data[body: body + length])))
                 self.schemas[s.id] = s
@@ -240,8 +296,10 @@ def file_sha256(path: Path) -> str:
         return _Hashing(fh).finish()
 
 
-def read_log(path: Path | str, topics: Iterable[str] | None = None) -> RawLog:
-    """Read a log, optionally only some topics. Raises LogReadError when nothing usable can be read."""
+def read_log(path: Path | str, topics: Iterable[str] | Callable[[str], bool] | None = None) -> RawLog:
+    """Read a log, optionally only some topics (names, or a test of a name): the others are counted and timed,
+    not decoded, so a topic not asked for never fails the read. Raises LogReadError when nothing usable can be
+    read."""
     path = Path(path)
     try:
         size = path.stat().st_size
@@ -256,7 +314,9 @@ def read_log(path: Path | str, topics: Iterable[str] | None = None) -> RawLog:
             raise LogReadError(f"{path}: not an MCAP file (bad magic bytes)")
         fh.seek(0)
         fh = _Hashing(fh)
-        col = _Collector(path, set(topics) if topics is not None else None)
+        if topics is not None and not callable(topics):
+            topics = set(topics).__contains__
+        col = _Collector(path, topics)
         stats: Statistics | None = None
         complete = False
         bad_chunks = 0
@@ -277,6 +337,8 @@ def read_log(path: Path | str, topics: Iterable[str] | None = None) -> RawLog:
                 elif isinstance(record, Message):
                     if col.keep(record.channel_id):
                         col.message(record.channel_id, record.log_time, record.data)
+                    elif col.wanted is not None:
+                        col.skip(record.channel_id, record.log_time)
                 elif isinstance(record, Schema):
                     col.schemas.setdefault(record.id, record)
                 elif isinstance(record, Channel):
@@ -310,7 +372,7 @@ def read_log(path: Path | str, topics: Iterable[str] | None = None) -> RawLog:
         if col.unknown_channel:
             col.warnings.append(f"{col.unknown_channel} messages on undeclared channels were ignored")
         result = {cid: _frames_to_topic(col, cid) for cid in col.channels
-                  if col.wanted is None or col.channels[cid].topic in col.wanted}
+                  if col.wanted is None or col.wanted(col.channels[cid].topic)}
         digest = fh.finish()
     if not complete and not any(w.startswith("file ends early") for w in col.warnings):
         col.warnings.append("file has no footer: it was not closed properly; read what it holds")
@@ -319,7 +381,7 @@ def read_log(path: Path | str, topics: Iterable[str] | None = None) -> RawLog:
             got = len(col.times.get(cid, ()))
             if cid in result and got != n and col.channels[cid].topic not in col.dropped:
                 col.warnings.append(f"topic {col.channels[cid].topic}: read {got} messages, summary says {n}")
-    if not any(t.count for t in result.values()):
+    if not any(t.count for t in result.values()) and not col.skipped:  # else the caller names what it missed
         detail = "; ".join(col.warnings) if col.warnings else "no messages"
         raise LogReadError(f"{path}: no readable messages ({detail})")
     topics_out: dict[str, TopicData] = {}
@@ -337,5 +399,6 @@ def read_log(path: Path | str, topics: Iterable[str] | None = None) -> RawLog:
         topics_out[t.topic] = TopicData(t.topic, have.schema_name, have.message_encoding,
                                         np.concatenate([have.log_time_ns, t.log_time_ns]),
                                         pl.concat(frames, how="diagonal_relaxed") if frames else pl.DataFrame())
+    skipped = col.skipped_topics()  # first: it may find more topics that cannot be decoded
     return RawLog(path, topics_out, col.metadata, col.attachments, tuple(col.warnings), complete, size,
-                  dict(col.dropped), complete and tail_ok and not bad_chunks, digest)
+                  dict(col.dropped), complete and tail_ok and not bad_chunks, digest, skipped)

@@ -6,6 +6,7 @@ from dataclasses import replace
 import pytest
 
 from dpfdi_batch.errors import DpfdiError
+from dpfdi_batch.ingest import load_pipeline
 from dpfdi_batch.logio import read_log
 from dpfdi_batch.logio.decoders import DECODERS, DecodeError
 from dpfdi_batch.runner import analyze_file
@@ -271,3 +272,108 @@ def test_a_scalar_mapped_as_an_array_or_the_reverse_says_how_to_map_it(arrays_lo
     with pytest.raises(DpfdiError) as err:
         analyze_file(arrays_log, tmp_path / "out", pipeline=mapping, report=False, annotated=False)
     assert words in str(err.value) and str(arrays_log) in str(err.value)
+
+
+@pytest.fixture(scope="module")
+def rosbag(tmp_path_factory):
+    """stern1_total as a rosbag2 recording of a ROS vessel stack (tests/rosbag.py)."""
+    from ..rosbag import ros2_bag
+
+    return ros2_bag(sample_path("stern1_total"), tmp_path_factory.mktemp("rosbag") / "stern1_bag.mcap")
+
+
+def test_every_topic_of_a_ros2_bag_decodes_arrays_of_messages_as_lists_of_structs(rosbag):
+    import polars as pl
+
+    raw = read_log(rosbag)
+    assert raw.undecodable == {} and raw.warnings == ()
+    assert set(raw.topics) == {"/odom", "/tf", "/tf_static", "/imu/data", "/gnss/fix", "/parameter_events",
+                               "/rosout", "/diagnostics", "/dp/thrust", "/wind"}
+    dim = raw.topics["/dp/thrust"].frame["layout.dim"]
+    assert dim.dtype == pl.List(pl.Struct({"label": pl.String, "size": pl.Int64, "stride": pl.Int64}))
+    assert dim[0].to_list() == [{"label": "thrusters", "size": 6, "stride": 6}]
+    status = raw.topics["/diagnostics"].frame["status"][0].to_list()  # an array of messages holding an array
+    assert status[0]["values"] == [{"key": "satellites", "value": "12"}, {"key": "hdop", "value": "0.8"}]
+    assert raw.topics["/gnss/fix"].frame["position_covariance"].list.len().unique().to_list() == [9]
+    assert raw.topics["/parameter_events"].frame["new_parameters"][0][0]["value"]["byte_array_value"] == [1, 2]
+
+
+def test_a_ros2_bag_is_inspected_topic_by_topic(rosbag):
+    from dpfdi_batch.inspection import describe
+
+    text = describe(rosbag, None, str(ROOT / "pipelines" / "loggers" / "ros2_odometry.toml"))
+    for topic in ("/tf_static", "/parameter_events", "/rosout", "/diagnostics", "/imu/data", "/gnss/fix"):
+        assert f"\n  {topic} " in text
+    assert "not decoded" not in text and "cannot be analysed" not in text
+    # an array of messages: its fields by their element paths, with the first element's values
+    assert "transforms (array of messages, 2 in the first message; [i] from 0, or [field=value])" in text
+    assert "transforms[i].child_frame_id (String) = 'azimuth_1'" in text
+    assert "status[i].values[i].key (String) = 'satellites'" in text
+
+
+@pytest.mark.parametrize("mapping", ["ros2_odometry", "ros2_tf"])
+def test_a_ros2_bag_gets_the_verdict_of_the_contract_log(rosbag, contract, tmp_path, mapping):
+    """Odometry (ENU pose with a quaternion, FLU twist), or the pose from the TF tree by the hull's child frame
+    among other frames' transforms and messages without it: the contract log's verdict, with the bag's other
+    topics never decoded."""
+    summary = _same_verdict(rosbag, ROOT / "pipelines" / "loggers" / f"{mapping}.toml", contract, tmp_path, 1.0, 0.02)
+    assert summary["pipeline"] == mapping.replace("_", "-")
+
+
+def test_a_field_of_an_array_of_messages_by_index_or_by_a_fields_value(rosbag):
+    from dpfdi_batch.ingest.fieldpath import with_paths
+
+    td = read_log(rosbag, {"/tf"}).topics["/tf"]
+    n = td.count
+    by_index = with_paths(td, ["transforms[0].child_frame_id", "transforms[1].transform.translation.x"], "t")
+    assert by_index.count == n and set(by_index.frame["transforms[0].child_frame_id"]) == {
+        "base_link", "azimuth_1", "odom"}
+    assert by_index.frame["transforms[1].transform.translation.x"].null_count() > 0  # map -> odom is alone
+    mine = with_paths(td, ["transforms[child_frame_id=base_link].transform.rotation.w"], "t")
+    assert mine.count == n - int(round(n / 11))  # every eleventh message is map -> odom alone
+    assert mine.frame["transforms[child_frame_id=base_link].transform.rotation.w"].null_count() == 0
+    with pytest.raises(DpfdiError, match=r"t: no message has an element \[child_frame_id=hull\]"):
+        with_paths(td, ["transforms[child_frame_id=hull].transform.rotation.w"], "t")
+    diagnostics = read_log(rosbag, {"/diagnostics"}).topics["/diagnostics"]
+    nested = with_paths(diagnostics, ["status[0].values[key='hdop'].value"], "d")  # an array inside an array
+    assert nested.frame["status[0].values[key='hdop'].value"].unique().to_list() == ["0.8"]
+    with pytest.raises(DpfdiError, match=r"different elements"):
+        with_paths(td, ["transforms[child_frame_id=base_link].transform.rotation.w",
+                        "transforms[child_frame_id=odom].transform.rotation.w"], "t")
+
+
+def test_a_topic_the_mapping_does_not_read_is_not_decoded_and_cannot_fail_it(rosbag, tmp_path):
+    """A channel whose schema cannot be parsed, beside the bag's topics: named in the warnings whether it is
+    read or not; a mapping that needs it gets an error naming the channel and the reason."""
+    from mcap.reader import make_reader
+    from mcap.writer import Writer
+
+    log = tmp_path / "with_broken.mcap"
+    with open(rosbag, "rb") as src, open(log, "wb") as dst:
+        reader, w = make_reader(src), Writer(dst)
+        w.start(profile="ros2", library="test")
+        ids, schemas = {}, {}
+        for schema, channel, message in reader.iter_messages():
+            if channel.id not in ids:
+                if schema.id not in schemas:
+                    schemas[schema.id] = w.register_schema(schema.name, schema.encoding, schema.data)
+                ids[channel.id] = w.register_channel(channel.topic, channel.message_encoding, schemas[schema.id])
+            w.add_message(ids[channel.id], log_time=message.log_time, data=message.data,
+                          publish_time=message.publish_time)
+        broken = w.register_channel("/camera/detections", "protobuf",
+                                    w.register_schema("vision.Detections", "protobuf", b"not a descriptor set"))
+        w.add_message(broken, log_time=message.log_time, data=b"\x08\x01", publish_time=message.log_time)
+        w.finish()
+    mapping = ROOT / "pipelines" / "loggers" / "ros2_odometry.toml"
+    raw = read_log(log, load_pipeline(mapping).wants())
+    assert set(raw.topics) == {"/odom", "/dp/thrust", "/wind"} and "/rosout" in raw.skipped
+    assert "cannot be parsed" in raw.undecodable["/camera/detections"]
+    summary = analyze_file(log, tmp_path / "out", pipeline=mapping, report=False, annotated=False).summary
+    assert len(summary["episodes"]) == 1
+    assert any("/camera/detections could not be decoded" in w and "vision.Detections" in w
+               for w in summary["warnings"])
+    needs_it = tmp_path / "needs.toml"
+    needs_it.write_text(mapping.read_text().replace('topic = "/wind"', 'topic = "/camera/detections"'))
+    with pytest.raises(DpfdiError, match=r"topic /camera/detections .*could not be decoded: schema "
+                                         r"'vision.Detections' \(protobuf\) cannot be parsed"):
+        analyze_file(log, tmp_path / "out2", pipeline=needs_it, report=False, annotated=False)
