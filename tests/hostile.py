@@ -134,6 +134,24 @@ def unknown_encoding_unused(base: Path, out: Path) -> None:
     rewrite(base, out, extra=extra)
 
 
+def _bad_descriptor(topic: str):
+    """A protobuf channel on `topic` whose file descriptor set does not parse, with one message."""
+    def extra(w: Writer) -> None:
+        sid = w.register_schema("vision.Detections", "protobuf", b"not a descriptor set")
+        cid = w.register_channel(topic, "protobuf", sid)
+        w.add_message(cid, 1_765_000_000_500_000_000, b"\x08\x01", 0)
+    return extra
+
+
+def bad_descriptor_unused(base: Path, out: Path) -> None:
+    rewrite(base, out, extra=_bad_descriptor("/camera/detections"))
+
+
+def bad_descriptor_wind(base: Path, out: Path) -> None:
+    """The wind topic also on a protobuf channel no decoder can read: the topic is lost, and said so."""
+    rewrite(base, out, extra=_bad_descriptor("/environment/wind"))
+
+
 def far_future_times(base: Path, out: Path) -> None:
     """A few messages whose log time is 2^64 - 1 among good ones."""
     def extra(w: Writer) -> None:
@@ -153,5 +171,8 @@ CORPUS = (
     Hostile("strings_in_thrust", strings_in_thrust, (0, 1), "/thrusters/command"),
     Hostile("pose_1e300", pose_1e300, (0, 1), "physically impossible"),
     Hostile("unknown_encoding_unused", unknown_encoding_unused, (0, 1), "'cbor' has no decoder"),
+    Hostile("bad_descriptor_unused", bad_descriptor_unused, (0, 1), "'vision.Detections' (protobuf) cannot be parsed"),
+    Hostile("bad_descriptor_wind", bad_descriptor_wind, (2,), "/environment/wind (needed by pipeline osc) could not be "
+            "decoded"),
     Hostile("far_future_times", far_future_times, (0, 1), "log time past 2^63"),
 )

@@ -6,7 +6,6 @@ from dataclasses import replace
 import pytest
 
 from dpfdi_batch.errors import DpfdiError
-from dpfdi_batch.ingest import load_pipeline
 from dpfdi_batch.logio import read_log
 from dpfdi_batch.logio.decoders import DECODERS, DecodeError
 from dpfdi_batch.runner import analyze_file
@@ -323,7 +322,10 @@ def test_a_ros2_bag_gets_the_verdict_of_the_contract_log(rosbag, contract, tmp_p
 def test_a_field_of_an_array_of_messages_by_index_or_by_a_fields_value(rosbag):
     from dpfdi_batch.ingest.fieldpath import with_paths
 
-    td = read_log(rosbag, {"/tf"}).topics["/tf"]
+    raw = read_log(rosbag, {"/tf"})  # the others counted, not decoded (a broken one: tests/hostile.py)
+    assert set(raw.topics) == {"/tf"} and raw.skipped["/rosout"].count == raw.skipped["/diagnostics"].count > 0
+    assert raw.skipped["/odom"].schema_name == "nav_msgs/msg/Odometry" and raw.undecodable == {}
+    td = raw.topics["/tf"]
     n = td.count
     by_index = with_paths(td, ["transforms[0].child_frame_id", "transforms[1].transform.translation.x"], "t")
     assert by_index.count == n and set(by_index.frame["transforms[0].child_frame_id"]) == {
@@ -340,40 +342,3 @@ def test_a_field_of_an_array_of_messages_by_index_or_by_a_fields_value(rosbag):
     with pytest.raises(DpfdiError, match=r"different elements"):
         with_paths(td, ["transforms[child_frame_id=base_link].transform.rotation.w",
                         "transforms[child_frame_id=odom].transform.rotation.w"], "t")
-
-
-def test_a_topic_the_mapping_does_not_read_is_not_decoded_and_cannot_fail_it(rosbag, tmp_path):
-    """A channel whose schema cannot be parsed, beside the bag's topics: named in the warnings whether it is
-    read or not; a mapping that needs it gets an error naming the channel and the reason."""
-    from mcap.reader import make_reader
-    from mcap.writer import Writer
-
-    log = tmp_path / "with_broken.mcap"
-    with open(rosbag, "rb") as src, open(log, "wb") as dst:
-        reader, w = make_reader(src), Writer(dst)
-        w.start(profile="ros2", library="test")
-        ids, schemas = {}, {}
-        for schema, channel, message in reader.iter_messages():
-            if channel.id not in ids:
-                if schema.id not in schemas:
-                    schemas[schema.id] = w.register_schema(schema.name, schema.encoding, schema.data)
-                ids[channel.id] = w.register_channel(channel.topic, channel.message_encoding, schemas[schema.id])
-            w.add_message(ids[channel.id], log_time=message.log_time, data=message.data,
-                          publish_time=message.publish_time)
-        broken = w.register_channel("/camera/detections", "protobuf",
-                                    w.register_schema("vision.Detections", "protobuf", b"not a descriptor set"))
-        w.add_message(broken, log_time=message.log_time, data=b"\x08\x01", publish_time=message.log_time)
-        w.finish()
-    mapping = ROOT / "pipelines" / "loggers" / "ros2_odometry.toml"
-    raw = read_log(log, load_pipeline(mapping).wants())
-    assert set(raw.topics) == {"/odom", "/dp/thrust", "/wind"} and "/rosout" in raw.skipped
-    assert "cannot be parsed" in raw.undecodable["/camera/detections"]
-    summary = analyze_file(log, tmp_path / "out", pipeline=mapping, report=False, annotated=False).summary
-    assert len(summary["episodes"]) == 1
-    assert any("/camera/detections could not be decoded" in w and "vision.Detections" in w
-               for w in summary["warnings"])
-    needs_it = tmp_path / "needs.toml"
-    needs_it.write_text(mapping.read_text().replace('topic = "/wind"', 'topic = "/camera/detections"'))
-    with pytest.raises(DpfdiError, match=r"topic /camera/detections .*could not be decoded: schema "
-                                         r"'vision.Detections' \(protobuf\) cannot be parsed"):
-        analyze_file(log, tmp_path / "out2", pipeline=needs_it, report=False, annotated=False)
