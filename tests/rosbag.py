@@ -15,6 +15,7 @@ _SEP = "=" * 80 + "\n"
 # ROS 2 message definitions as their .msg files have them (same-package types by their short name)
 TYPES = {
     "builtin_interfaces/Time": "int32 sec\nuint32 nanosec\n",
+    "std_msgs/Empty": "",
     "std_msgs/Header": "builtin_interfaces/Time stamp\nstring frame_id\n",
     "std_msgs/MultiArrayDimension": "string label\nuint32 size\nuint32 stride\n",
     "std_msgs/MultiArrayLayout": "MultiArrayDimension[] dim\nuint32 data_offset\n",
@@ -204,7 +205,7 @@ def ros2_bag(src: Path, dst: Path) -> Path:
     extra = [("/tf_static", "tf2_msgs/TFMessage", t0, _static_tf(t0)),
              ("/parameter_events", "rcl_interfaces/ParameterEvent", t0, _parameters(t0))]
     for k, (t, _pose) in enumerate(poses[::10]):
-        extra += [("/rosout", "rcl_interfaces/Log", t, _rosout(t, k)),
+        extra += [("/rosout", "rcl_interfaces/Log", t, _rosout(t, k)), ("/heartbeat", "std_msgs/Empty", t, {}),
                   ("/diagnostics", "diagnostic_msgs/DiagnosticArray", t, _diagnostics(t, k))]
     messages = sorted(own + extra, key=lambda m: m[2])
     with open(dst, "wb") as fh:

@@ -287,7 +287,8 @@ def test_every_topic_of_a_ros2_bag_decodes_arrays_of_messages_as_lists_of_struct
     raw = read_log(rosbag)
     assert raw.undecodable == {} and raw.warnings == ()
     assert set(raw.topics) == {"/odom", "/tf", "/tf_static", "/imu/data", "/gnss/fix", "/parameter_events",
-                               "/rosout", "/diagnostics", "/dp/thrust", "/wind"}
+                               "/rosout", "/diagnostics", "/heartbeat", "/dp/thrust", "/wind"}
+    assert raw.topics["/heartbeat"].count == raw.topics["/rosout"].count and not raw.topics["/heartbeat"].frame.width
     dim = raw.topics["/dp/thrust"].frame["layout.dim"]
     assert dim.dtype == pl.List(pl.Struct({"label": pl.String, "size": pl.Int64, "stride": pl.Int64}))
     assert dim[0].to_list() == [{"label": "thrusters", "size": 6, "stride": 6}]
