@@ -93,7 +93,10 @@ def _pipelines(pipeline: str | None, logger: str | None) -> tuple[str | None, st
     """(processing pipeline, logger mapping) from --pipeline and --logger."""
     from .runner import split_pipeline
 
-    processing, mapping = split_pipeline(pipeline)
+    try:
+        processing, mapping = split_pipeline(pipeline)
+    except DpfdiError as err:
+        raise _fail(err) from err
     if mapping is not None and logger is not None:
         raise _fail(DpfdiError(f"--pipeline {pipeline} is a logger mapping and so is --logger {logger}: give one"))
     return processing, mapping or logger
@@ -200,7 +203,7 @@ def batch(
     scheduler: Annotated[str | None, typer.Option(help="Run the logs on Dask distributed: 'local' starts a "
                                                   "LocalCluster of --jobs processes, tcp://HOST:8786 uses a running "
                                                   "scheduler (logs and --out must be paths every worker sees). "
-                                                  "Needs pip install 'dpfdi-batch[dask]'.")] = None,
+                                                  "Needs pip install 'dpfdi-batch\\[dask]'.")] = None,
     time_limit: Annotated[float | None, typer.Option("--time-limit", min=0.001, help="Stop a log's analysis after "
                                                       "this many seconds and record it as that log's error (not "
                                                       "with --scheduler: Dask workers have their own).")] = None,
@@ -228,7 +231,8 @@ def batch(
     started = time.strftime("%Y-%m-%d %H:%M:%S %Z")
     logs, skipped = find_logs(inputs)
     if not logs and not skipped:
-        raise _fail(DpfdiError("no *.mcap found in the inputs given"))
+        raise _fail(DpfdiError(f"no *.mcap found in {', '.join(str(i) for i in inputs)} (folders are searched "
+                               "through their subfolders)"))
     try:
         check_out_dir(out)
     except DpfdiError as err:

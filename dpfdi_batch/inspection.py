@@ -16,7 +16,7 @@ from .ingest.pipeline import builtin_wants
 from .ingest.resample import invalid_spans
 from .logio.reader import read_log
 from .model.windcoef import Blendermann
-from .model.windfit import WIND_FORMS
+from .model.windfit import WIND_FORMS, form_phrase
 from .model.windstore import fit_document, save_voyage_fit
 from .runner import resolve_vessel
 from .safetext import for_terminal
@@ -107,8 +107,7 @@ def wind_fit_report(log: Path, vessel_path: Path | None, pipeline: str | None, s
     prior = Blendermann(frontal_area_m2=vessel.frontal_area_m2, lateral_area_m2=vessel.lateral_area_m2)(g)
     lines = [f"wind fit of {log} ({vessel.name} from {source})",
              f"fit span {fit.span_s_[0]:.0f}..{fit.span_s_[1]:.0f} s, {fit.n_samples_} averaged samples, "
-             + ("Blendermann form (5 parameters), shown in " if form == "blendermann" else "")
-             + f"Fourier order {fit.curve_.fitted.order}",
+             + form_phrase(form, fit.curve_.fitted.order),
              f"relative wind angle covered: {fit.gamma_range_deg_[0]:.1f} .. {fit.gamma_range_deg_[1]:.1f} deg "
              "(outside it the curves blend to the Blendermann prior)",
              "  gamma_deg    C_X (+-se)        C_Y (+-se)        C_N (+-se)      prior C_X   C_Y    C_N"]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import difflib
 import hashlib
 import json
 import os
@@ -16,7 +17,7 @@ from .errors import DpfdiError, LogReadError, VesselFileError
 from .fdi.analysis import Analysis, analyze_voyage, with_baseline
 from .fdi.methods import METHODS
 from .ingest import Voyage, build_voyage, load_pipeline
-from .ingest.pipeline import builtin_wants
+from .ingest.pipeline import BUILTIN, builtin_wants
 from .logio.reader import RawLog, read_log
 from .logio.writer import write_bytes_atomic
 from .model.vessel import Vessel, load_vessel, vessel_from_text
@@ -126,6 +127,13 @@ def split_pipeline(spec: str | None) -> tuple[str | None, str | None]:
         return None, None
     if spec in PROCESSING or (Path(spec).is_file() and is_processing_file(Path(spec))):
         return spec, None
+    if spec not in BUILTIN and not Path(spec).exists():
+        names = [*PROCESSING, *BUILTIN]
+        near = difflib.get_close_matches(spec, names, n=1)
+        raise DpfdiError(f"--pipeline {spec}: no such file, nor a shipped pipeline"
+                         + (f" (did you mean {near[0]}?)" if near else "")
+                         + f"; processing pipelines: {', '.join(PROCESSING)}; logger mappings: {', '.join(BUILTIN)}, "
+                         "or the path of a pipeline file (pipelines/loggers/ has templates)")
     return None, spec
 
 

@@ -45,6 +45,19 @@ def parse_time(text: str, start_ns: int, what: str) -> float:
     return t.timestamp() - start_ns / 1e9
 
 
+def _utc(start_ns: int, t_s: float) -> str:
+    return dt.datetime.fromtimestamp(start_ns / 1e9 + t_s, dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
+
+
+def _why_empty(lo: float, hi: float, end: float) -> str:
+    """Which end of the window is wrong, in the log's seconds."""
+    if lo >= end:
+        return f"the window starts ({lo:.1f} s) after the log ends"
+    if hi <= 0.0:
+        return f"the window ends ({hi:.1f} s) before the log starts"
+    return f"--from ({lo:.1f} s) is not before --to ({hi:.1f} s): the window is empty"
+
+
 def restrict(voyage: Voyage, from_text: str | None, to_text: str | None, margin_s: float,
              min_span_s: float) -> tuple[Voyage, TimeWindow]:
     """The voyage cut to the window plus `margin_s` on each side (at least `min_span_s` in all, which the
@@ -54,8 +67,8 @@ def restrict(voyage: Voyage, from_text: str | None, to_text: str | None, margin_
     lo = 0.0 if from_text is None else parse_time(from_text, voyage.start_ns, "--from")
     hi = end if to_text is None else parse_time(to_text, voyage.start_ns, "--to")
     if not (lo < hi) or hi <= 0.0 or lo >= end:
-        raise DpfdiError(f"{voyage.path}: the window {lo:.1f} s to {hi:.1f} s is empty or outside the log "
-                         f"(0 to {end:.1f} s since its start)")
+        raise DpfdiError(f"{voyage.path}: {_why_empty(lo, hi, end)}; the log runs 0 to {end:.1f} s since its start, "
+                         f"{_utc(voyage.start_ns, 0.0)} to {_utc(voyage.start_ns, end)}")
     lo, hi = max(lo, 0.0), min(hi, end)
     grow = max(margin_s, 0.5 * (min_span_s - (hi - lo)))
     c_lo, c_hi = max(0.0, lo - grow), min(end, hi + grow)

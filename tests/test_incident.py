@@ -54,7 +54,7 @@ def test_a_utc_window_is_the_same_window(incident, tmp_path):
     assert [e["detected_at_s"] for e in doc["episodes"]] == [e["detected_at_s"] for e in summary["episodes"]]
     res = runner.invoke(app, ["analyze", str(sample_path("bow_two_episodes")), "--from", "5000", "--out",
                               str(tmp_path)])
-    assert res.exit_code == 2 and "outside the log" in res.output
+    assert res.exit_code == 2 and "after the log ends" in res.output
 
 
 def test_the_replay_figure_is_in_the_report(incident):
@@ -102,7 +102,9 @@ def test_bad_window_and_evidence_options_are_one_line_errors(tmp_path):
     log = str(sample_path("fault_free"))
     (tmp_path / "a_file").write_text("")
     for extra, words in ((["--from", "abc"], "neither seconds from the log start nor a UTC time"),
-                         (["--from", "100", "--to", "50"], "is empty or outside the log"),
+                         (["--from", "100", "--to", "50"], "--from (100.0 s) is not before --to (50.0 s)"),
+                         (["--from", "5000"], "the window starts (5000.0 s) after the log ends; the log runs 0 to "),
+                         (["--to", "2025-12-06T05:40:00Z"], "before the log starts"),
                          (["--evidence", str(tmp_path / "a_file")], "--evidence is not a folder")):
         res = runner.invoke(app, ["analyze", log, "--out", str(tmp_path / "out"), *extra])
         assert res.exit_code == 2 and words in res.output, (extra, res.output)

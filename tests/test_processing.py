@@ -172,3 +172,16 @@ def test_an_undecided_episode_states_its_groups_probability_as_such():
             "about 0% of command)") in verdict_text(doc)
     named = {**episode, "thruster": "main_port"}
     assert "main_port from 10.0 s to the end of the log (p = 0.50," in verdict_text({**doc, "episodes": [named]})
+
+
+def test_a_misspelt_pipeline_name_is_told_the_names_there_are(tmp_path):
+    from typer.testing import CliRunner
+
+    from dpfdi_batch.cli import app
+
+    from .conftest import sample_path
+
+    res = CliRunner().invoke(app, ["analyze", str(sample_path("fault_free")), "--pipeline", "nightlly", "--out",
+                                   str(tmp_path / "out")])
+    assert res.exit_code == 2 and "Traceback" not in res.output
+    assert "did you mean nightly?" in res.output and "incident" in res.output and "osc" in res.output

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import difflib
 import tomllib
 from dataclasses import dataclass
 
@@ -37,6 +38,13 @@ class Thruster:
     angle_rad: float
     max_thrust_n: float
     group: str | None = None
+    max_astern_thrust_n: float | None = None  # contract 1.2: the largest thrust for a negative command (None: the
+    # vessel file does not say, so max_thrust_n)
+
+    @property
+    def astern_n(self) -> float:
+        """The largest thrust of a negative command, N."""
+        return self.max_thrust_n if self.max_astern_thrust_n is None else self.max_astern_thrust_n
 
     @property
     def column(self) -> np.ndarray:
@@ -136,22 +144,40 @@ VESSEL_KEYS = {
     "vessel": {"name", "mass_kg", "length_pp_m", "length_overall_m", "beam_m", "draught_m"},
     "model": {"M", "D"},
     "wind": {"air_density_kg_m3", "frontal_area_m2", "lateral_area_m2"},
-    "thrusters": {"name", "kind", "x_m", "y_m", "angle_deg", "max_thrust_n", "group"},
+    "thrusters": {"name", "kind", "x_m", "y_m", "angle_deg", "max_thrust_n", "max_astern_thrust_n", "group"},
 }
+NEAR_MISS = 0.75  # an unknown key this like a known one (difflib's ratio) is taken for a misspelling of it
 
 
 def _unknown_keys(doc: dict, path: str) -> list[str]:
-    """One warning per key or table this tool does not read: a typo, or something a later contract adds."""
-    out = [f"{path}: unknown table [{k}] ignored" for k in sorted(set(doc) - set(VESSEL_KEYS))]
+    """One warning per key or table this tool does not read (something a later contract adds); a key so like a
+    known one that it is most likely that key misspelt is an error naming both, since a misspelt `group` or
+    `beam_m` would silently change the verdict or be reported missing."""
+    out = []
+
+    def check(where: str, keys, known: set[str]) -> None:
+        for k in sorted(set(keys) - known):
+            near = difflib.get_close_matches(k, sorted(known), n=1, cutoff=NEAR_MISS)
+            if near:
+                what = "key" if where else "table"
+                raise VesselFileError(f"{path}: unknown {what} {where}{k}: did you mean {where}{near[0]}? (the "
+                                      f"{what}s there are {', '.join(sorted(known))})")
+            out.append(f"{path}: unknown {'table' if not where else 'key'} {where}{k if where else f'[{k}]'} "
+                       "ignored")
+
+    check("", doc, set(VESSEL_KEYS))
     for section in ("vessel", "model", "wind"):
-        out += [f"{path}: unknown key {section}.{k} ignored" for k in sorted(set(doc[section]) - VESSEL_KEYS[section])]
-    for i, t in enumerate(doc["thrusters"]):
-        out += [f"{path}: unknown key thrusters[{i}].{k} ignored" for k in sorted(set(t) - VESSEL_KEYS["thrusters"])]
+        if isinstance(doc.get(section), dict):
+            check(f"{section}.", doc[section], VESSEL_KEYS[section])
+    for i, t in enumerate(doc.get("thrusters") or []):
+        if isinstance(t, dict):
+            check(f"thrusters[{i}].", t, VESSEL_KEYS["thrusters"])
     return out
 
 
 def parse_vessel(doc: dict, path: str) -> Vessel:
     """Validate a parsed vessel TOML document; `path` only names it in errors."""
+    unknown = _unknown_keys(doc, path)  # first: a misspelt key is named as such, not as the key missing
     for section in ("vessel", "model", "wind"):
         if not isinstance(doc.get(section), dict):
             raise VesselFileError(f"{path}: missing table [{section}]")
@@ -190,12 +216,14 @@ def parse_vessel(doc: dict, path: str) -> Vessel:
             angle_rad=np.deg2rad(_get(t, "angle_deg", where, path)),
             max_thrust_n=_positive(_get(t, "max_thrust_n", where, path), f"{where}max_thrust_n", path),
             group=group,
+            max_astern_thrust_n=None if "max_astern_thrust_n" not in t else _positive(
+                _get(t, "max_astern_thrust_n", where, path), f"{where}max_astern_thrust_n", path),
         ))
     names = [t.name for t in thrusters]
     if len(set(names)) != len(names):
         raise VesselFileError(f"{path}: thruster names must be unique, got {names}")
     vessel = Vessel(name=name, **dims, M=M, D=D, **wind, thrusters=tuple(thrusters), source=path,
-                    warnings=tuple(_unknown_keys(doc, path)))
+                    warnings=tuple(unknown))
     if np.linalg.matrix_rank(vessel.T) < 3:
         raise VesselFileError(f"{path}: the thrusters cannot produce force in all of surge, sway and yaw")
     return vessel

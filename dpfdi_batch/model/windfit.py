@@ -43,6 +43,14 @@ BLENDERMANN_PRIOR = "Blendermann offshore supply vessel (table row)"
 WIND_FORMS = ("fourier", "blendermann")
 
 
+def form_phrase(form: str, order: int) -> str:
+    """The fitted curves' form as a reader is told it ("Blendermann's form", not the Fourier series it is stored
+    in for the model)."""
+    if form == "blendermann":
+        return f"Blendermann's form (5 parameters, held as a Fourier series of order {order})"
+    return f"a Fourier series of order {order}"
+
+
 @dataclass(frozen=True)
 class WindPrior:
     """The curves the fit starts from and falls back to outside the covered range, and where they came from."""

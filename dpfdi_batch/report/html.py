@@ -7,6 +7,7 @@ import base64
 import datetime as dt
 import platform
 
+from ..model.windfit import form_phrase
 from ..safetext import for_html
 
 FIGURE_CAPTIONS = {
@@ -124,7 +125,8 @@ def render(summary: dict, verdict: str, figures: dict[str, bytes], command: str,
         if "good" in wf:
             reuse = (f" Reusable as a later voyage's prior: {'yes' if wf['good'] else 'no'} ({_e(wf['good_reason'])})"
                      + (f", saved to {_e(wf['stored_as'])}" if wf.get("stored_as") else "") + ".")
-        parts.append(f"<p>Wind fit: Fourier order {wf['order']}, relative wind angles covered "
+        form = form_phrase(wf.get("form", "fourier"), wf["order"])
+        parts.append(f"<p>Wind fit: {_e(form)}, relative wind angles covered "
                      f"{wf['gamma_range_deg'][0]:.1f} to {wf['gamma_range_deg'][1]:.1f} deg, flags: {_e(flags)}. "
                      f"Prior (used outside the covered range): {_e(wf.get('prior', ''))}.{reuse} "
                      f"Curves the model used: {_e(summary.get('wind_curves_used', ''))}.</p>")

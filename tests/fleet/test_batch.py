@@ -196,3 +196,16 @@ def test_a_log_over_its_time_limit_is_stopped_and_recorded(tmp_path):
         assert all(it["status"] == "error" and "time limit of 0.05 s" in it["error"] for it in items), items
         assert sorted(p.name for p in out.iterdir()) == ["batch.html", "batch.json", "batch.log", "fleet.csv",
                                                          "fleet.parquet"]
+
+
+def test_an_empty_folder_is_named_and_the_help_keeps_its_brackets(tmp_path):
+    from typer.testing import CliRunner
+
+    from dpfdi_batch.cli import app
+
+    empty = tmp_path / "nothing_here"
+    empty.mkdir()
+    res = CliRunner().invoke(app, ["batch", str(empty), "--out", str(tmp_path / "out")])
+    assert res.exit_code == 2 and f"no *.mcap found in {empty}" in res.output
+    shown = CliRunner().invoke(app, ["batch", "--help"], env={"COLUMNS": "240"}).output
+    assert "pip install 'dpfdi-batch[dask]'" in shown  # not eaten as console markup

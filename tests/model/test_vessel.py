@@ -82,3 +82,28 @@ def test_each_thrusters_force_alone_is_its_share_of_the_total(vessel):
         for j in range(6):
             np.testing.assert_array_equal(each[j], thrust_force(thrust, vessel.T, cols, np.eye(6)[j]))
         np.testing.assert_allclose(each.sum(axis=0), thrust_force(thrust, vessel.T, cols), rtol=1e-12, atol=1e-6)
+
+
+OSV83 = (data_dir("pipelines") / "vessels" / "osv83.toml").read_text()
+
+
+@pytest.mark.parametrize("edit, words", [
+    (('group = "bow"', 'gruop = "bow"'), "unknown key thrusters[0].gruop: did you mean thrusters[0].group?"),
+    (("beam_m", "beem_m"), "unknown key vessel.beem_m: did you mean vessel.beam_m?"),
+    (("[wind]", "[wnid]"), "unknown table wnid: did you mean wind?"),
+])
+def test_a_misspelt_key_is_an_error_naming_the_key_meant(edit, words):
+    """A misspelt group would pool the thruster with no other and change the verdict; a misspelt beam would be
+    reported missing without the key the file has."""
+    with pytest.raises(VesselFileError) as e:
+        vessel_from_text(OSV83.replace(*edit, 1), "osv.toml")
+    assert words in str(e.value) and "osv.toml" in str(e.value)
+
+
+def test_an_astern_rating_is_read_and_defaults_to_the_ahead_one():
+    text = OSV83.replace('group = "bow"', 'group = "bow"\nmax_astern_thrust_n = 1.5e5', 1)
+    v = vessel_from_text(text, "osv.toml")
+    assert v.warnings == ()  # contract 1.2's key: known, not "ignored"
+    assert v.thrusters[0].astern_n == 1.5e5 and v.thrusters[1].astern_n == v.thrusters[1].max_thrust_n
+    with pytest.raises(VesselFileError, match=r"thrusters\[0\].max_astern_thrust_n must be positive"):
+        vessel_from_text(text.replace("1.5e5", "-1.0"), "osv.toml")

@@ -162,3 +162,11 @@ def test_an_error_while_writing_leaves_nothing_of_the_set(tmp_path, monkeypatch)
     with pytest.raises(RuntimeError, match="disk gone"):
         analyze_file(sample_path("bow1_total"), tmp_path, wind_store=tmp_path / "store")
     assert list(tmp_path.iterdir()) == []  # no figure, report, wind fit, staging folder or store entry
+
+
+def test_the_report_names_the_wind_fits_form_as_fitted(two):
+    out, summary = two
+    page = (out / "bow_two_episodes.report.html").read_text()
+    assert summary["wind_fit"]["form"] == "blendermann"
+    assert "Wind fit: Blendermann&#x27;s form (5 parameters" in page  # escaped like all text of the page
+    assert "Wind fit: Fourier order" not in page
