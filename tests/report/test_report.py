@@ -170,3 +170,16 @@ def test_the_report_names_the_wind_fits_form_as_fitted(two):
     assert summary["wind_fit"]["form"] == "blendermann"
     assert "Wind fit: Blendermann&#x27;s form (5 parameters" in page  # escaped like all text of the page
     assert "Wind fit: Fourier order" not in page
+
+
+def test_the_outputs_are_what_they_were(two, tmp_path):
+    """Issue 40's check: every output but the figures and the page (tests/golden.py says why) is the same as the
+    fingerprint committed in tests/golden_outputs/, so a change of structure that changes a result is seen. After
+    a change meant to alter results: `python -m tests.golden`, and say in the commit why they changed."""
+    from ..golden import GOLDEN, fingerprint, golden
+
+    out, _summary = two
+    assert fingerprint(out, "bow_two_episodes") == golden("bow_two_episodes")
+    stem = "vessel_style_main_port"
+    analyze_file(sample_path(stem), tmp_path, command=f"dpfdi-batch analyze {stem}.mcap", **GOLDEN[stem])
+    assert fingerprint(tmp_path, stem) == golden(stem)
