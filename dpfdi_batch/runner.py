@@ -5,8 +5,6 @@ from __future__ import annotations
 import difflib
 import hashlib
 import json
-import os
-import shutil
 import tempfile
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
@@ -32,6 +30,7 @@ from .model.windstore import (
     save_voyage_fit,
     store_path,
 )
+from .outputset import OutputSet
 from .processing import PROCESSING, Processing, is_processing_file, load_processing
 from .report.summary import build_summary, summary_bytes, verdict_text
 from .resources import default_vessel_path
@@ -223,116 +222,156 @@ def analyze_file(log: Path, out_dir: Path = DEFAULT_OUT, vessel_path: Path | Non
         check_out_dir(Path(evidence_dir), "--evidence")
     step("reading the log")
     voyage, source, facts = _read_voyage(log, vessel_path, pipeline, proc)
-    span = None
-    if window is not None and window != (None, None):
-        from .timewindow import restrict
-
-        voyage, span = restrict(voyage, window[0], window[1], proc.calibration_margin_s,
-                                MIN_WINDOW_CALIBRATION_S)
-    prior, input_warnings = _wind_prior(voyage, proc.method, log, wind_store)
+    voyage, span = _restricted(voyage, window, proc)
     step("calibrating, detecting, isolating")
-    analysis = analyze_voyage(voyage, proc.method, wind_prior=prior,
-                              detect_between=None if span is None else (span.from_s, span.to_s))
-    base_curve, base_record, base_warnings = _baseline(analysis, log, wind_store, baseline)
-    if base_curve is not None:
-        analysis = with_baseline(analysis, base_curve)
-    summary = build_summary(analysis, log.name, source, base_record)
-    summary["processing"] = proc.record()
-    if span is not None:
-        summary["window"] = span.record()
-    summary["input_sha256"] = facts.sha256
-    summary["configuration_sha256"] = configuration_sha256(proc, pipeline, vessel_path, report, annotated)
-    stem = log.stem
-    outputs: list[str] = []
-    input_warnings = [*voyage.vessel.warnings, *input_warnings, *base_warnings]
-    if source == DEFAULT_VESSEL_SOURCE:
-        input_warnings = [*input_warnings, "no vessel file given (--vessel) and none attached to the log: the paper's "
-                          "OSV-83 was used, so thruster ratings, geometry and M, D may not be this vessel's"]
-    _degrade(summary, input_warnings)
-    # The outputs are a set: written into a staging folder beside their final place, then renamed into it with
-    # the summary last; on any error nothing of the set is left.
-    stage = Path(tempfile.mkdtemp(dir=out_dir, prefix=f".{stem}.staging-"))
-    try:
-        fit_doc, stored = None, None
-        if analysis.fit is not None:
-            fit_doc = fit_document(analysis.fit, analysis.validation, analysis.method.wind, voyage.vessel.name,
-                                   log.name, voyage.start_ns)
-            beside, _ = save_voyage_fit(fit_doc, stem, stage, None)
-            outputs.append(beside.name)
-            stored = store_path(wind_store, fit_doc["vessel"], fit_doc["log_start_ns"], stem) \
-                if wind_store is not None and fit_doc["good"] else None
-            summary["wind_fit"].update({"good": fit_doc["good"], "good_reason": fit_doc["good_reason"],
-                                        "stored_as": None if stored is None else str(stored)})
-        html_text = ""
+    analysis, base_record, found = _analysed(voyage, proc, log, wind_store, baseline, span)
+    summary = _summary(analysis, log, source, base_record, proc, span, facts,
+                       configuration_sha256(proc, pipeline, vessel_path, report, annotated), found)
+    with OutputSet(out_dir, log.stem) as outputs:
+        fit_doc, stored = _wind_fit_file(outputs, analysis, log, wind_store, summary)
         reps = None
         if evidence_dir is not None or (report and "replay" in proc.outputs.figures):
-            from .fdi.replay import replays
+            from .fdi.replay import replays  # lazy: only runs that draw or bundle replays need it
 
             reps = replays(analysis, proc.outputs.replay_s)
         if report or annotated:
-            from .fdi.evidence import evidence
-
-            ev = evidence(analysis)
-            sha = facts.sha256
-            figures = {}
-            if report:
-                from .report.figures import all_figures
-
-                step("drawing the report")
-                figures = all_figures(analysis, ev, proc.outputs.figures, reps)
-                for key, png in figures.items():
-                    write_bytes_atomic(stage / f"{stem}.{key}.png", png)
-                    outputs.append(f"{stem}.{key}.png")
-                outputs.append(f"{stem}.report.html")
-            summary["outputs"] = [*outputs, f"{stem}.annotated.mcap"] if annotated else list(outputs)
-            if annotated:  # decided before the report and the summary are final: they say how it was copied
-                from .logio.copying import plan_copy
-
-                plan = plan_copy(log, facts.intact)
-                if not plan.verbatim:
-                    _degrade(summary, [f"annotated MCAP: {plan.reason}, so its readable records were re-packed "
-                                       "instead of copied chunk for chunk (damaged chunks and records left out)"])
-            if report:
-                html_text = _write_report(stage, stem, summary, figures, command, sha)
-            if annotated:
-                from .report.annotated import write_annotated
-
-                meta = {"dpfdi.analysis": {
-                    "method": analysis.method.name, "parameters": json.dumps(summary["parameters"]),
-                    "threshold": json.dumps(summary["threshold"]), "tool_version": summary["tool_version"],
-                    "input_sha256": sha, "command": command, "vessel_source": source}}
-                if "wind_fit" in summary:
-                    meta["dpfdi.wind_fit"] = {"fit": json.dumps(summary["wind_fit"]),
-                                              "validation": json.dumps(summary.get("validation"))}
-                final = summary_bytes(summary)  # the summary as it will stand beside the copy
-                atts = {f"{stem}.summary.json": ("application/json", final)}
-                if html_text:
-                    atts[f"{stem}.report.html"] = ("text/html", html_text.encode())
-                try:
-                    step("writing the annotated MCAP")
-                    write_annotated(log, stage / f"{stem}.annotated.mcap", plan, analysis, ev, meta, atts)
-                    outputs.append(f"{stem}.annotated.mcap")
-                except LogReadError as err:
-                    _degrade(summary, [f"annotated MCAP not written: {err}"])
-                    summary["outputs"] = list(outputs)
-                    if report:  # the report says what was written
-                        html_text = _write_report(stage, stem, summary, figures, command, sha)
-        summary["outputs"] = list(outputs)
+            _report_and_copy(outputs, log, analysis, summary, proc, (report, annotated), reps, facts, source, command,
+                             step)
+        summary["outputs"] = list(outputs.names)
         if evidence_dir is not None:  # its own set, in its own folder, with the summary as it will stand
-            from .report.bundle import write_evidence
+            from .report.bundle import write_evidence  # lazy: pyarrow is only needed for the bundle
 
             summary["evidence"] = str(evidence_dir)
             write_evidence(evidence_dir, analysis, summary, fit_doc, reps, command)
         if stored is not None:  # into the store only once the rest of the set is whole
             save_fit(stored, fit_doc)
         step("writing the summary")
-        path = out_dir / f"{stem}.summary.json"
-        write_bytes_atomic(stage / path.name, summary_bytes(summary))
-        for name in [*outputs, path.name]:  # the summary last: a reader that sees it sees the whole set
-            os.replace(stage / name, out_dir / name)
-    finally:
-        shutil.rmtree(stage, ignore_errors=True)
+        path = outputs.commit(summary_bytes(summary))
     return RunResult(summary, path, analysis)
+
+
+def _restricted(voyage: Voyage, window: tuple[str | None, str | None] | None, proc: Processing):
+    """The voyage cut to the judged window with its calibration margin, and the window (None: the whole log)."""
+    if window is None or window == (None, None):
+        return voyage, None
+    from .timewindow import restrict  # lazy: only incident runs cut a window
+
+    return restrict(voyage, window[0], window[1], proc.calibration_margin_s, MIN_WINDOW_CALIBRATION_S)
+
+
+def _analysed(voyage: Voyage, proc: Processing, log: Path, wind_store: Path | None, baseline: Path | None,
+              span) -> tuple[Analysis, dict | None, list[str]]:
+    """The analysis (with thruster health against the baseline where there is one), what the baseline is, and the
+    warnings found on the way (the wind store's, the baseline's)."""
+    prior, prior_warnings = _wind_prior(voyage, proc.method, log, wind_store)
+    analysis = analyze_voyage(voyage, proc.method, wind_prior=prior,
+                              detect_between=None if span is None else (span.from_s, span.to_s))
+    base_curve, base_record, base_warnings = _baseline(analysis, log, wind_store, baseline)
+    if base_curve is not None:
+        analysis = with_baseline(analysis, base_curve)
+    return analysis, base_record, [*prior_warnings, *base_warnings]
+
+
+def _summary(analysis: Analysis, log: Path, source: str, base_record: dict | None, proc: Processing, span,
+             facts: FileFacts, configuration: str, found: list[str]) -> dict:
+    """The run's summary as the analysis and the run's facts make it, before any output is written."""
+    summary = build_summary(analysis, log.name, source, base_record)
+    summary["processing"] = proc.record()
+    if span is not None:
+        summary["window"] = span.record()
+    summary["input_sha256"] = facts.sha256
+    summary["configuration_sha256"] = configuration
+    warnings = [*analysis.voyage.vessel.warnings, *found]
+    if source == DEFAULT_VESSEL_SOURCE:
+        warnings.append("no vessel file given (--vessel) and none attached to the log: the paper's OSV-83 was used, "
+                        "so thruster ratings, geometry and M, D may not be this vessel's")
+    _degrade(summary, warnings)
+    return summary
+
+
+def _wind_fit_file(outputs: OutputSet, analysis: Analysis, log: Path, wind_store: Path | None, summary: dict):
+    """Stage the voyage's wind fit file and say in the summary whether it is good and where the store takes it;
+    the fit document and its place in the store (None: not stored), or (None, None) without a fit."""
+    if analysis.fit is None:
+        return None, None
+    fit_doc = fit_document(analysis.fit, analysis.validation, analysis.method.wind, analysis.voyage.vessel.name,
+                           log.name, analysis.voyage.start_ns)
+    beside, _ = save_voyage_fit(fit_doc, outputs.stem, outputs.stage, None)
+    outputs.add(beside.name)
+    stored = store_path(wind_store, fit_doc["vessel"], fit_doc["log_start_ns"], outputs.stem) \
+        if wind_store is not None and fit_doc["good"] else None
+    summary["wind_fit"].update({"good": fit_doc["good"], "good_reason": fit_doc["good_reason"],
+                                "stored_as": None if stored is None else str(stored)})
+    return fit_doc, stored
+
+
+def _report_and_copy(outputs: OutputSet, log: Path, analysis: Analysis, summary: dict, proc: Processing,
+                     wanted: tuple[bool, bool], reps, facts: FileFacts, source: str, command: str, step) -> None:
+    """Stage the figures and the page, and the annotated copy of `log` (`wanted`: report, annotated); the summary
+    says how the copy was made and, where it could not be, that it is missing (the page staged again to say so)."""
+    from .fdi.evidence import evidence  # lazy: the evidence series are only built for these outputs
+
+    report, annotated = wanted
+    ev = evidence(analysis)
+    figures = _figures(outputs, analysis, ev, proc, reps, step) if report else {}
+    if report:
+        outputs.add(f"{outputs.stem}.report.html")
+    summary["outputs"] = [*outputs.names, f"{outputs.stem}.annotated.mcap"] if annotated else list(outputs.names)
+    plan = _copy_plan(log, facts, summary) if annotated else None
+    html_text = _write_report(outputs.stage, outputs.stem, summary, figures, command, facts.sha256) if report else ""
+    if annotated and not _annotated_copy(outputs, log, plan, analysis, ev, summary, html_text, facts, source,
+                                         command, step):
+        summary["outputs"] = list(outputs.names)
+        if report:  # the page says what was written
+            _write_report(outputs.stage, outputs.stem, summary, figures, command, facts.sha256)
+
+
+def _figures(outputs: OutputSet, analysis: Analysis, ev, proc: Processing, reps, step) -> dict:
+    from .report.figures import all_figures  # lazy: matplotlib only where the report is drawn
+
+    step("drawing the report")
+    figures = all_figures(analysis, ev, proc.outputs.figures, reps)
+    for key, png in figures.items():
+        outputs.write(f"{key}.png", png)
+    return figures
+
+
+def _copy_plan(log: Path, facts: FileFacts, summary: dict):
+    """How the annotated copy will be made (chunk for chunk, or re-packed from a damaged input), said in the
+    summary before the summary is final, since the copy attaches it."""
+    from .logio.copying import plan_copy  # lazy: only runs that write the copy
+
+    plan = plan_copy(log, facts.intact)
+    if not plan.verbatim:
+        _degrade(summary, [f"annotated MCAP: {plan.reason}, so its readable records were re-packed instead of "
+                           "copied chunk for chunk (damaged chunks and records left out)"])
+    return plan
+
+
+def _annotated_copy(outputs: OutputSet, log: Path, plan, analysis: Analysis, ev, summary: dict, html_text: str,
+                    facts: FileFacts, source: str, command: str, step) -> bool:
+    """Stage the annotated MCAP with the summary and page attached; False (the summary degraded) where the input
+    could not be copied."""
+    from .report.annotated import write_annotated  # lazy: only runs that write the copy
+
+    meta = {"dpfdi.analysis": {
+        "method": analysis.method.name, "parameters": json.dumps(summary["parameters"]),
+        "threshold": json.dumps(summary["threshold"]), "tool_version": summary["tool_version"],
+        "input_sha256": facts.sha256, "command": command, "vessel_source": source}}
+    if "wind_fit" in summary:
+        meta["dpfdi.wind_fit"] = {"fit": json.dumps(summary["wind_fit"]),
+                                  "validation": json.dumps(summary.get("validation"))}
+    atts = {f"{outputs.stem}.summary.json": ("application/json", summary_bytes(summary))}  # as it will stand
+    if html_text:
+        atts[f"{outputs.stem}.report.html"] = ("text/html", html_text.encode())
+    try:
+        step("writing the annotated MCAP")
+        write_annotated(log, outputs.path("annotated.mcap"), plan, analysis, ev, meta, atts)
+    except LogReadError as err:
+        _degrade(summary, [f"annotated MCAP not written: {err}"])
+        return False
+    outputs.add(f"{outputs.stem}.annotated.mcap")
+    return True
 
 
 def _write_report(stage: Path, stem: str, summary: dict, figures: dict, command: str, sha: str) -> str:

@@ -183,3 +183,22 @@ def test_the_outputs_are_what_they_were(two, tmp_path):
     stem = "vessel_style_main_port"
     analyze_file(sample_path(stem), tmp_path, command=f"dpfdi-batch analyze {stem}.mcap", **GOLDEN[stem])
     assert fingerprint(tmp_path, stem) == golden(stem)
+
+
+def test_a_copy_that_cannot_be_made_leaves_the_rest_of_the_set_saying_so(tmp_path, monkeypatch):
+    """The annotated copy fails after the page was staged: the summary and the page are staged again without it,
+    and the set has every other file."""
+    import dpfdi_batch.report.annotated as annotated
+    from dpfdi_batch.errors import LogReadError
+
+    def refuse(log, *_args):
+        raise LogReadError(f"{log}: chunk 3 cannot be read again")
+
+    monkeypatch.setattr(annotated, "write_annotated", refuse)
+    stem = "vessel_style_main_port"
+    summary = analyze_file(sample_path(stem), tmp_path).summary
+    assert summary["status"] == "degraded"
+    assert any(w.startswith("annotated MCAP not written:") and "chunk 3" in w for w in summary["warnings"])
+    assert f"{stem}.annotated.mcap" not in summary["outputs"] and f"{stem}.report.html" in summary["outputs"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([*summary["outputs"], f"{stem}.summary.json"])
+    assert "annotated MCAP not written" in (tmp_path / f"{stem}.report.html").read_text()
