@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -280,102 +280,170 @@ def detect_episodes(residual_fn, starts: np.ndarray, threshold: Threshold, step:
     `lookahead` samples after its start (`lookahead_s`); the sequential test's alarms come with theirs applied.
     """
     B = len(starts)
-    scale = np.ones(B) if limit_scale is None else limit_scale
-    n_samples = int(starts[-1]) + length + 1 if B else 0
-    excluded = np.zeros(n_samples, dtype=bool)
-    bias = bias_fn(starts, excluded) if bias_fn else np.zeros((B, 3))
-    v = verdicts(residual_fn(starts, bias if bias_fn else None), threshold, starts, bias, scale)
-    ratio, first, r = v.ratio_max.copy(), v.first_exceed.copy(), v.residual.copy()
+    scan = _Scan.opening(residual_fn, starts, threshold, length, bias_fn, limit_scale)
     slot = starts // step
     spans: list[EpisodeSpan] = []
     pos = 0
     deaf_until = 0  # the sequential test's alarms count from onsets here on (see SequentialAlarms.quiet)
     while pos < B:
-        onset = first_alarm(ratio[pos:], rule)
-        found = None
-        if onset is not None:
-            a = pos + onset[0]
-            # The rise: the windows before the alarm already above the reference. The failure acted in the first of
-            # them, and began no earlier than a window length before it; the bias is frozen at its value there, so
-            # the part of the failure it learnt while the evidence gathered does not hide the failure afterwards.
-            quiet = np.flatnonzero(ratio[pos:a] <= rule.reference)
-            rise = pos + int(quiet[-1]) + 1 if len(quiet) else pos
-            # The time the evidence was in: the first exceedance, or, for accumulated evidence, when the last of the
-            # windows that added to it had reached its peak (a window's peak ratio is known from that sample on).
-            if onset[1]:
-                # a later window of those overlapping this one may cross sooner (it starts nearer the failure)
-                near = np.arange(a, int(np.searchsorted(starts, starts[a] + length - 1, side="right")))
-                crossed = near[first[near] >= 0]
-                detected = int(np.min(starts[crossed] + np.maximum(first[crossed], lookahead)))
-            else:
-                lo = _earliest(starts, rise, pos, length)
-                peaks = np.argmax(threshold.ratio(r[lo: a + 1], scale[lo: a + 1]), axis=1)
-                detected = int(np.max(starts[lo: a + 1] + np.maximum(peaks, lookahead)))
-            found = a, rise, detected, "window limit" if onset[1] else "window evidence"
-        if sequential is not None:
-            # the sequential test's first alarm from here on, if sooner: its episode starts at the window on or
-            # before the onset the test found
-            i = sequential.next(int(starts[pos]), deaf_until)
-            if i is not None and (found is None or sequential.at[i] < found[2]):
-                a = int(np.clip(np.searchsorted(starts, sequential.onset[i], side="right") - 1, pos, B - 1))
-                found = a, a, int(sequential.at[i]), "sequential test"
+        found = _next_alarm(scan, pos, rule, threshold, length, lookahead, sequential, deaf_until)
         if found is None:
             break
         a, rise, detected, alarm = found
         earliest = _earliest(starts, rise, pos, length)
-        before = (ratio[a:].copy(), first[a:].copy(), r[a:].copy(), bias[a:].copy()) if confirm or final else None
-        if bias_fn:
-            frozen = np.broadcast_to(bias[earliest], (B - a, 3)).copy()
-            va = verdicts(residual_fn(starts[a:], frozen), threshold, starts[a:], frozen, scale[a:])
-            ratio[a:], first[a:], r[a:], bias[a:] = va.ratio_max, va.first_exceed, va.residual, frozen
-        busy = ratio[a:] > rule.reference
-        busy[0] = True
-        rel = _first_clean_run(busy, slot[a:], rule.end_after)
-        e = None if rel is None else a + rel
-        busy_idx = np.flatnonzero(busy[: (B - a) if e is None else e - a]) + a
-        last = int(busy_idx[-1])
-        end_sample = None
-        if e is not None:
-            end_sample = max(int(starts[e]), detected)
-        span = EpisodeSpan(a, last, detected, end_sample, rise, earliest, alarm)
-        if confirm is not None and not confirm(span, WindowVerdicts(starts, r, ratio, first, bias, scale)):
-            ratio[a:], first[a:], r[a:], bias[a:] = before
+        before = scan.saved(a) if confirm or final else None
+        if bias_fn:  # from the episode's first window on, the bias frozen where the failure may have begun
+            scan.judge(a, np.broadcast_to(scan.bias[earliest], (B - a, 3)).copy(), residual_fn, threshold)
+        e, busy_idx = _healthy_again(scan, a, slot, rule)
+        span = EpisodeSpan(a, int(busy_idx[-1]), detected, _end_sample(starts, e, detected), rise, earliest, alarm)
+        if confirm is not None and not confirm(span, scan.verdicts()):
+            scan.restore(a, before)
             pos = a + 1  # fresh evidence from the next window: a failure may begin inside a rejected disturbance
             continue
         if e is not None and lasting is not None:
-            # the motion may settle while the thruster is still down (the DP controller has made up for it): the
-            # episode lasts until the healthy model explains the windows as well as the isolated failure does
-            back = lasting(span, WindowVerdicts(starts, r, ratio, first, bias, scale))
-            e = None if back is None else max(e, back)
-            last = last if e is None else max(last, e - 1)
-            end_sample = None if e is None else max(int(starts[e]), detected)
-            span = EpisodeSpan(a, last if e is not None else max(last, B - 1), detected, end_sample, rise, earliest,
-                               alarm)
+            e, span = _lasting_end(scan, span, e, lasting)
         restart = False
         if e is None and unsettled is not None:
-            e = unsettled(span, WindowVerdicts(starts, r, ratio, first, bias, scale))
+            e, span = _unsettled_end(scan, span, busy_idx, unsettled)
             restart = e is not None
-            if e is not None:
-                before_end = busy_idx[busy_idx < e]
-                end_sample = max(int(starts[e]), detected)
-                span = EpisodeSpan(a, int(before_end[-1]) if len(before_end) else a, detected, end_sample, rise,
-                                   earliest, alarm)
         if sequential is not None and span.end_sample is not None:  # kept or dropped, the test has learnt it
             deaf_until = max(deaf_until, span.end_sample + sequential.quiet)
-        if final is not None and not final(span, WindowVerdicts(starts, r, ratio, first, bias, scale)):
-            ratio[a:], first[a:], r[a:], bias[a:] = before
+        if final is not None and not final(span, scan.verdicts()):
+            scan.restore(a, before)
             pos = a + 1
             continue
         spans.append(span)
         if e is None:
             break
         if bias_fn:
-            excluded[0 if restart else int(starts[a]): end_sample] = True
-            if restart and restart_scale is not None:
-                scale = scale.copy()
-                scale[e:] = restart_scale(starts[e:], excluded)
-            nb = bias_fn(starts[e:], excluded, True) if restart else bias_fn(starts[e:], excluded)
-            ve = verdicts(residual_fn(starts[e:], nb), threshold, starts[e:], nb, scale[e:])
-            ratio[e:], first[e:], r[e:], bias[e:] = ve.ratio_max, ve.first_exceed, ve.residual, nb
+            _learn_again_after(scan, span, e, restart, residual_fn, threshold, bias_fn, restart_scale)
         pos = e
-    return WindowVerdicts(starts, r, ratio, first, bias, scale), spans
+    return scan.verdicts(), spans
+
+
+@dataclass
+class _Scan:
+    """The windows' verdicts as the scan over them has them: from an episode's first window on they are judged
+    again with the bias frozen there, and after its end with a bias learnt without the episode's samples."""
+
+    starts: np.ndarray
+    ratio: np.ndarray
+    first: np.ndarray
+    r: np.ndarray
+    bias: np.ndarray
+    scale: np.ndarray
+    excluded: np.ndarray  # samples the bias learns nothing from (the episodes found)
+
+    @classmethod
+    def opening(cls, residual_fn, starts: np.ndarray, threshold: Threshold, length: int, bias_fn,
+                limit_scale: np.ndarray | None) -> _Scan:
+        """Every window judged with the bias learnt from the whole past (no episode known yet)."""
+        B = len(starts)
+        scale = np.ones(B) if limit_scale is None else limit_scale
+        excluded = np.zeros(int(starts[-1]) + length + 1 if B else 0, dtype=bool)
+        bias = bias_fn(starts, excluded) if bias_fn else np.zeros((B, 3))
+        v = verdicts(residual_fn(starts, bias if bias_fn else None), threshold, starts, bias, scale)
+        return cls(starts, v.ratio_max.copy(), v.first_exceed.copy(), v.residual.copy(), bias, scale, excluded)
+
+    def verdicts(self) -> WindowVerdicts:
+        return WindowVerdicts(self.starts, self.r, self.ratio, self.first, self.bias, self.scale)
+
+    def saved(self, a: int) -> tuple[np.ndarray, ...]:
+        return self.ratio[a:].copy(), self.first[a:].copy(), self.r[a:].copy(), self.bias[a:].copy()
+
+    def restore(self, a: int, saved: tuple[np.ndarray, ...]) -> None:
+        self.ratio[a:], self.first[a:], self.r[a:], self.bias[a:] = saved
+
+    def judge(self, at: int, bias: np.ndarray, residual_fn, threshold: Threshold) -> None:
+        """The windows from `at` on judged again with `bias` (B - at, 3)."""
+        v = verdicts(residual_fn(self.starts[at:], bias), threshold, self.starts[at:], bias, self.scale[at:])
+        self.ratio[at:], self.first[at:], self.r[at:], self.bias[at:] = v.ratio_max, v.first_exceed, v.residual, bias
+
+
+def _window_alarm(scan: _Scan, pos: int, rule: AlarmRule, threshold: Threshold, length: int,
+                  lookahead: int) -> tuple[int, int, int, str] | None:
+    """The windows' next alarm from window `pos`: (its window, the rise, the sample it is known at, what raised
+    it), or None."""
+    starts = scan.starts
+    onset = first_alarm(scan.ratio[pos:], rule)
+    if onset is None:
+        return None
+    a = pos + onset[0]
+    # The rise: the windows before the alarm already above the reference. The failure acted in the first of them,
+    # and began no earlier than a window length before it; the bias is frozen at its value there, so the part of
+    # the failure it learnt while the evidence gathered does not hide the failure afterwards.
+    quiet = np.flatnonzero(scan.ratio[pos:a] <= rule.reference)
+    rise = pos + int(quiet[-1]) + 1 if len(quiet) else pos
+    # The time the evidence was in: the first exceedance, or, for accumulated evidence, when the last of the
+    # windows that added to it had reached its peak (a window's peak ratio is known from that sample on).
+    if onset[1]:
+        # a later window of those overlapping this one may cross sooner (it starts nearer the failure)
+        near = np.arange(a, int(np.searchsorted(starts, starts[a] + length - 1, side="right")))
+        crossed = near[scan.first[near] >= 0]
+        return a, rise, int(np.min(starts[crossed] + np.maximum(scan.first[crossed], lookahead))), "window limit"
+    lo = _earliest(starts, rise, pos, length)
+    peaks = np.argmax(threshold.ratio(scan.r[lo: a + 1], scan.scale[lo: a + 1]), axis=1)
+    return a, rise, int(np.max(starts[lo: a + 1] + np.maximum(peaks, lookahead))), "window evidence"
+
+
+def _next_alarm(scan: _Scan, pos: int, rule: AlarmRule, threshold: Threshold, length: int, lookahead: int,
+                sequential: SequentialAlarms | None, deaf_until: int) -> tuple[int, int, int, str] | None:
+    """The next alarm from window `pos`, the windows' or the sequential test's, whichever is known sooner; the
+    test's episode starts at the window on or before the onset it found."""
+    found = _window_alarm(scan, pos, rule, threshold, length, lookahead)
+    if sequential is not None:
+        i = sequential.next(int(scan.starts[pos]), deaf_until)
+        if i is not None and (found is None or sequential.at[i] < found[2]):
+            a = int(np.clip(np.searchsorted(scan.starts, sequential.onset[i], side="right") - 1, pos,
+                            len(scan.starts) - 1))
+            found = a, a, int(sequential.at[i]), "sequential test"
+    return found
+
+
+def _healthy_again(scan: _Scan, a: int, slot: np.ndarray, rule: AlarmRule) -> tuple[int | None, np.ndarray]:
+    """The window from which `rule.end_after` windows in a row fit the healthy model again (None: never), and the
+    windows from `a` before it that are above the reference (`a` always among them)."""
+    busy = scan.ratio[a:] > rule.reference
+    busy[0] = True
+    rel = _first_clean_run(busy, slot[a:], rule.end_after)
+    e = None if rel is None else a + rel
+    return e, np.flatnonzero(busy[: len(busy) if e is None else e - a]) + a
+
+
+def _end_sample(starts: np.ndarray, e: int | None, detected: int) -> int | None:
+    return None if e is None else max(int(starts[e]), detected)
+
+
+def _lasting_end(scan: _Scan, span: EpisodeSpan, e: int, lasting) -> tuple[int | None, EpisodeSpan]:
+    """The end where the motion settled moved to where the thruster is back: the DP controller may have made up for
+    a thruster still down, so the episode lasts until the healthy model explains the windows as well as the
+    isolated failure does (None: to the log's end)."""
+    back = lasting(span, scan.verdicts())
+    e = None if back is None else max(e, back)
+    last = span.last if e is None else max(span.last, e - 1)
+    last = last if e is not None else max(last, len(scan.starts) - 1)
+    return e, replace(span, last=last, end_sample=_end_sample(scan.starts, e, span.detected_sample))
+
+
+def _unsettled_end(scan: _Scan, span: EpisodeSpan, busy_idx: np.ndarray, unsettled) -> tuple[int | None, EpisodeSpan]:
+    """Where an episode whose windows never fit the healthy model again ends all the same (None: it does not)."""
+    e = unsettled(span, scan.verdicts())
+    if e is None:
+        return None, span
+    before_end = busy_idx[busy_idx < e]
+    return e, replace(span, last=int(before_end[-1]) if len(before_end) else span.first,
+                      end_sample=_end_sample(scan.starts, e, span.detected_sample))
+
+
+def _learn_again_after(scan: _Scan, span: EpisodeSpan, e: int, restart: bool, residual_fn, threshold: Threshold,
+                       bias_fn, restart_scale) -> None:
+    """After an episode, the windows from `e` judged with a bias learnt without its samples; after an unsettled end
+    (`restart`) the bias it was judged with is stale, so it restarts from the samples after the end, and the limit
+    of the windows after it is `restart_scale`'s (a short past's wider one) where given."""
+    starts = scan.starts
+    scan.excluded[0 if restart else int(starts[span.first]): span.end_sample] = True
+    if restart and restart_scale is not None:
+        scan.scale = scan.scale.copy()
+        scan.scale[e:] = restart_scale(starts[e:], scan.excluded)
+    nb = bias_fn(starts[e:], scan.excluded, True) if restart else bias_fn(starts[e:], scan.excluded)
+    scan.judge(e, nb, residual_fn, threshold)
