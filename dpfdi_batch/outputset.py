@@ -11,12 +11,30 @@ from pathlib import Path
 from .logio.writer import write_bytes_atomic
 
 
+def staged_prefix(stem: str) -> str:
+    """How the names of a run's staged files and folders in the output folder begin (never a final output's)."""
+    return f".{stem}."
+
+
+def drop_staged(out_dir: Path, stem: str) -> None:
+    """Remove what a run of `stem` that was stopped mid-way left staged in `out_dir` (its probe, its staging
+    folder); the caller makes sure that run is over."""
+    prefix = staged_prefix(stem)
+    for p in Path(out_dir).iterdir():  # not glob: a stem may hold [ or *
+        if not p.name.startswith(prefix):
+            continue
+        if p.is_dir():
+            shutil.rmtree(p, ignore_errors=True)
+        else:
+            p.unlink(missing_ok=True)
+
+
 class OutputSet:
     """The staged files of one log's run (`stem`), in the order they were added; use as a context manager."""
 
     def __init__(self, out_dir: Path, stem: str) -> None:
         self.out_dir, self.stem = Path(out_dir), stem
-        self.stage = Path(tempfile.mkdtemp(dir=self.out_dir, prefix=f".{stem}.staging-"))
+        self.stage = Path(tempfile.mkdtemp(dir=self.out_dir, prefix=f"{staged_prefix(stem)}staging-"))
         self.names: list[str] = []
 
     def __enter__(self) -> OutputSet:

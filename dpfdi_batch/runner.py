@@ -30,7 +30,7 @@ from .model.windstore import (
     save_voyage_fit,
     store_path,
 )
-from .outputset import OutputSet
+from .outputset import OutputSet, staged_prefix
 from .processing import PROCESSING, Processing, is_processing_file, load_processing
 from .report.summary import build_summary, summary_bytes, verdict_text
 from .resources import default_vessel_path
@@ -62,8 +62,9 @@ def resolve_vessel(raw: RawLog, vessel_path: Path | None) -> tuple[Vessel, str]:
     return load_vessel(default_vessel_path()), DEFAULT_VESSEL_SOURCE
 
 
-def check_out_dir(out: Path, option: str = "--out") -> None:
-    """The output folder exists or can be made, is a folder, and takes a file: checked before any analysis."""
+def check_out_dir(out: Path, option: str = "--out", probe: str = ".dpfdi-probe-") -> None:
+    """The output folder exists or can be made, is a folder, and takes a file (a file named `probe`..., made and
+    removed): checked before any analysis."""
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise DpfdiError(f"{out}: {option} is not a folder")
@@ -71,7 +72,7 @@ def check_out_dir(out: Path, option: str = "--out") -> None:
         out.mkdir(parents=True, exist_ok=True)
         if not out.is_dir():
             raise DpfdiError(f"{out}: {option} is not a folder")
-        with tempfile.NamedTemporaryFile(dir=out, prefix=".dpfdi-probe-"):
+        with tempfile.NamedTemporaryFile(dir=out, prefix=probe):
             pass
     except OSError as err:
         raise DpfdiError(f"{out}: cannot write outputs there ({err.strerror or err})") from err
@@ -217,7 +218,7 @@ def analyze_file(log: Path, out_dir: Path = DEFAULT_OUT, vessel_path: Path | Non
     report = proc.outputs.report if report is None else report
     annotated = proc.outputs.annotated_mcap if annotated is None else annotated
     log, out_dir = Path(log), Path(out_dir)
-    check_out_dir(out_dir)
+    check_out_dir(out_dir, probe=f"{staged_prefix(log.stem)}probe-")
     if evidence_dir is not None:
         check_out_dir(Path(evidence_dir), "--evidence")
     step("reading the log")

@@ -197,6 +197,10 @@ def run_job(job: BatchJob, out: Path) -> BatchItem:
     try:
         return _analyse(job, out, t0)
     except _TimeLimit:
+        signal.setitimer(signal.ITIMER_REAL, 0)  # disarmed first: the clean-up must not be stopped in turn
+        from ..outputset import drop_staged
+
+        drop_staged(job.out_dir, job.log.stem)  # the alarm may have come between making a file and removing it
         return error_item(str(job.log), f"{job.log}: stopped after the time limit of {job.time_limit_s:g} s "
                                         "(--time-limit); nothing of it was written", time.perf_counter() - t0)
     finally:

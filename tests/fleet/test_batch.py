@@ -209,3 +209,19 @@ def test_an_empty_folder_is_named_and_the_help_keeps_its_brackets(tmp_path):
     assert res.exit_code == 2 and f"no *.mcap found in {empty}" in res.output
     shown = CliRunner().invoke(app, ["batch", "--help"], env={"COLUMNS": "240"}).output
     assert "pip install 'dpfdi-batch[dask]'" in shown  # not eaten as console markup
+
+
+def test_what_a_stopped_run_left_staged_is_dropped_and_nothing_else(tmp_path):
+    """A time limit may stop a run between making its probe or staging folder and removing it (seen under load);
+    the batch then drops that run's staged files, not another run's, nor any output."""
+    from dpfdi_batch.outputset import OutputSet, drop_staged
+
+    stem = "v[1]"
+    outputs = OutputSet(tmp_path, stem)  # entered and never left: as an interrupted run leaves it
+    outputs.write("windfit.json", b"{}")
+    (tmp_path / f".{stem}.probe-abc").write_text("")
+    kept = [tmp_path / f"{stem}.summary.json", tmp_path / ".other.probe-1", tmp_path / "other.summary.json"]
+    for p in kept:
+        p.write_text("")
+    drop_staged(tmp_path, stem)
+    assert sorted(tmp_path.iterdir()) == sorted(kept)
