@@ -479,3 +479,40 @@ def arrays_shape(src: Path, dst: Path) -> Path:
                 put("/env/wind", t, {"speed": d["speed"], "from": d["direction_from"]})
         w.finish()
     return dst
+
+
+def kongsberg_like_shape(src: Path, dst: Path) -> Path:
+    """`src` (osc style) as `pipelines/loggers/example_kongsberg_like.toml` maps it: NED metres under other names,
+    heading in degrees, thrust in kN, and the wind as an anemometer on the hull gives it: relative to the moving
+    hull (the vessel's own velocity taken out), knots and degrees off the bow, where it comes from. No velocity
+    topic: the analysis derives it from the pose."""
+    import math
+
+    with open(dst, "wb") as fh:
+        w = Writer(fh)
+        w.start(profile="", library="dpfdi-batch tests")
+        sid = w.register_schema("example", "jsonschema", b'{"type": "object"}')
+        ch = {t: w.register_channel(t, "json", sid) for t in ("/nav/position", "/nav/heading", "/dp/thrust",
+                                                              "/sensors/wind")}
+
+        def put(topic, t, obj):
+            w.add_message(ch[topic], log_time=t, data=json.dumps(obj).encode(), publish_time=t)
+
+        psi, uv = 0.0, (0.0, 0.0)
+        for topic, t, d in _contract_messages(src):
+            if topic == "/vessel/pose":
+                psi = d["psi"]
+                put("/nav/position", t, {"north_m": d["x"], "east_m": d["y"]})
+                put("/nav/heading", t, {"heading": math.degrees(d["psi"])})
+            elif topic == "/vessel/velocity":
+                uv = (d["u"], d["v"])
+            elif topic == "/thrusters/command":
+                put("/dp/thrust", t, {"thrust_kn": [f / 1000.0 for f in d["thrust"]]})
+            else:  # the air's velocity (where it goes) on the hull's axes, less the hull's own
+                an, ae = -d["speed"] * math.cos(d["direction_from"]), -d["speed"] * math.sin(d["direction_from"])
+                ax = an * math.cos(psi) + ae * math.sin(psi) - uv[0]
+                ay = -an * math.sin(psi) + ae * math.cos(psi) - uv[1]
+                put("/sensors/wind", t, {"speed": math.hypot(ax, ay) / 0.514444,
+                                         "angle": math.degrees(math.atan2(-ay, -ax))})
+        w.finish()
+    return dst

@@ -143,6 +143,7 @@ class _Collector:
     dropped: dict[str, str] = field(default_factory=dict)  # topic -> why it could not be decoded
     bad_time: int = 0
     skipped: dict[int, list[int]] = field(default_factory=dict)  # channel -> [count, first, last] log time
+    asked: dict[int, bool] = field(default_factory=dict)  # channel -> whether its topic is wanted (asked once)
 
     def channel(self, ch: Channel) -> None:
         old = self.channels.get(ch.id)
@@ -161,8 +162,12 @@ class _Collector:
         if ch is None:
             self.unknown_channel += 1
             return False
-        if self.wanted is not None and not self.wanted(ch.topic):
-            return False
+        if self.wanted is not None:
+            asked = self.asked.get(channel_id)
+            if asked is None:
+                asked = self.asked[channel_id] = bool(self.wanted(ch.topic))
+            if not asked:
+                return False
         return ch.topic not in self.dropped
 
     def skip(self, channel_id: int, log_time: int) -> None:

@@ -343,3 +343,14 @@ def test_a_field_of_an_array_of_messages_by_index_or_by_a_fields_value(rosbag):
     with pytest.raises(DpfdiError, match=r"different elements"):
         with_paths(td, ["transforms[child_frame_id=base_link].transform.rotation.w",
                         "transforms[child_frame_id=odom].transform.rotation.w"], "t")
+
+
+def test_a_logger_in_other_names_and_units_with_a_hull_anemometer_gets_the_same_verdict(contract, tmp_path):
+    """The example mapping: kN, degrees, knots, the relative wind off the bow; velocity derived from the pose, so
+    the detection may come a window step later than with the logged velocity."""
+    from ..loggers import kongsberg_like_shape
+
+    log = kongsberg_like_shape(sample_path("stern1_total"), tmp_path / "stern1_kongsberg_like.mcap")
+    summary = _same_verdict(log, ROOT / "pipelines" / "loggers" / "example_kongsberg_like.toml", contract, tmp_path,
+                            15.0, 0.1)
+    assert summary["velocity_source"].startswith("derived")
