@@ -176,64 +176,96 @@ def _detect(voyage: Voyage, config: MethodConfig, cal: Calibration):
     """Detection and isolation on a calibration: the window verdicts, the episodes with their isolation, the
     confirmed alarms rejected as too short (one per disturbance, none inside an episode) with theirs, the window
     length and spacing in samples."""
-    dt, n = voyage.dt, voyage.frame.height
-    S = int(round(config.window_s / dt)) + 1
-    step = max(1, int(round(config.step_s / dt)))
-    valid = voyage.valid
-    model, drive, err, threshold = cal.model, cal.drive, cal.err, cal.threshold
-    L = voyage.vessel.length_pp_m
-    memory, least = bias_samples(config, dt)
+    judge = _Judge.of(voyage, config, cal)
+    v, spans = judge.scan()
+    found = judge.with_later_failures([(span, judge.isolate(span, v)) for span in spans], v)
+    return v, found, judge.shorter_alarms(found), judge.S, judge.step
 
-    def bias_for(starts, usable=valid, least=least):
-        return trailing_bias(err, usable, starts, memory, least) if config.bias else None
 
-    starts = valid_starts(valid, S, step)
-    if not len(starts):
-        raise AnalysisError(f"{voyage.path}: no stretch of {config.window_s:.0f} s without gaps to analyse")
+class _Judge:
+    """The rules that make window verdicts into episodes for one voyage and calibration, as the callbacks
+    detection.detect_episodes asks (confirmed, lasting, unsettled, final, the biases), with the isolation of
+    each span worked out once and the alarms found too short kept."""
 
-    def residual_fn(st, b):
-        return window_residuals(model, drive, st, S, config, L, b)
+    def __init__(self, voyage: Voyage, config: MethodConfig, cal: Calibration, S: int, step: int,
+                 starts: np.ndarray) -> None:
+        self.voyage, self.config, self.cal, self.S, self.step, self.starts = voyage, config, cal, S, step, starts
+        self.n, self.dt = voyage.frame.height, voyage.dt
+        self.memory, self.least = bias_samples(config, voyage.dt)
+        self.rule = AlarmRule(config.cusum_reference, config.cusum_limit, config.end_after_clean_windows)
+        self.run = _Run(voyage, config, cal.model, cal.drive, S, step, cal.misfit0, cal.err)
+        self.isolations: dict[EpisodeSpan, Isolation] = {}
+        self.too_short: list[EpisodeSpan] = []
+        self.off_station = (excursion_samples(voyage) if config.excursion_episodes
+                            else np.zeros(self.n, dtype=bool))
 
-    def usable_outside(excluded):
+    @classmethod
+    def of(cls, voyage: Voyage, config: MethodConfig, cal: Calibration) -> _Judge:
+        S = int(round(config.window_s / voyage.dt)) + 1
+        step = max(1, int(round(config.step_s / voyage.dt)))
+        starts = valid_starts(voyage.valid, S, step)
+        if not len(starts):
+            raise AnalysisError(f"{voyage.path}: no stretch of {config.window_s:.0f} s without gaps to analyse")
+        return cls(voyage, config, cal, S, step, starts)
+
+    def scan(self) -> tuple[WindowVerdicts, list[EpisodeSpan]]:
+        """detect_episodes with the callbacks the method asks for."""
+        c, bias = self.config, self.config.bias
+        scale = short_past_scale(self.voyage.valid, self.starts, self.memory, c.bias_short_margin) if bias else None
+        return detect_episodes(
+            self.residuals, self.starts, self.cal.threshold, self.step, self.S, self.rule,
+            self.bias_excluding if bias else None,
+            self.confirmed if c.min_explained > 0 or c.cusum_min_duration_s > 0 else None,
+            self.lasting if c.back_ratio > 0 else None, scale,
+            self.unsettled if c.end_unsettled and c.back_ratio > 0 else None,
+            self.restart_scale if bias else None,
+            self.final if c.min_duration_s > 0 or c.confirm_final else None,
+            _sequential_alarms(self.cal, c, self.dt), _window_lookahead(c, self.dt))
+
+    def residuals(self, starts: np.ndarray, bias) -> np.ndarray:
+        return window_residuals(self.cal.model, self.cal.drive, starts, self.S, self.config,
+                                self.voyage.vessel.length_pp_m, bias)
+
+    def _usable_outside(self, excluded: np.ndarray) -> np.ndarray:
+        valid, n = self.voyage.valid, self.n
         return valid & ~excluded[:n] if len(excluded) >= n else valid & ~np.pad(excluded, (0, n - len(excluded)))
 
-    def bias_excluding(st, excluded, restarted=False):
+    def bias_excluding(self, starts: np.ndarray, excluded: np.ndarray, restarted: bool = False):
         """The bias outside the excluded samples; `restarted`: the past before them is stale, and windows with
         less than the memory after them learn it from the memory's worth of samples that follow."""
-        return bias_for(st, usable_outside(excluded), None if restarted else least)
+        if not self.config.bias:
+            return None
+        return trailing_bias(self.cal.err, self._usable_outside(excluded), starts, self.memory,
+                             None if restarted else self.least)
 
-    def restart_scale(st, excluded):
-        return short_past_scale(usable_outside(excluded), st, memory, config.bias_short_margin)
+    def restart_scale(self, starts: np.ndarray, excluded: np.ndarray) -> np.ndarray:
+        return short_past_scale(self._usable_outside(excluded), starts, self.memory, self.config.bias_short_margin)
 
-    rule = AlarmRule(config.cusum_reference, config.cusum_limit, config.end_after_clean_windows)
-    run = _Run(voyage, config, model, drive, S, step, cal.misfit0, err)
-
-    def bias_with_failure(starts, effectiveness):
+    def bias_with_failure(self, starts: np.ndarray, effectiveness: np.ndarray):
         """The bias learnt with a failure in the model (thrusters delivering `effectiveness` of their command)."""
-        return mode_biases(run, starts, effectiveness[None])[:, 0] if config.bias else None
+        return mode_biases(self.run, starts, effectiveness[None])[:, 0] if self.config.bias else None
 
-    isolations: dict[EpisodeSpan, Isolation] = {}
+    def isolate(self, span: EpisodeSpan, verdicts: WindowVerdicts) -> Isolation:
+        if span not in self.isolations:
+            self.isolations[span] = _isolation(span, verdicts, self.run)
+        return self.isolations[span]
 
-    def isolate(span: EpisodeSpan, verdicts: WindowVerdicts) -> Isolation:
-        if span not in isolations:
-            isolations[span] = _isolation(span, verdicts, run)
-        return isolations[span]
-
-    def persistent(span: EpisodeSpan, verdicts: WindowVerdicts) -> bool:
+    def persistent(self, span: EpisodeSpan, verdicts: WindowVerdicts) -> bool:
         """An alarm from accumulated evidence alone (no window over the limit) that is over within
         `config.cusum_min_duration_s` is a passing disturbance, not a failure."""
         return (bool(np.any(verdicts.ratio_max[span.first: span.last + 1] > 1.0))
-                or not _over_within(span.detected_sample, span.end_sample, dt, config.cusum_min_duration_s))
+                or not _over_within(span.detected_sample, span.end_sample, self.dt, self.config.cusum_min_duration_s))
 
-    def confirmed(span: EpisodeSpan, verdicts: WindowVerdicts) -> bool:
-        if not persistent(span, verdicts):
+    def confirmed(self, span: EpisodeSpan, verdicts: WindowVerdicts) -> bool:
+        c = self.config
+        if not self.persistent(span, verdicts):
             return False
-        iso = isolate(span, verdicts)
-        if iso.explained < config.min_explained:
+        iso = self.isolate(span, verdicts)
+        if iso.explained < c.min_explained:
             return False
-        return not (config.gain_grid and config.isolation == "posterior" and _gain_explains(span, verdicts, run, iso))
+        return not (c.gain_grid and c.isolation == "posterior" and _gain_explains(span, verdicts, self.run, iso))
 
-    def lasting(span: EpisodeSpan, verdicts: WindowVerdicts, after: int | None = None) -> int | None:
+    def lasting(self, span: EpisodeSpan, verdicts: WindowVerdicts, after: int | None = None) -> int | None:
         """First window after the episode's end (or after window `after`) from which `end_after` windows in a row
         fit the healthy model as well as the isolated failure (misfit ratio at least `back_ratio`) and, with
         `back_min_signature`, the failure would have shown in them (a thruster commanded near nothing, or a model
@@ -241,71 +273,78 @@ def _detect(voyage: Voyage, config: MethodConfig, cal: Calibration):
         An alarm that windows of any signature end within `min_duration_s` of its detection stays a passing
         disturbance (dropped by `final`): the signature, and `standing_back_ratio`, are asked of the end of an
         episode that stands."""
-        iso = isolate(span, verdicts)
-        base, failed = iso.reference(), iso.failure()
+        c = self.config
+        self.isolate(span, verdicts)  # first, as ever: the isolation kept for the span is the one judged here
         later = np.arange(span.last + 1 if after is None else after, len(verdicts.starts))
         if not len(later):
             return None
-        b = None if not config.bias else np.broadcast_to(verdicts.bias[span.first], (len(later), 3))
-        pred, r = mode_residuals(model, drive, verdicts.starts[later], S, np.vstack([base, failed]), b,
-                                 config.residual, L)
-        J = (r**2).mean(axis=2)  # (B, 2) healthy, failed
-
-        def first_run(back: np.ndarray) -> int | None:
-            settled = np.convolve(back.astype(int), np.ones(rule.end_after, dtype=int), "valid") == rule.end_after
-            hit = np.flatnonzero(settled)
-            return int(later[hit[0]]) if len(hit) else None
-
-        anywhere = first_run(J[:, 1] >= config.back_ratio * J[:, 0])
-        standing_ratio = max(config.back_ratio, config.standing_back_ratio)
-        if anywhere is None or (config.back_min_signature <= 0 and standing_ratio == config.back_ratio):
+        J, pred = self._misfits_after(span, verdicts, later)
+        anywhere = self._first_run(later, J[:, 1] >= c.back_ratio * J[:, 0])
+        standing_ratio = max(c.back_ratio, c.standing_back_ratio)
+        if anywhere is None or (c.back_min_signature <= 0 and standing_ratio == c.back_ratio):
             return anywhere
         end = int(verdicts.starts[anywhere]) if span.end_sample is None else max(span.end_sample,
                                                                                   int(verdicts.starts[anywhere]))
-        if _over_within(span.detected_sample, end, dt, config.min_duration_s):
+        if _over_within(span.detected_sample, end, self.dt, c.min_duration_s):
             return anywhere
-        shows = (mode_signatures(pred, config.residual, L)[:, 0] ** 2).mean(axis=1) >= (
-            config.back_min_signature * cal.misfit0)
-        return first_run((J[:, 1] >= standing_ratio * J[:, 0]) & shows)
+        shows = (mode_signatures(pred, c.residual, self.voyage.vessel.length_pp_m)[:, 0] ** 2).mean(axis=1) >= (
+            c.back_min_signature * self.cal.misfit0)
+        return self._first_run(later, (J[:, 1] >= standing_ratio * J[:, 0]) & shows)
 
-    def unsettled(span: EpisodeSpan, verdicts: WindowVerdicts) -> int | None:
+    def _misfits_after(self, span: EpisodeSpan, verdicts: WindowVerdicts, later: np.ndarray):
+        """Mean square misfit (len(later), 2) of the healthy model and the isolated failure in the windows `later`,
+        with the bias frozen at the episode's first window, and their predictions."""
+        iso = self.isolate(span, verdicts)
+        b = None if not self.config.bias else np.broadcast_to(verdicts.bias[span.first], (len(later), 3))
+        pred, r = mode_residuals(self.cal.model, self.cal.drive, verdicts.starts[later], self.S,
+                                 np.vstack([iso.reference(), iso.failure()]), b, self.config.residual,
+                                 self.voyage.vessel.length_pp_m)
+        return (r**2).mean(axis=2), pred
+
+    def _first_run(self, later: np.ndarray, back: np.ndarray) -> int | None:
+        """The first of `later` that begins `end_after` windows in a row where `back` holds, or None."""
+        k = self.rule.end_after
+        settled = np.convolve(back.astype(int), np.ones(k, dtype=int), "valid") == k
+        hit = np.flatnonzero(settled)
+        return int(later[hit[0]]) if len(hit) else None
+
+    def unsettled(self, span: EpisodeSpan, verdicts: WindowVerdicts) -> int | None:
         """Where an episode that never fits the healthy model again ends all the same: the healthy model explains
         its windows as well as the isolated failure, judged from the first window after those isolation fitted."""
-        return lasting(span, verdicts, _after_isolation_windows(span, S, step, config))
+        return self.lasting(span, verdicts, _after_isolation_windows(span, self.S, self.step, self.config))
 
-    too_short: list[EpisodeSpan] = []
-    off_station = excursion_samples(voyage) if config.excursion_episodes else np.zeros(n, dtype=bool)
-
-    def final(span: EpisodeSpan, verdicts: WindowVerdicts) -> bool:
+    def final(self, span: EpisodeSpan, verdicts: WindowVerdicts) -> bool:
         """An episode with its end known: long enough (or the vessel went off station during it), and still
         confirmed on the windows it now spans."""
-        went_off = off_station[verdicts.starts[span.first]: (n if span.end_sample is None else span.end_sample + 1)]
-        if _over_within(span.detected_sample, span.end_sample, dt, config.min_duration_s) and not went_off.any():
-            isolate(span, verdicts)  # as it was confirmed: what the summary says of it
-            if not too_short or too_short[-1].end_sample < span.detected_sample:  # the scan raises one again
-                too_short.append(span)  # from the next window while the disturbance lasts: keep the first
+        n = self.n
+        went_off = self.off_station[verdicts.starts[span.first]: (n if span.end_sample is None
+                                                                   else span.end_sample + 1)]
+        if _over_within(span.detected_sample, span.end_sample, self.dt, self.config.min_duration_s) \
+                and not went_off.any():
+            self.isolate(span, verdicts)  # as it was confirmed: what the summary says of it
+            if not self.too_short or self.too_short[-1].end_sample < span.detected_sample:  # the scan raises one
+                self.too_short.append(span)  # again from the next window while the disturbance lasts: the first
             return False
-        return not config.confirm_final or confirmed(span, verdicts)
+        return not self.config.confirm_final or self.confirmed(span, verdicts)
 
-    end_anyway = unsettled if config.end_unsettled and config.back_ratio > 0 else None
-    scale = short_past_scale(valid, starts, memory, config.bias_short_margin) if config.bias else None
-    v, spans = detect_episodes(residual_fn, starts, threshold, step, S, rule, bias_excluding if config.bias else None,
-                               confirmed if config.min_explained > 0 or config.cusum_min_duration_s > 0 else None,
-                               lasting if config.back_ratio > 0 else None, scale, end_anyway,
-                               restart_scale if config.bias else None,
-                               final if config.min_duration_s > 0 or config.confirm_final else None,
-                               _sequential_alarms(cal, config, dt), _window_lookahead(config, dt))
-    found = [(span, isolate(span, v)) for span in spans]
-    if config.isolation == "posterior" and config.later_failures:
-        for span, iso in list(found):
-            found += _later_failures(span, iso, v, run, threshold, rule, bias_with_failure)
-    found.sort(key=lambda si: si[0].detected_sample)
-    if config.isolation == "posterior" and config.episode_isolation_windows > config.isolation_windows:
-        found = [(sp, _whole_isolation(sp, iso, found, v, run)) for sp, iso in found]
-    short = [(sp, isolations[sp]) for sp in too_short
-             if not any(sp.detected_sample < (f.end_sample if f.end_sample is not None else np.inf)
-                        and sp.end_sample > f.detected_sample for f, _ in found)]
-    return v, found, short, S, step
+    def with_later_failures(self, found: list[tuple[EpisodeSpan, Isolation]], v: WindowVerdicts):
+        """The episodes with the later failures found while they last, in time order, each with the isolation
+        reported for it (over more of its windows where the method says so)."""
+        c = self.config
+        if c.isolation == "posterior" and c.later_failures:
+            for span, iso in list(found):
+                found += _later_failures(span, iso, v, self.run, self.cal.threshold, self.rule,
+                                         self.bias_with_failure)
+        found.sort(key=lambda si: si[0].detected_sample)
+        if c.isolation == "posterior" and c.episode_isolation_windows > c.isolation_windows:
+            found = [(sp, _whole_isolation(sp, iso, found, v, self.run)) for sp, iso in found]
+        return found
+
+    def shorter_alarms(self, found: list[tuple[EpisodeSpan, Isolation]]) -> list[tuple[EpisodeSpan, Isolation]]:
+        """The confirmed alarms over too soon, with their isolation, but none inside an episode."""
+        return [(sp, self.isolations[sp]) for sp in self.too_short
+                if not any(sp.detected_sample < (f.end_sample if f.end_sample is not None else np.inf)
+                           and sp.end_sample > f.detected_sample for f, _ in found)]
 
 
 def _window_lookahead(config: MethodConfig, dt: float) -> int:
