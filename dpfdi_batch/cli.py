@@ -224,11 +224,32 @@ def batch(
     """
     import time
 
-    from .fleet.batch import error_item, exit_status, find_logs, plan, run_batch, write_index
-    from .runner import check_out_dir
+    from .fleet.batch import error_item, exit_status, plan, run_batch, write_index
 
     command = _command_line()
     started = time.strftime("%Y-%m-%d %H:%M:%S %Z")
+    logs, skipped = _batch_inputs(inputs, out, vessel, vessels, time_limit, scheduler)
+    processing, mapping = _pipelines(pipeline, logger)
+    try:
+        todo = plan(logs, out, vessel=vessel, method=method, pipeline=mapping, report=report, annotated=mcap,
+                    wind_store=wind_store, command=command, vessels=vessels, time_limit_s=time_limit,
+                    processing=processing)
+        with _BatchLog(out / "batch.log", len(todo), command) as told:
+            items = run_batch(todo, out, jobs, progress=told, force=force, scheduler=scheduler)
+            told.done(exit_status(items))
+    except DpfdiError as err:
+        raise _fail(err) from err
+    items += [error_item(path, f"{path}: skipped, {why}") for path, why in skipped]
+    index, page = write_index(out, items, command, started)
+    _batch_result(items, out, index, page)
+    raise typer.Exit(exit_status(items))
+
+
+def _batch_inputs(inputs: list[Path], out: Path, vessel, vessels, time_limit, scheduler):
+    """The logs to analyse and those passed over (each warned of), once the options are known to agree."""
+    from .fleet.batch import find_logs
+    from .runner import check_out_dir
+
     logs, skipped = find_logs(inputs)
     if not logs and not skipped:
         raise _fail(DpfdiError(f"no *.mcap found in {', '.join(str(i) for i in inputs)} (folders are searched "
@@ -245,40 +266,54 @@ def batch(
         raise _fail(DpfdiError("--time-limit works with the local process pool, not with --scheduler"))
     if vessels is not None and not vessels.is_dir():
         raise _fail(DpfdiError(f"{vessels}: --vessels is not a folder"))
-    processing, mapping = _pipelines(pipeline, logger)
-    try:
-        todo = plan(logs, out, vessel=vessel, method=method, pipeline=mapping, report=report, annotated=mcap,
-                    wind_store=wind_store, command=command, vessels=vessels, time_limit_s=time_limit,
-                    processing=processing)
-    except DpfdiError as err:
-        raise _fail(err) from err
-    import sys
+    return logs, skipped
 
-    with open(out / "batch.log", "a", encoding="utf-8") as run_log, _bar(
-            sys.stdout, length=len(todo), label=f"analysing {len(todo)} logs") as bar:
-        run_log.write(f"{time.strftime('%Y-%m-%dT%H:%M:%S')} start: {len(todo)} logs; {command}\n")
-        count = [0]
 
-        def progress(item) -> None:
-            """A bar on a terminal, else one line per log; and a line of the run log either way."""
-            count[0] += 1
-            what = item.error or (f"{len(item.episodes)} episode(s)" if item.episodes else "no failure")
-            line = for_terminal(f"[{count[0]}/{len(todo)}] {item.status}{' (up to date)' if item.skipped else ''}"
-                                f" {item.log}: {what} ({item.seconds:.1f} s)")
-            run_log.write(f"{time.strftime('%Y-%m-%dT%H:%M:%S')} {line}\n")
-            run_log.flush()
-            if bar is not None:
-                bar.update(1)
-            else:
-                typer.echo(line)
+class _BatchLog:
+    """The batch's progress: a bar on a terminal, else one line per log; and a line of OUT/batch.log either way.
+    Called with each item as it finishes."""
 
-        try:
-            items = run_batch(todo, out, jobs, progress=progress, force=force, scheduler=scheduler)
-        except DpfdiError as err:
-            raise _fail(err) from err
-        run_log.write(f"{time.strftime('%Y-%m-%dT%H:%M:%S')} done: exit status {exit_status(items)}\n")
-    items += [error_item(path, f"{path}: skipped, {why}") for path, why in skipped]
-    index, page = write_index(out, items, command, started)
+    def __init__(self, path: Path, total: int, command: str) -> None:
+        self.path, self.total, self.command, self.count = path, total, command, 0
+
+    def __enter__(self) -> _BatchLog:
+        import sys
+
+        self.file = open(self.path, "a", encoding="utf-8")
+        self._bar = _bar(sys.stdout, length=self.total, label=f"analysing {self.total} logs")
+        self.bar = self._bar.__enter__()
+        self._line(f"start: {self.total} logs; {self.command}")
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._bar.__exit__(*exc)
+        self.file.close()
+
+    def _line(self, text: str) -> None:
+        import time
+
+        self.file.write(f"{time.strftime('%Y-%m-%dT%H:%M:%S')} {text}\n")
+        self.file.flush()
+
+    def __call__(self, item) -> None:
+        self.count += 1
+        # an error names its log already
+        what = item.error or (f"{item.log}: {len(item.episodes)} episode(s)" if item.episodes
+                              else f"{item.log}: no failure")
+        line = for_terminal(f"[{self.count}/{self.total}] {item.status}{' (up to date)' if item.skipped else ''} "
+                            f"{what} ({item.seconds:.1f} s)")
+        self._line(line)
+        if self.bar is not None:
+            self.bar.update(1)
+        else:
+            typer.echo(line)
+
+    def done(self, status: int) -> None:
+        self._line(f"done: exit status {status}")
+
+
+def _batch_result(items, out: Path, index: Path, page: Path) -> None:
+    """Each log's line, how many were up to date, and where the index and the table are."""
     for it in items:
         found = f"{len(it.episodes)} episode(s)" if it.episodes else "no failure"
         warned = f", {len(it.warnings)} warning(s)" if it.warnings else ""
@@ -288,7 +323,6 @@ def batch(
         typer.echo(f"{skipped_n} of {len(items)} logs up to date from an earlier run, not analysed again "
                    "(--force redoes them)")
     typer.echo(for_terminal(f"index: {page} and {index}; table: {out / 'fleet.parquet'} and {out / 'fleet.csv'}"))
-    raise typer.Exit(exit_status(items))
 
 
 @app.command()

@@ -42,6 +42,8 @@ def test_a_batch_survives_bad_logs_and_indexes_every_one(tmp_path):
     assert not list(out.rglob("broken.*"))  # nothing half-written for the bad log
 
     assert sum(line.startswith("[") for line in result.output.splitlines()) == 4  # not a terminal: a line a log
+    broken_line = next(line for line in result.output.splitlines() if line.startswith("[") and "broken" in line)
+    assert broken_line.count("broken.mcap") == 1  # the error names its log: the line does not name it again
     run_log = (out / "batch.log").read_text().splitlines()
     assert "start: 4 logs" in run_log[0] and "done: exit status 1" in run_log[-1] and len(run_log) == 6
     page = (out / "batch.html").read_text()
