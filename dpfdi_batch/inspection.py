@@ -67,6 +67,8 @@ def describe(log: Path, vessel_path: Path | None, pipeline: str | None) -> str:
         rate = (t.count - 1) / span if span > 0 else 0.0
         lines.append(f"  {t.topic:<34} {t.schema_name:<24} {t.message_encoding:<8} {t.count:>8} msgs {rate:7.2f} Hz")
         lines.append(f"    fields: {_fields(t.frame)}")
+        for name, why in t.left_out.items():
+            lines.append(f"    left out: {name}: it {why}")
     for topic, why in sorted(raw.undecodable.items()):
         lines.append(f"  {topic:<34} not decoded: {why}")
     warnings = list(raw.warnings)

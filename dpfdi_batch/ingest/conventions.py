@@ -33,8 +33,8 @@ def _usable(topics: dict[str, TopicData], path, topic: str, fields: list[str], w
         return None
     missing = [f for f in fields if f not in td.frame.columns]
     if missing:
-        raise LogReadError(f"{path}: topic {topic} has no field {missing[0]!r} for the {what}; its fields are "
-                           f"{td.frame.columns}")
+        raise LogReadError(f"{path}: topic {topic} has no field {missing[0]!r} for the {what}"
+                           f"{td.left_out_note(missing[0])}; its fields are {td.frame.columns}")
     return td
 
 

@@ -120,7 +120,7 @@ def _topic(raw: RawLog, topic: str, fields: list[str], pipeline: Pipeline, array
     for f in fields:
         if f not in td.frame.columns:
             raise LogReadError(f"{raw.path}: topic {topic} (schema {td.schema_name or 'unnamed'}) has no field "
-                               f"{f!r}; its fields are {td.frame.columns}")
+                               f"{f!r}{td.left_out_note(f)}; its fields are {td.frame.columns}")
     for f in fields:
         dtype = td.frame[f].dtype
         if array and not isinstance(dtype, pl.List):

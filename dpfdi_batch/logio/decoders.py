@@ -4,7 +4,8 @@ JSON is the contract's encoding and the fast path (one polars call per batch). R
 `ros2msg` schemas in the file, by mcap-ros2-support) and protobuf (`protobuf`, from the file descriptor sets in
 the file, by mcap-protobuf-support) are decoded message by message by those libraries and their messages turned
 into rows. Nested messages become dotted columns (`pose.position.x`), arrays list columns. Another encoding is
-added by registering `(payloads, schema_name, schema_data, schema_encoding) -> polars.DataFrame` in `DECODERS`.
+added by registering `(payloads, schema_name, schema_data, schema_encoding) -> polars.DataFrame` in `DECODERS`
+(or a `Decoded`: the frame and the fields left out of it, with why).
 """
 
 from __future__ import annotations
@@ -12,10 +13,19 @@ from __future__ import annotations
 import json
 import operator
 from collections.abc import Callable, Sequence
+from typing import NamedTuple
 
 import polars as pl
 
-Decoder = Callable[[Sequence[bytes], str, bytes, str], pl.DataFrame]
+
+class Decoded(NamedTuple):
+    """A batch's frame and the fields left out of it, each with why (a shape polars cannot hold as a column)."""
+
+    frame: pl.DataFrame
+    left_out: dict[str, str]
+
+
+Decoder = Callable[[Sequence[bytes], str, bytes, str], "pl.DataFrame | Decoded"]
 
 
 class DecodeError(ValueError):
@@ -23,7 +33,7 @@ class DecodeError(ValueError):
 
 
 def decode_json(payloads: Sequence[bytes], schema_name: str, schema_data: bytes, schema_encoding: str = ""
-                ) -> pl.DataFrame:
+                ) -> pl.DataFrame | Decoded:
     """Decode JSON objects in one polars call (newline-delimited), falling back to per-message parsing
     so that the message at fault can be named."""
     if not payloads:
@@ -49,7 +59,11 @@ def decode_json(payloads: Sequence[bytes], schema_name: str, schema_data: bytes,
             if not isinstance(obj, dict):
                 raise DecodeError(f"message {i} of the batch is not a JSON object")
             rows.append(obj)
-        frame = pl.DataFrame(rows, infer_schema_length=None)
+        try:
+            frame = pl.DataFrame(rows, infer_schema_length=None)
+        except Exception:  # a field whose messages disagree on its shape: that field alone is left out
+            keys = list(dict.fromkeys(k for r in rows for k in r))
+            return _decoded([(k, [r.get(k) for r in rows]) for k in keys])
     return flatten(frame)
 
 
@@ -165,18 +179,27 @@ def _message_array(values: list) -> bool:
         v[0], (list, tuple, bytes, bytearray)))) for v in values)
 
 
-def _column(path: str, values: list) -> pl.Series:
-    """One decoded field as a series: arrays of messages as lists of structs (nested arrays as nested lists)."""
-    if _message_array(values):
-        values = [_ros2_plain(v) for v in values]
-    try:
-        return pl.Series(path, values, strict=False)
-    except Exception as err:  # polars cannot hold some shapes (mixed nesting): name the field
-        raise DecodeError(f"field {path!r} cannot become a column ({type(err).__name__}: {err})") from err
+def _decoded(fields: list[tuple[str, list]]) -> Decoded:
+    """Columns of decoded values, one per field path (arrays of messages as lists of structs, nested arrays as
+    nested lists); a field polars cannot hold (mixed nesting) is left out and named, the others kept."""
+    columns, left_out = [], {}
+    for path, values in fields:
+        if _message_array(values):
+            values = [_ros2_plain(v) for v in values]
+        try:
+            column = pl.Series(path, values, strict=False)
+        except Exception as err:  # polars' own kinds of error, by shape
+            left_out[path] = f"cannot become a column ({type(err).__name__}: {str(err).splitlines()[0]})"
+            continue
+        if column.dtype == pl.Object:  # Python objects, not data: its messages disagree on its shape
+            left_out[path] = "holds values of different shapes in different messages (a number, a table, a list)"
+            continue
+        columns.append(column)
+    return Decoded(flatten(pl.DataFrame(columns)), left_out)
 
 
 def decode_cdr(payloads: Sequence[bytes], schema_name: str, schema_data: bytes, schema_encoding: str = ""
-               ) -> pl.DataFrame:
+               ) -> pl.DataFrame | Decoded:
     """ROS 2 CDR by mcap-ros2-support, then every leaf taken by one attrgetter call per message (nested messages
     become dotted columns without building a dict per message; arrays of messages become lists of structs)."""
     if not payloads:
@@ -188,7 +211,7 @@ def decode_cdr(payloads: Sequence[bytes], schema_name: str, schema_data: bytes, 
     get = operator.attrgetter(*paths)
     rows = [get(m) for m in msgs] if len(paths) > 1 else [(get(m),) for m in msgs]
     columns = zip(*rows, strict=True)  # every row has a value for every path
-    return flatten(pl.DataFrame([_column(p, list(v)) for p, v in zip(paths, columns, strict=True)]))
+    return _decoded([(p, list(v)) for p, v in zip(paths, columns, strict=True)])
 
 
 def decode_protobuf(payloads: Sequence[bytes], schema_name: str, schema_data: bytes, schema_encoding: str = ""

@@ -24,7 +24,7 @@ from mcap.records import Attachment, Channel, Chunk, Footer, Message, Metadata, 
 from mcap.stream_reader import StreamReader
 
 from ..errors import LogReadError
-from .decoders import DECODERS, DecodeError, schema_problem
+from .decoders import DECODERS, Decoded, DecodeError, schema_problem
 
 MAGIC = b"\x89MCAP0\r\n"
 OP_SCHEMA, OP_CHANNEL, OP_MESSAGE = 0x03, 0x04, 0x05
@@ -43,10 +43,18 @@ class TopicData:
     message_encoding: str
     log_time_ns: np.ndarray
     frame: pl.DataFrame
+    left_out: dict[str, str] = field(default_factory=dict)  # fields that could not become columns, and why
 
     @property
     def count(self) -> int:
         return len(self.log_time_ns)
+
+    def left_out_note(self, path: str) -> str:
+        """Why `path` (or the field it lies in) is not among the columns, where it was left out; else ""."""
+        for name, why in self.left_out.items():
+            if path == name or path.startswith((name + ".", name + "[")):
+                return f" (field {name!r} was left out: it {why})"
+        return ""
 
 
 @dataclass(frozen=True)
@@ -144,6 +152,7 @@ class _Collector:
     bad_time: int = 0
     skipped: dict[int, list[int]] = field(default_factory=dict)  # channel -> [count, first, last] log time
     asked: dict[int, bool] = field(default_factory=dict)  # channel -> whether its topic is wanted (asked once)
+    left_out: dict[int, dict[str, str]] = field(default_factory=dict)  # channel -> fields left out, and why
 
     def channel(self, ch: Channel) -> None:
         old = self.channels.get(ch.id)
@@ -221,6 +230,9 @@ class _Collector:
         try:
             frame = decoder(buf, schema.name if schema else "", schema.data if schema else b"",
                             schema.encoding if schema else "")
+            if isinstance(frame, Decoded):
+                self.left_out.setdefault(channel_id, {}).update(frame.left_out)
+                frame = frame.frame
         except DecodeError as err:
             self.undecodable(channel_id, str(err))
             return
@@ -270,7 +282,7 @@ def _frames_to_topic(col: _Collector, cid: int) -> TopicData:
     frames = [f for f in col.frames[cid] if f.width]
     frame = pl.concat(frames, how="diagonal_relaxed") if frames else pl.DataFrame()
     return TopicData(ch.topic, schema.name if schema else "", ch.message_encoding,
-                     np.frombuffer(col.times[cid], dtype=np.int64).copy(), frame)
+                     np.frombuffer(col.times[cid], dtype=np.int64).copy(), frame, dict(col.left_out.get(cid, {})))
 
 
 class _Hashing:
@@ -403,7 +415,8 @@ def read_log(path: Path | str, topics: Iterable[str] | Callable[[str], bool] | N
         frames = [f for f in (have.frame, t.frame) if f.width]
         topics_out[t.topic] = TopicData(t.topic, have.schema_name, have.message_encoding,
                                         np.concatenate([have.log_time_ns, t.log_time_ns]),
-                                        pl.concat(frames, how="diagonal_relaxed") if frames else pl.DataFrame())
+                                        pl.concat(frames, how="diagonal_relaxed") if frames else pl.DataFrame(),
+                                        {**have.left_out, **t.left_out})
     skipped = col.skipped_topics()  # first: it may find more topics that cannot be decoded
     return RawLog(path, topics_out, col.metadata, col.attachments, tuple(col.warnings), complete, size,
                   dict(col.dropped), complete and tail_ok and not bad_chunks, digest, skipped)

@@ -10,7 +10,7 @@ from dpfdi_batch.errors import LogReadError
 from dpfdi_batch.logio import read_log
 from dpfdi_batch.resources import schema_text
 
-from ..conftest import flip_middle_chunk, make_log, rewrite_log, sample_path
+from ..conftest import ROOT, flip_middle_chunk, make_log, rewrite_log, sample_path
 
 
 @pytest.fixture(scope="module")
@@ -121,3 +121,45 @@ def test_a_channel_declared_again_as_another_topic_is_named():
     col.channel(Channel(id=1, topic="/environment/wind", message_encoding="json", schema_id=2, metadata={}))
     assert col.channels[1].topic == "/vessel/velocity"
     assert "channel 1 is declared again as topic /environment/wind" in col.warnings[0]
+
+
+def test_a_field_whose_messages_disagree_on_its_shape_is_left_out_and_named(small_log, tmp_path, vessel):
+    """A logger's status field that is a table in one pose message, a list in the next and text in a third: the
+    pose keeps its other fields and the analysis runs; inspect names the field left out and why, and a mapping
+    that needs it is told so."""
+    import json
+
+    from mcap.reader import make_reader
+
+    from dpfdi_batch.errors import DpfdiError
+    from dpfdi_batch.inspection import describe
+    from dpfdi_batch.runner import load_voyage
+
+    shapes = [{"code": 1}, [1, 2], "ok"]
+    log = tmp_path / "mixed.mcap"
+    with open(small_log, "rb") as fh, open(log, "wb") as oh:
+        reader, w = make_reader(fh), Writer(oh)
+        w.start()
+        summary = reader.get_summary()
+        sids = {i: w.register_schema(x.name, x.encoding, x.data) for i, x in summary.schemas.items()}
+        cids = {i: w.register_channel(c.topic, c.message_encoding, sids[c.schema_id])
+                for i, c in summary.channels.items()}
+        k = 0
+        for _s, ch, m in reader.iter_messages():
+            data = m.data
+            if ch.topic == "/vessel/pose":
+                data = json.dumps({**json.loads(data), "status": shapes[k % 3]}).encode()
+                k += 1
+            w.add_message(cids[ch.id], m.log_time, data, m.publish_time, m.sequence)
+        for a in reader.iter_attachments():
+            w.add_attachment(a.create_time, a.log_time, a.name, a.media_type, a.data)
+        w.finish()
+    pose = read_log(log).topics["/vessel/pose"]
+    assert pose.frame.columns == ["x", "y", "psi"] and "different shapes" in pose.left_out["status"]
+    assert "left out: status: it holds values of different shapes" in describe(log, None, None)
+    voyage = load_voyage(log)[0]  # the pose without its status is all the analysis reads
+    assert voyage.valid.mean() > 0.9
+    mapping = tmp_path / "status.toml"
+    mapping.write_text((ROOT / "pipelines" / "osc.toml").read_text().replace('field = "psi"', 'field = "status"'))
+    with pytest.raises(DpfdiError, match=r"has no field 'status' \(field 'status' was left out: it holds values"):
+        load_voyage(log, None, mapping)
