@@ -21,6 +21,7 @@ from mcap.records import Chunk
 from mcap.writer import CompressionType, Writer
 
 SEED = 20261214
+T0 = 1_765_000_000_000_000_000  # ns: the base log's start, where added messages go
 
 
 @dataclass(frozen=True)
@@ -93,13 +94,19 @@ def concatenated(base: Path, out: Path) -> None:
     out.write_bytes(base.read_bytes() * 2)
 
 
-def deep_json_unused(base: Path, out: Path) -> None:
+def _extra_channel(topic: str, encoding: str, schema: tuple[str, str, bytes], messages: list[tuple[int, bytes]]):
+    """An `extra` for `rewrite`: one more channel on `topic` (its schema's name, encoding and data) with
+    `messages` (log time, payload)."""
     def extra(w: Writer) -> None:
-        sid = w.register_schema("junk", "jsonschema", b"{}")
-        cid = w.register_channel("/junk", "json", sid)
-        for k in range(3):
-            w.add_message(cid, 1_765_000_000_000_000_000 + k, b"[" * 100_000 + b"]" * 100_000, 0)
-    rewrite(base, out, extra=extra)
+        cid = w.register_channel(topic, encoding, w.register_schema(*schema))
+        for log_time, data in messages:
+            w.add_message(cid, log_time, data, 0)
+    return extra
+
+
+def deep_json_unused(base: Path, out: Path) -> None:
+    rewrite(base, out, extra=_extra_channel("/junk", "json", ("junk", "jsonschema", b"{}"),
+                                            [(T0 + k, b"[" * 100_000 + b"]" * 100_000) for k in range(3)]))
 
 
 def deep_json_wind(base: Path, out: Path) -> None:
@@ -126,21 +133,14 @@ def pose_1e300(base: Path, out: Path) -> None:
 
 
 def unknown_encoding_unused(base: Path, out: Path) -> None:
-    def extra(w: Writer) -> None:
-        sid = w.register_schema("blob", "", b"")
-        cid = w.register_channel("/camera/blob", "cbor", sid)
-        for k in range(5):
-            w.add_message(cid, 1_765_000_000_000_000_000 + k, b"\xa1\x61a\x01", 0)
-    rewrite(base, out, extra=extra)
+    rewrite(base, out, extra=_extra_channel("/camera/blob", "cbor", ("blob", "", b""),
+                                            [(T0 + k, b"\xa1\x61a\x01") for k in range(5)]))
 
 
 def _bad_descriptor(topic: str):
     """A protobuf channel on `topic` whose file descriptor set does not parse, with one message."""
-    def extra(w: Writer) -> None:
-        sid = w.register_schema("vision.Detections", "protobuf", b"not a descriptor set")
-        cid = w.register_channel(topic, "protobuf", sid)
-        w.add_message(cid, 1_765_000_000_500_000_000, b"\x08\x01", 0)
-    return extra
+    return _extra_channel(topic, "protobuf", ("vision.Detections", "protobuf", b"not a descriptor set"),
+                          [(T0 + 500_000_000, b"\x08\x01")])
 
 
 def bad_descriptor_unused(base: Path, out: Path) -> None:
@@ -154,12 +154,8 @@ def bad_descriptor_wind(base: Path, out: Path) -> None:
 
 def far_future_times(base: Path, out: Path) -> None:
     """A few messages whose log time is 2^64 - 1 among good ones."""
-    def extra(w: Writer) -> None:
-        sid = w.register_schema("dpfdi.VesselPose", "jsonschema", b"{}")
-        cid = w.register_channel("/vessel/pose", "json", sid)
-        for _ in range(3):
-            w.add_message(cid, 2**64 - 1, b'{"x":0,"y":0,"psi":0}', 0)
-    rewrite(base, out, extra=extra)
+    rewrite(base, out, extra=_extra_channel("/vessel/pose", "json", ("dpfdi.VesselPose", "jsonschema", b"{}"),
+                                            [(2**64 - 1, b'{"x":0,"y":0,"psi":0}')] * 3))
 
 
 CORPUS = (

@@ -307,6 +307,20 @@ def ros2_standard_shape(src: Path, dst: Path) -> Path:
                                   "vec": ("geometry_msgs/msg/Vector3Stamped", ROS2_VECTOR3)}, convert)
 
 
+def _json_writer(fh, schema_name: str, topics: tuple[str, ...]):
+    """A started mcap Writer on `fh` with a JSON channel per topic (one schema that says only "object"), and
+    put(topic, t, obj) writing obj at log and publish time t."""
+    w = Writer(fh)
+    w.start(profile="", library="dpfdi-batch tests")
+    sid = w.register_schema(schema_name, "jsonschema", b'{"type": "object"}')
+    ch = {t: w.register_channel(t, "json", sid) for t in topics}
+
+    def put(topic, t, obj):
+        w.add_message(ch[topic], log_time=t, data=json.dumps(obj).encode(), publish_time=t)
+
+    return w, put
+
+
 def datastream_shape(src: Path, dst: Path, vessel, rpm: bool = False) -> Path:
     """`src` (osc style) as a DP data-stream export in JSON: position and heading (deg) on one topic, one thruster
     topic carrying every thruster keyed by `ThrusterNR` (1-based, setpoint in percent of the rating), the relative
@@ -316,16 +330,8 @@ def datastream_shape(src: Path, dst: Path, vessel, rpm: bool = False) -> Path:
 
     ratings = [t.max_thrust_n for t in vessel.thrusters]
     with open(dst, "wb") as fh:
-        w = Writer(fh)
-        w.start(profile="", library="dpfdi-batch tests")
-        sid = w.register_schema("DpStream", "jsonschema", b'{"type": "object"}')
-        ch = {t: w.register_channel(t, "json", sid) for t in ("/dp/position", "/dp/velocity", "/dp/thrusters",
-                                                              "/dp/wind")}
+        w, put = _json_writer(fh, "DpStream", ("/dp/position", "/dp/velocity", "/dp/thrusters", "/dp/wind"))
         vel = (0.0, 0.0)
-
-        def put(topic, t, obj):
-            w.add_message(ch[topic], log_time=t, data=json.dumps(obj).encode(), publish_time=t)
-
         psi = 0.0
         for topic, t, d in _contract_messages(src):
             if topic == "/vessel/pose":
@@ -376,14 +382,8 @@ def nmea_shape(src: Path, dst: Path) -> Path:
     from dpfdi_batch.units import ned_to_geodetic
 
     with open(dst, "wb") as fh:
-        w = Writer(fh)
-        w.start(profile="", library="dpfdi-batch tests")
-        sid = w.register_schema("Nmea", "jsonschema", b'{"type": "object"}')
-        ch = {t: w.register_channel(t, "json", sid) for t in ("/nmea", "/dp/velocity", "/dp/thrust")}
+        w, put = _json_writer(fh, "Nmea", ("/nmea", "/dp/velocity", "/dp/thrust"))
         vel, psi, k = (0.0, 0.0), 0.0, 0
-
-        def put(topic, t, obj):
-            w.add_message(ch[topic], log_time=t, data=json.dumps(obj).encode(), publish_time=t)
 
         def deg_min(value: float, width: int) -> str:
             deg = int(abs(value))
@@ -489,15 +489,7 @@ def kongsberg_like_shape(src: Path, dst: Path) -> Path:
     import math
 
     with open(dst, "wb") as fh:
-        w = Writer(fh)
-        w.start(profile="", library="dpfdi-batch tests")
-        sid = w.register_schema("example", "jsonschema", b'{"type": "object"}')
-        ch = {t: w.register_channel(t, "json", sid) for t in ("/nav/position", "/nav/heading", "/dp/thrust",
-                                                              "/sensors/wind")}
-
-        def put(topic, t, obj):
-            w.add_message(ch[topic], log_time=t, data=json.dumps(obj).encode(), publish_time=t)
-
+        w, put = _json_writer(fh, "example", ("/nav/position", "/nav/heading", "/dp/thrust", "/sensors/wind"))
         psi, uv = 0.0, (0.0, 0.0)
         for topic, t, d in _contract_messages(src):
             if topic == "/vessel/pose":
@@ -508,11 +500,8 @@ def kongsberg_like_shape(src: Path, dst: Path) -> Path:
                 uv = (d["u"], d["v"])
             elif topic == "/thrusters/command":
                 put("/dp/thrust", t, {"thrust_kn": [f / 1000.0 for f in d["thrust"]]})
-            else:  # the air's velocity (where it goes) on the hull's axes, less the hull's own
-                an, ae = -d["speed"] * math.cos(d["direction_from"]), -d["speed"] * math.sin(d["direction_from"])
-                ax = an * math.cos(psi) + ae * math.sin(psi) - uv[0]
-                ay = -an * math.sin(psi) + ae * math.cos(psi) - uv[1]
-                put("/sensors/wind", t, {"speed": math.hypot(ax, ay) / 0.514444,
-                                         "angle": math.degrees(math.atan2(-ay, -ax))})
+            else:
+                speed, angle = relative_wind(d, psi, uv)
+                put("/sensors/wind", t, {"speed": speed / 0.514444, "angle": angle})
         w.finish()
     return dst
