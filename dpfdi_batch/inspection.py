@@ -55,7 +55,7 @@ def _fields(frame) -> str:
 def describe(log: Path, vessel_path: Path | None, pipeline: str | None) -> str:
     raw = read_log(log)
     vessel, source = resolve_vessel(raw, vessel_path)
-    pipe = load_pipeline(pipeline) if pipeline else detect_pipeline(set(raw.topics))
+    pipe = load_pipeline(pipeline) if pipeline else detect_pipeline(raw.seen_topics)
     lines = [f"{raw.path} ({raw.size_bytes / 1e6:.1f} MB, {'complete' if raw.complete else 'INCOMPLETE'})",
              f"style: {pipe.name if pipe else 'unknown (no pipeline matches; pass --pipeline)'}",
              f"vessel: {vessel.name} from {source}, {len(vessel.thrusters)} thrusters",

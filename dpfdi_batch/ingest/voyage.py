@@ -17,7 +17,7 @@ from ..model.dynamics import wrap
 from ..model.vessel import Vessel
 from ..units import command_to_newton, deg_to_rad_wrapped, geodetic_to_ned, knots_to_mps
 from .conventions import apply_conventions
-from .fieldpath import resolve_paths, with_paths
+from .fieldpath import resolve_paths
 from .pipeline import Pipeline, detect_pipeline
 from .resample import SignalQuality, clean, hold, interpolate, invalid_spans
 
@@ -116,7 +116,7 @@ def _topic(raw: RawLog, topic: str, fields: list[str], pipeline: Pipeline, array
     if topic not in raw.topics or raw.topics[topic].count == 0:
         raise LogReadError(f"{raw.path}: missing topic {topic} (needed by pipeline {pipeline.name}); "
                            f"the log has: {raw.topic_list()}")
-    td = with_paths(raw.topics[topic], fields, f"{raw.path}: topic {topic}")
+    td = raw.topics[topic]  # its bracketed paths resolved already (resolve_paths, before the conventions)
     for f in fields:
         if f not in td.frame.columns:
             raise LogReadError(f"{raw.path}: topic {topic} (schema {td.schema_name or 'unnamed'}) has no field "
@@ -157,7 +157,7 @@ def build_voyage(raw: RawLog, vessel: Vessel, pipeline: Pipeline | None = None, 
                  max_gap_s: float | None = None) -> Voyage:
     """Resample a raw log onto the pipeline's grid (`rate_hz`, `max_gap_s` given: a processing pipeline's, instead
     of the mapping's) and convert it to SI; raises LogReadError when the log cannot be analysed at all."""
-    pipeline = pipeline or detect_pipeline({*raw.topics, *raw.undecodable})
+    pipeline = pipeline or detect_pipeline(raw.seen_topics)
     if pipeline is None:
         raise LogReadError(f"{raw.path}: cannot tell the log style: it has neither /vessel/pose (osc) nor "
                            f"/gnss/fix with /gyro/heading (vessel); pass --pipeline FILE to map its topics. "

@@ -97,6 +97,11 @@ class RawLog:
         ends += [t.last_ns for t in self.skipped.values()]
         return max(ends) if ends else 0
 
+    @property
+    def seen_topics(self) -> set[str]:
+        """Every topic the log has, decoded, skipped or undecodable (what the log's style is told from)."""
+        return {*self.topics, *self.skipped, *self.undecodable}
+
     def topic_list(self) -> str:
         """Every topic of the log for a message: decoded, skipped, and those that could not be decoded (why)."""
         names = sorted({*self.topics, *self.skipped})
