@@ -255,6 +255,28 @@ class _Collector:
         self.pending[channel_id], self.frames[channel_id] = [], []
         self.times[channel_id] = array("q")
 
+    def record(self, record) -> None:
+        """One record outside a chunk (chunks, statistics and the footer are the pass's own)."""
+        if isinstance(record, Message):
+            if self.keep(record.channel_id):
+                self.message(record.channel_id, record.log_time, record.data)
+            elif self.wanted is not None:
+                self.skip(record.channel_id, record.log_time)
+        elif isinstance(record, Schema):
+            self.schemas.setdefault(record.id, record)
+        elif isinstance(record, Channel):
+            self.channel(record)
+        elif isinstance(record, Metadata):
+            self.metadata[record.name] = dict(record.metadata)
+        elif isinstance(record, Attachment):
+            self.attachments[record.name] = bytes(record.data)
+
+    def note_dropped_messages(self) -> None:
+        if self.bad_time:
+            self.warnings.append(f"{self.bad_time} messages with a log time past 2^63 ns were dropped")
+        if self.unknown_channel:
+            self.warnings.append(f"{self.unknown_channel} messages on undeclared channels were ignored")
+
     def chunk_records(self, data: bytes) -> None:
         """Walk the records of one decompressed chunk."""
         off, end = 0, len(data)
@@ -323,91 +345,120 @@ def read_log(path: Path | str, topics: Iterable[str] | Callable[[str], bool] | N
     not decoded, so a topic not asked for never fails the read. Raises LogReadError when nothing usable can be
     read."""
     path = Path(path)
+    fh, size = _open_log(path)
+    with fh:
+        col = _Collector(path, set(topics).__contains__ if topics is not None and not callable(topics) else topics)
+        hashing = _Hashing(fh)
+        ended = _read_records(hashing, col, size)
+        ended.tail_ok = ended.complete and _tail_ok(hashing, size, col)
+        col.note_dropped_messages()
+        result = {cid: _frames_to_topic(col, cid) for cid in col.channels
+                  if col.wanted is None or col.wanted(col.channels[cid].topic)}
+        digest = hashing.finish()
+    _check_completeness(col, ended, result)
+    if not any(t.count for t in result.values()) and not col.skipped:  # else the caller names what it missed
+        detail = "; ".join(col.warnings) if col.warnings else "no messages"
+        raise LogReadError(f"{path}: no readable messages ({detail})")
+    topics_out = _merge_channels(result, col)
+    skipped = col.skipped_topics()  # before the warnings are frozen: it may find more topics that cannot be decoded
+    return RawLog(path, topics_out, col.metadata, col.attachments, tuple(col.warnings), ended.complete, size,
+                  dict(col.dropped), ended.intact, digest, skipped)
+
+
+@dataclass
+class _Ending:
+    """How the pass over a file ended."""
+
+    complete: bool = False  # the footer was reached
+    bad_chunks: int = 0
+    stats: Statistics | None = None
+    tail_ok: bool = False  # the closing magic follows the footer, and nothing after it
+
+    @property
+    def intact(self) -> bool:
+        return self.complete and self.tail_ok and not self.bad_chunks
+
+
+def _open_log(path: Path):
+    """The file opened at its start, with its size; an error unless it begins as an MCAP file."""
     try:
         size = path.stat().st_size
         fh = open(path, "rb")
     except OSError as err:
         raise LogReadError(f"{path}: cannot open: {err.strerror or err}") from err
-    with fh:
-        head = fh.read(len(MAGIC))
-        if not head:
-            raise LogReadError(f"{path}: empty file")
-        if head != MAGIC:
-            raise LogReadError(f"{path}: not an MCAP file (bad magic bytes)")
-        fh.seek(0)
-        fh = _Hashing(fh)
-        if topics is not None and not callable(topics):
-            topics = set(topics).__contains__
-        col = _Collector(path, topics)
-        stats: Statistics | None = None
-        complete = False
-        bad_chunks = 0
-        tail_ok = False
-        reader = StreamReader(fh, emit_chunks=True, record_size_limit=max(size, 1))
-        try:
-            for record in reader.records:
-                if isinstance(record, Chunk):
-                    try:
-                        data = decompress_chunk(record)
-                        col.chunk_records(data)
-                    except LogReadError:
-                        raise
-                    except Exception as err:
-                        bad_chunks += 1
-                        col.warnings.append(f"skipped a damaged chunk ({err}) covering log time "
-                                            f"{record.message_start_time}..{record.message_end_time} ns")
-                elif isinstance(record, Message):
-                    if col.keep(record.channel_id):
-                        col.message(record.channel_id, record.log_time, record.data)
-                    elif col.wanted is not None:
-                        col.skip(record.channel_id, record.log_time)
-                elif isinstance(record, Schema):
-                    col.schemas.setdefault(record.id, record)
-                elif isinstance(record, Channel):
-                    col.channel(record)
-                elif isinstance(record, Metadata):
-                    col.metadata[record.name] = dict(record.metadata)
-                elif isinstance(record, Attachment):
-                    col.attachments[record.name] = bytes(record.data)
-                elif isinstance(record, Statistics):
-                    stats = record
-                elif isinstance(record, Footer):
-                    complete = True
-                    break  # what follows the footer (the closing magic) is not a record
-        except LogReadError:
-            raise
-        except Exception as err:
-            col.warnings.append(f"file ends early or is damaged at about byte {fh.tell()} of {size} "
-                                f"({type(err).__name__}: {err}); read what came before")
-        if complete:
-            if fh.read(len(MAGIC)) != MAGIC:
-                col.warnings.append("the closing magic bytes after the footer are missing or damaged (file cut "
-                                    "short?); read what it holds")
-            elif (after := size - fh.tell()) == 0:
-                tail_ok = True
+    head = fh.read(len(MAGIC))
+    if head != MAGIC:
+        fh.close()
+        raise LogReadError(f"{path}: empty file" if not head else f"{path}: not an MCAP file (bad magic bytes)")
+    fh.seek(0)
+    return fh, size
+
+
+def _read_records(fh: _Hashing, col: _Collector, size: int) -> _Ending:
+    """Every record up to the footer into `col`; a file that ends early or breaks is read up to where it does."""
+    ended = _Ending()
+    reader = StreamReader(fh, emit_chunks=True, record_size_limit=max(size, 1))
+    try:
+        for record in reader.records:
+            if isinstance(record, Footer):
+                ended.complete = True
+                break  # what follows the footer (the closing magic) is not a record
+            if isinstance(record, Chunk):
+                ended.bad_chunks += not _read_chunk(col, record)
+            elif isinstance(record, Statistics):
+                ended.stats = record
             else:
-                kind = "another MCAP recording" if fh.read(len(MAGIC)) == MAGIC else "data"
-                col.warnings.append(f"{after} bytes of {kind} after the end of the first recording (its footer) "
-                                    "were not read")
-        if col.bad_time:
-            col.warnings.append(f"{col.bad_time} messages with a log time past 2^63 ns were dropped")
-        if col.unknown_channel:
-            col.warnings.append(f"{col.unknown_channel} messages on undeclared channels were ignored")
-        result = {cid: _frames_to_topic(col, cid) for cid in col.channels
-                  if col.wanted is None or col.wanted(col.channels[cid].topic)}
-        digest = fh.finish()
-    if not complete and not any(w.startswith("file ends early") for w in col.warnings):
+                col.record(record)
+    except LogReadError:
+        raise
+    except Exception as err:
+        col.warnings.append(f"file ends early or is damaged at about byte {fh.tell()} of {size} "
+                            f"({type(err).__name__}: {err}); read what came before")
+    return ended
+
+
+def _read_chunk(col: _Collector, chunk: Chunk) -> bool:
+    """The chunk's records into `col`; False (with a warning) when it is damaged and was skipped."""
+    try:
+        col.chunk_records(decompress_chunk(chunk))
+    except LogReadError:
+        raise
+    except Exception as err:
+        col.warnings.append(f"skipped a damaged chunk ({err}) covering log time "
+                            f"{chunk.message_start_time}..{chunk.message_end_time} ns")
+        return False
+    return True
+
+
+def _tail_ok(fh: _Hashing, size: int, col: _Collector) -> bool:
+    """Whether the closing magic follows the footer and the file ends there; a warning where not."""
+    if fh.read(len(MAGIC)) != MAGIC:
+        col.warnings.append("the closing magic bytes after the footer are missing or damaged (file cut "
+                            "short?); read what it holds")
+        return False
+    if (after := size - fh.tell()) == 0:
+        return True
+    kind = "another MCAP recording" if fh.read(len(MAGIC)) == MAGIC else "data"
+    col.warnings.append(f"{after} bytes of {kind} after the end of the first recording (its footer) were not read")
+    return False
+
+
+def _check_completeness(col: _Collector, ended: _Ending, result: dict[int, TopicData]) -> None:
+    """Warn of a file not closed properly, and of topics with fewer or more messages than its summary says."""
+    if not ended.complete and not any(w.startswith("file ends early") for w in col.warnings):
         col.warnings.append("file has no footer: it was not closed properly; read what it holds")
-    if stats is not None and not bad_chunks:
-        for cid, n in stats.channel_message_counts.items():
-            got = len(col.times.get(cid, ()))
-            if cid in result and got != n and col.channels[cid].topic not in col.dropped:
-                col.warnings.append(f"topic {col.channels[cid].topic}: read {got} messages, summary says {n}")
-    if not any(t.count for t in result.values()) and not col.skipped:  # else the caller names what it missed
-        detail = "; ".join(col.warnings) if col.warnings else "no messages"
-        raise LogReadError(f"{path}: no readable messages ({detail})")
+    if ended.stats is None or ended.bad_chunks:
+        return
+    for cid, n in ended.stats.channel_message_counts.items():
+        got = len(col.times.get(cid, ()))
+        if cid in result and got != n and col.channels[cid].topic not in col.dropped:
+            col.warnings.append(f"topic {col.channels[cid].topic}: read {got} messages, summary says {n}")
+
+
+def _merge_channels(result: dict[int, TopicData], col: _Collector) -> dict[str, TopicData]:
+    """One series per topic: several channels may carry one topic, their messages joined in file order."""
     topics_out: dict[str, TopicData] = {}
-    for t in result.values():  # several channels may carry one topic: one series of it, in file order
+    for t in result.values():
         have = topics_out.get(t.topic)
         if t.topic in col.dropped or (have is not None and not t.count):
             continue
@@ -422,6 +473,4 @@ def read_log(path: Path | str, topics: Iterable[str] | Callable[[str], bool] | N
                                         np.concatenate([have.log_time_ns, t.log_time_ns]),
                                         pl.concat(frames, how="diagonal_relaxed") if frames else pl.DataFrame(),
                                         {**have.left_out, **t.left_out})
-    skipped = col.skipped_topics()  # first: it may find more topics that cannot be decoded
-    return RawLog(path, topics_out, col.metadata, col.attachments, tuple(col.warnings), complete, size,
-                  dict(col.dropped), complete and tail_ok and not bad_chunks, digest, skipped)
+    return topics_out
