@@ -5,6 +5,7 @@ of either must give the verdict of the original."""
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 from mcap.reader import make_reader
@@ -236,12 +237,39 @@ def _dp_types():
 FOXGLOVE_ORIGIN = (60.0, 5.0)  # latitude and longitude (deg) of the osc log's north/east origin
 
 
+def _covariance(n: int, variance: float) -> list[float]:
+    """An n x n diagonal covariance, row-major, as ROS and Foxglove messages carry it."""
+    return [variance if i % (n + 1) == 0 else 0.0 for i in range(n * n)]
+
+
+def _location_fix(LocationFix, t: int, lat: float, lon: float, psi: float):
+    """A GNSS fix with every field a receiver driver fills: altitude, covariance and its type, the receiver's own
+    course and velocity, a colour and metadata key-value pairs."""
+    fix = LocationFix(frame_id="gnss", latitude=lat, longitude=lon, altitude=41.5,
+                      position_covariance=_covariance(3, 0.04),
+                      position_covariance_type=LocationFix.PositionCovarianceType.DIAGONAL_KNOWN,
+                      heading=psi % (2 * math.pi))
+    fix.timestamp.FromNanoseconds(t)
+    fix.velocity.x, fix.velocity.y, fix.velocity.z = 0.02, -0.01, 0.0
+    fix.color.r, fix.color.g, fix.color.b, fix.color.a = 0.1, 0.6, 0.9, 1.0
+    fix.metadata.add(key="fix_type", value="rtk_fixed")
+    fix.metadata.add(key="satellites", value="14")
+    return fix
+
+
+def _enu_pose(pose, d: dict, yaw: float) -> None:
+    """Set `pose` (a foxglove.Pose) to the osc pose in the ENU map frame, every component written."""
+    pose.position.x, pose.position.y, pose.position.z = d["y"], d["x"], -0.3
+    pose.orientation.x, pose.orientation.y = 0.0, 0.0
+    pose.orientation.z, pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
+
+
 def foxglove_shape(src: Path, dst: Path) -> Path:
     """`src` (osc style) in Foxglove's protobuf schemas: foxglove.LocationFix (WGS-84 degrees), foxglove.PoseInFrame
     (an ENU map-frame quaternion) and foxglove.Odometry (FLU body velocities), with this project's example thrust
-    and wind messages: what `pipelines/loggers/foxglove_protobuf.toml` maps."""
-    import math
-
+    and wind messages: what `pipelines/loggers/foxglove_protobuf.toml` maps. Every field is written as a logger
+    fills it: covariances, altitude, the fix's own heading and velocity, its colour and its metadata (an array of
+    key-value messages), the odometry's pose beside its velocities."""
     from foxglove_schemas_protobuf.LocationFix_pb2 import LocationFix
     from foxglove_schemas_protobuf.Odometry_pb2 import Odometry
     from foxglove_schemas_protobuf.PoseInFrame_pb2 import PoseInFrame
@@ -255,19 +283,21 @@ def foxglove_shape(src: Path, dst: Path) -> Path:
         for topic, t, d in _contract_messages(src):
             if topic == "/vessel/pose":
                 lat, lon = ned_to_geodetic(d["x"], d["y"], *FOXGLOVE_ORIGIN)
-                fix = LocationFix(frame_id="gnss", latitude=float(lat), longitude=float(lon))
-                fix.timestamp.FromNanoseconds(t)
-                w.write_message("/gnss/location", fix, log_time=t, publish_time=t)
                 yaw = math.pi / 2 - d["psi"]  # ENU yaw: from east, counter-clockwise
+                w.write_message("/gnss/location", _location_fix(LocationFix, t, float(lat), float(lon), d["psi"]),
+                                log_time=t, publish_time=t)
                 pose = PoseInFrame(frame_id="map")
                 pose.timestamp.FromNanoseconds(t)
-                pose.pose.position.x, pose.pose.position.y = d["y"], d["x"]
-                pose.pose.orientation.z, pose.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
+                _enu_pose(pose.pose, d, yaw)
                 w.write_message("/vessel/pose_in_map", pose, log_time=t, publish_time=t)
             elif topic == "/vessel/velocity":
-                odo = Odometry(frame_id="map", body_frame_id="base_link")
+                odo = Odometry(frame_id="map", body_frame_id="base_link", pose_covariance=_covariance(6, 0.01),
+                               velocity_covariance=_covariance(6, 1e-4))
                 odo.timestamp.FromNanoseconds(t)
+                odo.pose.orientation.w = 1.0  # the pose is PoseInFrame's; a stack fills in one here too
                 odo.linear_velocity.x, odo.linear_velocity.y, odo.angular_velocity.z = d["u"], -d["v"], -d["r"]
+                odo.linear_velocity.z, odo.angular_velocity.x, odo.angular_velocity.y = 0.01, 0.001, -0.001
+                odo.metadata.add(key="source", value="dp observer")
                 w.write_message("/vessel/odometry", odo, log_time=t, publish_time=t)
             elif topic == "/thrusters/command":
                 w.write_message("/dp/thrust_command", dp["ThrustCommand"](thrust_n=d["thrust"]), log_time=t,
@@ -283,8 +313,6 @@ def ros2_standard_shape(src: Path, dst: Path) -> Path:
     """`src` (osc style) as ROS 2 standard messages in REP-103 frames: PoseStamped in an ENU map frame with a
     quaternion, TwistStamped in the body's FLU axes, Float64MultiArray thrust (N), and the true wind as a
     Vector3Stamped ENU velocity (where the air goes): what `pipelines/loggers/ros2_standard.toml` maps."""
-    import math
-
     def convert(topic, t, d):
         if topic == "/vessel/pose":
             yaw = math.pi / 2 - d["psi"]  # ENU yaw: from east, counter-clockwise
@@ -321,13 +349,20 @@ def _json_writer(fh, schema_name: str, topics: tuple[str, ...]):
     return w, put
 
 
+def _iso(t_ns: int) -> str:
+    """An export's own time stamp: ISO 8601 UTC text, as DP data streams write it."""
+    from datetime import UTC, datetime
+
+    return datetime.fromtimestamp(t_ns / 1e9, tz=UTC).isoformat(timespec="milliseconds")
+
+
 def datastream_shape(src: Path, dst: Path, vessel, rpm: bool = False) -> Path:
     """`src` (osc style) as a DP data-stream export in JSON: position and heading (deg) on one topic, one thruster
     topic carrying every thruster keyed by `ThrusterNR` (1-based, setpoint in percent of the rating), the relative
     wind off the bow (deg, coming from) on the hull's axes: what `pipelines/loggers/dp_datastream.toml` maps.
-    With `rpm`, the setpoint is in percent of full rpm instead (thrust as n|n|)."""
-    import math
-
+    With `rpm`, the setpoint is in percent of full rpm instead (thrust as n|n|). Every message carries what such an
+    export does beside the mapped fields (time stamps as text, the DP mode, reference systems as an array of
+    objects, thruster status and an empty alarm list)."""
     ratings = [t.max_thrust_n for t in vessel.thrusters]
     with open(dst, "wb") as fh:
         w, put = _json_writer(fh, "DpStream", ("/dp/position", "/dp/velocity", "/dp/thrusters", "/dp/wind"))
@@ -336,19 +371,24 @@ def datastream_shape(src: Path, dst: Path, vessel, rpm: bool = False) -> Path:
         for topic, t, d in _contract_messages(src):
             if topic == "/vessel/pose":
                 psi = d["psi"]
-                put("/dp/position", t, {"PosNorth": d["x"], "PosEast": d["y"], "HeadingDeg": math.degrees(psi)})
+                put("/dp/position", t, {"Timestamp": _iso(t), "PosNorth": d["x"], "PosEast": d["y"],
+                                        "HeadingDeg": math.degrees(psi), "DpMode": "Auto Position",
+                                        "RefSystems": [{"Name": "DGPS1", "Used": True, "Weight": 0.6},
+                                                       {"Name": "HPR", "Used": False, "Weight": 0.0}]})
             elif topic == "/vessel/velocity":
                 vel = (d["u"], d["v"])
-                put("/dp/velocity", t, {"Surge": d["u"], "Sway": d["v"], "YawRate": d["r"]})
+                put("/dp/velocity", t, {"Timestamp": _iso(t), "Surge": d["u"], "Sway": d["v"], "YawRate": d["r"]})
             elif topic == "/thrusters/command":
                 for i, (f, rating) in enumerate(zip(d["thrust"], ratings, strict=True), 1):
                     pct = 100.0 * f / rating
                     if rpm:
                         pct = math.copysign(100.0 * math.sqrt(abs(f) / rating), f)
-                    put("/dp/thrusters", t, {"ThrusterNR": i, "ThrusterSetpunktProsent": pct, "FeedbackProsent": pct})
+                    put("/dp/thrusters", t, {"Timestamp": _iso(t), "ThrusterNR": i, "ThrusterSetpunktProsent": pct,
+                                             "FeedbackProsent": pct, "Status": "Running", "Alarms": []})
             else:
                 speed, angle = relative_wind(d, psi, vel)
-                put("/dp/wind", t, {"Wind_speed": speed, "Wind_Direction": angle})
+                put("/dp/wind", t, {"Timestamp": _iso(t), "Wind_speed": speed, "Wind_Direction": angle,
+                                    "Sensor": "WS1", "Valid": True})
         w.finish()
     return dst
 
@@ -356,8 +396,6 @@ def datastream_shape(src: Path, dst: Path, vessel, rpm: bool = False) -> Path:
 def relative_wind(d: dict, psi: float, vel: tuple[float, float]) -> tuple[float, float]:
     """The contract's true wind as an anemometer on board sees it: speed (m/s) and the direction it comes from,
     clockwise off the bow (deg, 0 to 360), the vessel's own velocity taken out."""
-    import math
-
     to = d["direction_from"] + math.pi
     n, e = d["speed"] * math.cos(to), d["speed"] * math.sin(to)
     c, s = math.cos(psi), math.sin(psi)
@@ -377,8 +415,6 @@ def nmea_shape(src: Path, dst: Path) -> Path:
     """`src` (osc style) with position (GGA, about 59 N 10 E), heading (HDT) and the relative wind (MWV) as NMEA
     0183 sentences in the string field `sentence` of one topic, velocity and thrust as JSON beside them; every
     50th GGA has a damaged checksum."""
-    import math
-
     from dpfdi_batch.units import ned_to_geodetic
 
     with open(dst, "wb") as fh:
@@ -485,23 +521,25 @@ def kongsberg_like_shape(src: Path, dst: Path) -> Path:
     """`src` (osc style) as `pipelines/loggers/example_kongsberg_like.toml` maps it: NED metres under other names,
     heading in degrees, thrust in kN, and the wind as an anemometer on the hull gives it: relative to the moving
     hull (the vessel's own velocity taken out), knots and degrees off the bow, where it comes from. No velocity
-    topic: the analysis derives it from the pose."""
-    import math
-
+    topic: the analysis derives it from the pose. The messages carry a logger's other fields too (sources, a
+    quality object, validity flags, a mode and an array of booleans)."""
     with open(dst, "wb") as fh:
         w, put = _json_writer(fh, "example", ("/nav/position", "/nav/heading", "/dp/thrust", "/sensors/wind"))
         psi, uv = 0.0, (0.0, 0.0)
         for topic, t, d in _contract_messages(src):
             if topic == "/vessel/pose":
                 psi = d["psi"]
-                put("/nav/position", t, {"north_m": d["x"], "east_m": d["y"]})
-                put("/nav/heading", t, {"heading": math.degrees(d["psi"])})
+                put("/nav/position", t, {"north_m": d["x"], "east_m": d["y"], "source": "DGPS1", "quality":
+                                         {"hdop": 0.8, "satellites": 14, "differential": True}})
+                put("/nav/heading", t, {"heading": math.degrees(d["psi"]), "gyro": "GYRO2", "valid": True})
             elif topic == "/vessel/velocity":
                 uv = (d["u"], d["v"])
             elif topic == "/thrusters/command":
-                put("/dp/thrust", t, {"thrust_kn": [f / 1000.0 for f in d["thrust"]]})
+                put("/dp/thrust", t, {"thrust_kn": [f / 1000.0 for f in d["thrust"]],
+                                      "mode": "auto", "enabled": [True] * len(d["thrust"])})
             else:
                 speed, angle = relative_wind(d, psi, uv)
-                put("/sensors/wind", t, {"speed": speed / 0.514444, "angle": angle})
+                put("/sensors/wind", t, {"speed": speed / 0.514444, "angle": angle, "sensor": "anemometer_fwd",
+                                         "valid": True})
         w.finish()
     return dst

@@ -34,6 +34,20 @@ def test_foxglove_protobuf_schemas_get_the_verdict_of_the_contract_log(contract,
     raw = read_log(log)
     assert {raw.topics[t].schema_name for t in ("/gnss/location", "/vessel/pose_in_map", "/vessel/odometry")} == {
         "foxglove.LocationFix", "foxglove.PoseInFrame", "foxglove.Odometry"}
+    fix, odo = raw.topics["/gnss/location"].frame, raw.topics["/vessel/odometry"].frame
+    # fully populated messages decode whole: repeated numbers as lists, an array of key-value messages as a list of
+    # structs, nested messages as dotted columns
+    assert fix["position_covariance"].list.len().unique().to_list() == [9]
+    assert fix["metadata"][0].to_list() == [{"key": "fix_type", "value": "rtk_fixed"},
+                                            {"key": "satellites", "value": "14"}]
+    assert {"velocity.x", "color.a", "altitude", "position_covariance_type"} <= set(fix.columns)
+    assert odo["pose_covariance"].list.len().unique().to_list() == [36]
+    assert {"pose.orientation.w", "linear_velocity.z", "body_frame_id"} <= set(odo.columns)
+    from dpfdi_batch.ingest.fieldpath import with_paths
+
+    sats = with_paths(raw.topics["/gnss/location"], ["metadata[key=satellites].value"], "fix")  # a protobuf array
+    assert sats.count == raw.topics["/gnss/location"].count and set(sats.frame["metadata[key=satellites].value"]) == {
+        "14"}
     mapping = ROOT / "pipelines" / "loggers" / "foxglove_protobuf.toml"
     summary = analyze_file(log, tmp_path / "out", pipeline=mapping, report=False, annotated=False).summary
     ours, theirs = summary["episodes"], contract["episodes"]
@@ -311,7 +325,7 @@ def test_a_ros2_bag_is_inspected_topic_by_topic(rosbag):
     assert "status[i].values[i].key (String) = 'satellites'" in text
 
 
-@pytest.mark.parametrize("mapping", ["ros2_odometry", "ros2_tf"])
+@pytest.mark.parametrize("mapping", ["ros2_odometry", "ros2_tf", "ros2_navsatfix"])
 def test_a_ros2_bag_gets_the_verdict_of_the_contract_log(rosbag, contract, tmp_path, mapping):
     """Odometry (ENU pose with a quaternion, FLU twist), or the pose from the TF tree by the hull's child frame
     among other frames' transforms and messages without it: the contract log's verdict, with the bag's other
