@@ -151,6 +151,14 @@ def test_a_dp_datastream_with_one_topic_for_every_thruster_gets_the_same_verdict
     text = (ROOT / "pipelines" / "loggers" / "dp_datastream.toml").read_text()
     pipe.write_text(text.replace('unit = "percent"', f'unit = "{unit}"'))
     _same_verdict(log, pipe, contract, tmp_path, 2.0, 0.05)
+    if unit == "percent":  # the export's JSON array of objects, reached by a field's value
+        from dpfdi_batch.ingest.fieldpath import with_paths
+
+        position = read_log(log, {"/dp/position"}).topics["/dp/position"]
+        dgps = with_paths(position, ["RefSystems[Name=DGPS1].Weight", "RefSystems[Name=DGPS1].Used"], "p")
+        assert dgps.count == position.count
+        assert set(dgps.frame["RefSystems[Name=DGPS1].Weight"]) == {0.6}
+        assert set(dgps.frame["RefSystems[Name=DGPS1].Used"]) == {True}
 
 
 def test_thrust_in_percent_of_rpm_or_pitch_goes_as_n_abs_n():
