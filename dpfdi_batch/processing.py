@@ -43,8 +43,8 @@ OTHER = {
     "outputs": {"report": bool, "annotated_mcap": bool, "figures": list, "replay_s": float},
 }
 STEPS = ("resample", "calibrate", "detect", "isolate", "health", "report")
-FIGURES = ("residual", "zooms", "track", "thrust", "health", "windfit", "validation", "probabilities", "modes",
-           "replay")
+FIGURES = ("residual", "zooms", "track", "thrust", "health", "capability", "windfit", "validation", "probabilities",
+           "modes", "replay")
 # (low, high, low inclusive): a value outside is an error naming the key
 RANGES: dict[str, tuple[float, float, bool]] = {
     "window_s": (0.0, 3600.0, False), "step_s": (0.0, 3600.0, False), "k": (0.0, 100.0, True),

@@ -14,6 +14,7 @@ from . import __version__
 from .errors import DpfdiError, LogReadError, VesselFileError
 from .fdi.analysis import Analysis, analyze_voyage, with_baseline
 from .fdi.methods import METHODS
+from .fdi.reserve import with_reserve
 from .ingest import Voyage, build_voyage, load_pipeline
 from .ingest.pipeline import BUILTIN, builtin_wants
 from .logio.reader import RawLog, read_log
@@ -262,7 +263,8 @@ def _restricted(voyage: Voyage, window: tuple[str | None, str | None] | None, pr
 
 def _analysed(voyage: Voyage, proc: Processing, log: Path, wind_store: Path | None, baseline: Path | None,
               span) -> tuple[Analysis, dict | None, list[str]]:
-    """The analysis (with thruster health against the baseline where there is one), what the baseline is, and the
+    """The analysis (with thruster health against the baseline where there is one, and the reserve), what the
+    baseline is, and the
     warnings found on the way (the wind store's, the baseline's)."""
     prior, prior_warnings = _wind_prior(voyage, proc.method, log, wind_store)
     analysis = analyze_voyage(voyage, proc.method, wind_prior=prior,
@@ -270,7 +272,8 @@ def _analysed(voyage: Voyage, proc: Processing, log: Path, wind_store: Path | No
     base_curve, base_record, base_warnings = _baseline(analysis, log, wind_store, baseline)
     if base_curve is not None:
         analysis = with_baseline(analysis, base_curve)
-    return analysis, base_record, [*prior_warnings, *base_warnings]
+    analysis, reserve_warnings = with_reserve(analysis)
+    return analysis, base_record, [*prior_warnings, *base_warnings, *reserve_warnings]
 
 
 def _summary(analysis: Analysis, log: Path, source: str, base_record: dict | None, proc: Processing, span,

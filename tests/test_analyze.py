@@ -71,6 +71,24 @@ def test_default_method_finds_the_true_episodes(sample, outdir, vessel):
             assert ep["ended_at_s"] == pytest.approx(f.end_s, abs=120.0)
 
 
+def test_the_reserve_after_a_loss_is_in_the_summary_and_the_verdict(outdir):
+    """A main lost: the thrusters left hold less of the load of the moment than the intact set, still more than
+    it (the sample's weather is moderate); over the log, the worst single failure lies below the intact set."""
+    from dpfdi_batch.report.summary import verdict_text
+
+    summary = _summary("main_port_total", "default", outdir)
+    (ep,) = summary["episodes"]
+    assert ep["reserve_after_lost"] == "main_port"
+    assert 1.0 < ep["reserve_after"] < ep["reserve_before"]
+    reserve = summary["reserve"]
+    assert reserve["worst_single_failure"]["min"] < reserve["intact"]["min"] <= reserve["intact"]["median"]
+    assert reserve["worst_single_failure"]["thruster"] in summary["episodes"][0]["probabilities"]
+    text = verdict_text(summary)
+    undecided = ", the worse case of its group," if ep["thruster"] is None else ""
+    assert f"with main_port lost{undecided} the thrusters could still hold {ep['reserve_after']:.1f}x the load" in text
+    assert f"at least {reserve['intact']['min']:.1f}x the load intact" in text
+
+
 def test_a_failure_in_the_first_minutes_is_found_without_a_fault_free_start(outdir):
     """bow2 dies at 400 s, inside what the paper would take as its calibration span."""
     summary = _summary("bow2_early", "default", outdir)

@@ -6,6 +6,7 @@ Pure: takes a Voyage and a MethodConfig, returns an Analysis; no files, no print
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -41,6 +42,9 @@ from .isolation import (
     posterior_modes,
 )
 from .methods import MethodConfig, check_config
+
+if TYPE_CHECKING:  # fdi.reserve builds on this module's Analysis
+    from .reserve import VoyageReserve
 
 CONTAMINATED_SHARE = 0.05  # more calibration windows than this over the threshold: say the calibration was spoilt
 
@@ -84,6 +88,7 @@ class Analysis:
     baseline: BaselineHealth | None = None  # effectiveness against the vessel's baseline wind curves
     transients: tuple[Episode, ...] = ()  # alarms confirmed as failures but over within min_duration_s of their
     # detection, so not episodes: a passing disturbance, or a thruster that tripped and came back that soon
+    reserve: VoyageReserve | None = None  # the station-keeping reserve over the log and at each episode
 
 
 def episode_mask(n: int, spans, starts: np.ndarray) -> np.ndarray:

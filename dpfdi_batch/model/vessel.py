@@ -129,6 +129,13 @@ def _positive(value: float, key: str, path: str) -> float:
     return value
 
 
+def _non_negative(value: float, key: str, path: str) -> float:
+    """A limit that may be 0: an astern rating of 0 is a thruster that pushes one way only."""
+    if value < 0:
+        raise VesselFileError(f"{path}: {key} must be 0 or more (0: it pushes one way only), got {value:g}")
+    return value
+
+
 def _matrix(table: dict, key: str, path: str) -> np.ndarray:
     raw = _get(table, key, "model.", path, list)
     try:
@@ -216,7 +223,7 @@ def parse_vessel(doc: dict, path: str) -> Vessel:
             angle_rad=np.deg2rad(_get(t, "angle_deg", where, path)),
             max_thrust_n=_positive(_get(t, "max_thrust_n", where, path), f"{where}max_thrust_n", path),
             group=group,
-            max_astern_thrust_n=None if "max_astern_thrust_n" not in t else _positive(
+            max_astern_thrust_n=None if "max_astern_thrust_n" not in t else _non_negative(
                 _get(t, "max_astern_thrust_n", where, path), f"{where}max_astern_thrust_n", path),
         ))
     names = [t.name for t in thrusters]

@@ -1,8 +1,9 @@
-"""The summary's contract (CONTRACT.md section 3, version 1.1) as the project's own check.
+"""The summary's contract (CONTRACT.md section 3, version 1.2) as the project's own check.
 
 The types and required keys are `schemas/dpfdi.Summary.json`, checked with jsonschema; the rules a JSON
 Schema cannot state (probabilities sum to 1, the named thruster is among them, onset at or before
-detection inside its interval) are checked here, so a clone anywhere can verify what `analyze` writes.
+detection inside its interval, a reserve's lowest at or below its median) are checked here, so a clone anywhere
+can verify what `analyze` writes.
 """
 
 from __future__ import annotations
@@ -44,4 +45,7 @@ def summary_problems(doc: dict) -> list[str]:
             interval = ep.get("onset_interval_s")
             if interval is None or not interval[0] <= onset <= interval[1]:
                 out.append(f"episodes/{i}: onset_interval_s {interval} does not hold onset_s {onset}")
+    for case, r in (doc.get("reserve") or {}).items():
+        if isinstance(r, dict) and "min" in r and r["min"] > r["median"] + 1e-9:
+            out.append(f"reserve/{case}: min {r['min']} is above its median {r['median']}")
     return out

@@ -382,6 +382,49 @@ def health_figure(analysis: Analysis) -> bytes:
     return png_bytes(fig)
 
 
+CAPABILITY_MAX_MPS = 50.0  # the plot's outer ring: a curve beyond it is drawn on it
+
+
+def capability_figure(analysis: Analysis) -> bytes:
+    """The DP capability plot (the highest wind speed held for each relative wind direction, at the voyage's current
+    and drift, one curve per case) beside the reserve through the log, intact and with the worst single failure."""
+    plt = pyplot()
+    r = analysis.reserve
+    fig = plt.figure(figsize=(13, 5.4))
+    ax = fig.add_subplot(1, 2, 1, projection="polar")
+    theta = np.deg2rad(np.append(r.polar_deg, r.polar_deg[0]))
+    styles = ("-", "--", "-.", ":")
+    top = min(CAPABILITY_MAX_MPS, max(5.0, 1.1 * max(float(v.max()) for v in r.polar.values())))
+    for k, (label, speeds) in enumerate(r.polar.items()):
+        ax.plot(theta, np.minimum(np.append(speeds, speeds[0]), top), ls=styles[k % len(styles)], lw=1.6,
+                label=f"{label} (lowest {speeds.min():.0f} m/s)")
+    ax.set_theta_zero_location("N")
+    ax.set_theta_direction(-1)  # clockwise: 90 deg = wind from starboard
+    ax.set_ylim(0, top)
+    ax.set_rlabel_position(135)
+    ax.set_title("Capability: highest wind speed held [m/s]\nby where the wind comes from (0 deg = head wind, "
+                 "90 deg = from starboard)", fontsize=9)
+    drift = r.drift_n / 1e3
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=1,
+              title=f"with the voyage's current and drift: X {drift[0]:.0f} kN, Y {drift[1]:.0f} kN, "
+                    f"N {drift[2]:.0f} kN m", title_fontsize=7)
+    axt = fig.add_subplot(1, 2, 2)
+    t = analysis.voyage.t_s
+    tt, vals = minmax(t, np.column_stack([r.intact, r.worst]))
+    axt.plot(tt, vals[:, 0], color="tab:blue", lw=1.2, label="intact")
+    axt.plot(tt, vals[:, 1], color="tab:orange", lw=1.2, label="worst single thruster lost")
+    axt.axhline(1.0, color="tab:red", lw=1.0, ls=":", label="1 = just enough")
+    _shade_episodes(axt, analysis, analysis.voyage.duration_s)
+    axt.set_ylim(0, None)
+    axt.set_xlabel("time since start of log [s]")
+    axt.set_ylabel("reserve: multiple of the load the thrusters could counter [-]")
+    axt.set_title("Station-keeping reserve through the log (not estimated in episodes and gaps; at most 10)",
+                  fontsize=9)
+    axt.grid(alpha=0.3)
+    axt.legend(fontsize=7, loc="upper right")
+    return png_bytes(fig)
+
+
 def replay_figure(rep) -> bytes:
     """Counterfactual replay of one episode: track (m from the position at the onset), heading (deg) and residual
     (m) over time, measured against the healthy vessel and each candidate failure run from the onset."""
@@ -430,6 +473,8 @@ def all_figures(analysis: Analysis, ev: Evidence, wanted=None, replays=None) -> 
             figs[name] = draw()
     if want("health") and analysis.health is not None:
         figs["health"] = health_figure(analysis)
+    if want("capability") and analysis.reserve is not None:
+        figs["capability"] = capability_figure(analysis)
     if want("windfit") and analysis.fit is not None:
         figs["windfit"] = wind_fit_figure(analysis)
     if want("validation") and analysis.validation is not None:

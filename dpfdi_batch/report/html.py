@@ -21,6 +21,10 @@ FIGURE_CAPTIONS = {
               "(mean over the log with one standard error; grey: losses detection could have missed at the load "
               "it carried), and its expected value through the log.",
     "thrust": "Commanded thrust of every thruster; isolated thrusters thick.",
+    "capability": "DP capability from the voyage itself: for each direction the wind comes from, the highest wind "
+                  "speed the thrusters could hold against with the voyage's current and drift (its median load), "
+                  "intact, with the worst single thruster lost and with each episode's failure; beside it the "
+                  "reserve through the log (1 = just enough).",
     "track": "Measured track and heading, with the model's heading per window.",
     "windfit": "Wind coefficient curves used by the model: fit with 2-sigma band inside the covered angles, "
                "prior outside.",
@@ -104,6 +108,7 @@ def render(summary: dict, verdict: str, figures: dict[str, bytes], command: str,
                              + "".join(f"<li>{_e(c)}</li>" for c in e["caveats"]) + "</ul>")
     parts += _transients_table(summary)
     parts += _health_table(summary)
+    parts += _reserve_table(summary)
     parts.append("<h2>Evidence</h2>")
     for key, png in figures.items():
         caption = FIGURE_CAPTIONS.get(key) or (
@@ -192,6 +197,27 @@ def _health_table(summary: dict) -> list[str]:
                     f"<td>{h['load']:.0%}</td><td>{_e(seen)}</td></tr>")
     rows.append("</table>")
     return rows + _baseline_table(summary.get("thruster_health_baseline"))
+
+
+def _reserve_table(summary: dict) -> list[str]:
+    """The station-keeping reserve over the log and at each episode, where the summary has it."""
+    reserve = summary.get("reserve")
+    if not reserve:
+        return []
+    rows = ["<h2>Station-keeping reserve</h2>", f"<p>{_e(reserve.get('basis', ''))}.</p>",
+            "<table><tr><th>case</th><th>lowest</th><th>median</th></tr>"]
+    worst = reserve.get("worst_single_failure") or {}
+    for label, r in (("intact", reserve.get("intact")), (f"worst single failure ({worst.get('thruster')} lost)",
+                                                          worst)):
+        if r and r.get("min") is not None:
+            rows.append(f"<tr><td>{_e(label)}</td><td>{r['min']:.2f}x</td><td>{r['median']:.2f}x</td></tr>")
+    for k, e in enumerate(summary["episodes"], 1):
+        if e.get("reserve_after") is not None:
+            rows.append(f"<tr><td>episode {k}: just before the onset, intact / with {_e(e['reserve_after_lost'])} "
+                        f"as estimated</td><td colspan='2'>{e['reserve_before']:.2f}x / {e['reserve_after']:.2f}x"
+                        f"{' (could not hold)' if e['reserve_after'] < 1 else ''}</td></tr>")
+    rows.append("</table>")
+    return rows
 
 
 def _baseline_table(base: dict | None) -> list[str]:

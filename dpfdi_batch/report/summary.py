@@ -14,6 +14,7 @@ from ..fdi.baseline import BASIS as BASELINE_BASIS
 from ..fdi.baseline import BaselineHealth
 from ..fdi.explain import caveats
 from ..fdi.health import BASIS as HEALTH_BASIS
+from ..model.capability import RESERVE_CAP
 from ..model.windstore import STORE_PRIOR
 from .culprit import culprit
 
@@ -54,6 +55,7 @@ def build_summary(analysis: Analysis, input_name: str, vessel_source: str, basel
             "score": {k: _num(v) for k, v in zip(voyage.vessel.names, e.isolation.score, strict=True)},
             "healthy_score": _num(e.isolation.healthy_score),
             "caveats": caveats(analysis, k),  # what else could explain it, measured on the episode
+            **_episode_reserve(analysis, k),
         })
     fit = analysis.fit
     doc = {
@@ -86,6 +88,8 @@ def build_summary(analysis: Analysis, input_name: str, vessel_source: str, basel
         "windows": {"count": len(analysis.verdicts.starts), "alarms": int(analysis.verdicts.alarm.sum())},
         "wind_curves_used": analysis.wind_curve_source,
     }
+    if analysis.reserve is not None and (reserve := analysis.reserve.as_dict()):
+        doc["reserve"] = reserve
     if analysis.health is not None:
         doc["thruster_health"] = analysis.health.as_dict()
         doc["thruster_health_basis"] = HEALTH_BASIS
@@ -115,6 +119,14 @@ def build_summary(analysis: Analysis, input_name: str, vessel_source: str, basel
     return doc
 
 
+def _episode_reserve(analysis: Analysis, k: int) -> dict:
+    """Episode k's `reserve_before` / `reserve_after` (contract 1.2) and which thruster `after` takes out."""
+    if analysis.reserve is None:
+        return {}
+    r = analysis.reserve.episodes[k]
+    return {"reserve_before": r.before, "reserve_after": r.after, "reserve_after_lost": r.lost}
+
+
 def baseline_record(b: BaselineHealth, source: dict | None = None) -> dict:
     """The summary's `thruster_health_baseline`: which voyage's curves (`source`: voyage, log_start_ns, fit), the
     basis, each group's estimate, and the voyage's wind conditions; what a fleet history is made from."""
@@ -130,6 +142,21 @@ def baseline_record(b: BaselineHealth, source: dict | None = None) -> dict:
 def summary_bytes(doc: dict) -> bytes:
     """The summary as written: beside the outputs, inside the annotated MCAP, in the evidence bundle."""
     return (json.dumps(doc, indent=2) + "\n").encode()
+
+
+def reserve_phrase(e: dict) -> str:
+    """What was left after the episode's failure, against the load of the moment: '' where not computed."""
+    after, lost = e.get("reserve_after"), e.get("reserve_after_lost")
+    if after is None or lost is None:
+        return ""
+    eff = e.get("effectiveness") or 0.0
+    state = "lost" if eff <= 0.05 else f"at {eff:.0%}"
+    if e.get("thruster") is None:  # undecided: the group member whose loss leaves the less
+        state += ", the worse case of its group,"
+    held = "the thrusters could still hold" if after >= 1.0 else "the thrusters could hold only"
+    more = " or more" if after >= RESERVE_CAP else ""
+    return (f"; with {lost} {state} {held} {after:.1f}x{more} the load of the moment (intact "
+            f"{e['reserve_before']:.1f}x)")
 
 
 def verdict_text(doc: dict) -> str:
@@ -151,7 +178,8 @@ def verdict_text(doc: dict) -> str:
             end = "to the end of the log" if e["ended_at_s"] is None else f"until {e['ended_at_s']:.0f} s"
             eff = "" if e["effectiveness"] is None else f"delivering about {e['effectiveness']:.0%} of command"
             how = ", ".join(x for x in (f"{said} = {p:.2f}" if said else "", eff) if x)
-            parts.append(f"{who} from {e['detected_at_s']:.1f} s {end}" + (f" ({how})" if how else ""))
+            parts.append(f"{who} from {e['detected_at_s']:.1f} s {end}" + (f" ({how})" if how else "")
+                         + reserve_phrase(e))
         text = head + f"{len(eps)} episode(s): " + "; ".join(parts) + "."
     if doc.get("transients"):
         least = doc.get("parameters", {}).get("min_duration_s", 0.0)
@@ -160,6 +188,11 @@ def verdict_text(doc: dict) -> str:
                              f"{t['detected_at_s']:.0f} s"
                              for t in doc["transients"])
                  + " (see `transients`).")
+    if (reserve := doc.get("reserve")) and reserve.get("intact"):
+        worst = reserve.get("worst_single_failure") or {}
+        text += (f" Station-keeping reserve over the log: at least {reserve['intact']['min']:.1f}x the load intact"
+                 + (f", {worst['min']:.1f}x with {worst['thruster']} lost" if worst.get("min") is not None else "")
+                 + ".")
     prior = doc.get("wind_fit", {}).get("prior", "")
     if prior.startswith(STORE_PRIOR):
         text += f" Wind curves start from the {prior.rsplit(',', 1)[0]}."

@@ -105,5 +105,6 @@ def test_an_astern_rating_is_read_and_defaults_to_the_ahead_one():
     v = vessel_from_text(text, "osv.toml")
     assert v.warnings == ()  # contract 1.2's key: known, not "ignored"
     assert v.thrusters[0].astern_n == 1.5e5 and v.thrusters[1].astern_n == v.thrusters[1].max_thrust_n
-    with pytest.raises(VesselFileError, match=r"thrusters\[0\].max_astern_thrust_n must be positive"):
+    with pytest.raises(VesselFileError, match=r"thrusters\[0\].max_astern_thrust_n must be 0 or more"):
         vessel_from_text(text.replace("1.5e5", "-1.0"), "osv.toml")
+    assert vessel_from_text(text.replace("1.5e5", "0.0"), "osv.toml").thrusters[0].astern_n == 0.0  # one way only

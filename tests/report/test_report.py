@@ -94,17 +94,26 @@ def test_every_figure_is_a_png_and_embedded_in_the_report(two):
             "bow_two_episodes.modes1.png",
             "bow_two_episodes.modes2.png", "bow_two_episodes.windfit.png", "bow_two_episodes.track.png",
             "bow_two_episodes.thrust.png", "bow_two_episodes.validation.png",
-            "bow_two_episodes.health.png"} <= set(pngs)
+            "bow_two_episodes.health.png", "bow_two_episodes.capability.png"} <= set(pngs)
     for p in out.glob("*.png"):
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     page = (out / "bow_two_episodes.report.html").read_text()
     assert page.count("<img ") == len(pngs) and page.count("data:image/png;base64,") == len(pngs)
     assert "http://" not in page and "https://" not in page  # nothing to fetch: opens from a USB stick
     assert summary["outputs"] == ["bow_two_episodes.windfit.json", *(f"bow_two_episodes.{k}.png" for k in
-                                    ("residual", "zooms", "track", "thrust", "health", "windfit", "validation",
-                                     "probabilities",
+                                    ("residual", "zooms", "track", "thrust", "health", "capability", "windfit",
+                                     "validation", "probabilities",
                                      "modes1", "modes2")),
                                   "bow_two_episodes.report.html", "bow_two_episodes.annotated.mcap"]
+
+
+def test_the_report_says_what_was_left_after_each_loss(two):
+    out, summary = two
+    page = (out / "bow_two_episodes.report.html").read_text()
+    assert "<h2>Station-keeping reserve</h2>" in page and "id='fig-capability'" in page
+    for k, e in enumerate(summary["episodes"], 1):
+        assert f"episode {k}: just before the onset, intact / with {e['reserve_after_lost']} as estimated" in page
+        assert f"{e['reserve_before']:.2f}x / {e['reserve_after']:.2f}x" in page
 
 
 def test_text_from_the_log_is_escaped(tmp_path):
