@@ -11,7 +11,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..model.capability import Capability, CapabilityError, capability, single_failures, worst_single_failure
-from ..model.dynamics import wind_load
+from ..model.dynamics import Model, wind_load
 from .analysis import Analysis, Episode, episode_mask
 from .detection import equation_error, equation_wind_load, trailing_bias
 
@@ -20,8 +20,9 @@ BEFORE_S = 60.0  # the load just before an onset: its mean over this much usable
 POLAR_STEP_DEG = 10.0
 BASIS = ("environmental load = the wind load of the voyage's curves at the measured relative wind plus the force the "
          "healthy model cannot explain, averaged over the bias memory (current, wave drift); reserve = the largest "
-         "multiple of it the thrusters could counter within their ratings (azimuths free to turn, astern ratings "
-         "where the vessel file gives them; no forbidden zones), at most 10; over the log outside its episodes")
+         "multiple of it the thrusters could counter within their ratings (azimuths whose angle the log carries free "
+         "to turn, the others along their vessel-file direction as the model has them; astern ratings where the "
+         "vessel file gives them; no forbidden zones), at most 10; over the log outside its episodes")
 
 
 @dataclass(frozen=True)
@@ -43,6 +44,7 @@ class VoyageReserve:
     # starboard (the model's gamma_rw is its negative)
     polar: dict[str, np.ndarray]  # case label -> (m,) highest wind speed held, m/s
     drift_n: np.ndarray  # (3,) the current and drift load of the plot: the median over the log
+    worst_case: str  # the thruster whose loss leaves the least reach on the plot (the mean of its speeds)
 
     def as_dict(self) -> dict:
         """The summary's `reserve` (contract 1.2): intact and worst single failure over the log, {min, median}."""
@@ -61,6 +63,13 @@ def _stats(x: np.ndarray) -> dict:
     return {"min": round(float(x.min()), 3), "median": round(float(np.median(x)), 3)} if len(x) else {}
 
 
+def turning_azimuths(analysis: Analysis) -> np.ndarray:
+    """(N,) the azimuths the log shows turning (it carries their angle): free in their disc; an azimuth without a
+    logged angle pushes along its vessel-file direction, as the analysis's model has it."""
+    logged = np.isfinite(analysis.voyage.thrust_angles).any(axis=0)
+    return np.array([t.kind == "azimuth" for t in analysis.voyage.vessel.thrusters]) & logged
+
+
 def environmental_load(analysis: Analysis) -> np.ndarray:
     """(n, 3) the load the DP was countering (N, N, N m): wind from the voyage's curves plus the trailing mean of the
     unexplained force; NaN in gaps and episodes, where that force holds the failure too."""
@@ -75,7 +84,8 @@ def environmental_load(analysis: Analysis) -> np.ndarray:
     return np.where(usable[:, None], tau_w + drift, np.nan)
 
 
-def _episode_reserve(analysis: Analysis, e: Episode, load: np.ndarray, intact: Capability) -> EpisodeReserve:
+def _episode_reserve(analysis: Analysis, e: Episode, load: np.ndarray, intact: Capability,
+                     turning: np.ndarray) -> EpisodeReserve:
     vessel, dt = analysis.voyage.vessel, analysis.voyage.dt
     onset = e.onset_s if e.onset_s is not None else float(analysis.verdicts.starts[e.span.first]) * dt
     i0 = int(round(onset / dt))
@@ -90,7 +100,7 @@ def _episode_reserve(analysis: Analysis, e: Episode, load: np.ndarray, intact: C
     for name in members:
         share = np.array([eff if t.name == name else 1.0 for t in vessel.thrusters])
         try:
-            r = float(capability(vessel, share, f"{name} at {eff:.0%}").reserve(tau)[0])
+            r = float(capability(vessel, share, f"{name} at {eff:.0%}", turning=turning).reserve(tau)[0])
         except CapabilityError:
             r = 0.0
         if after is None or r < after:
@@ -98,48 +108,51 @@ def _episode_reserve(analysis: Analysis, e: Episode, load: np.ndarray, intact: C
     return EpisodeReserve(round(float(intact.reserve(tau)[0]), 3), None if after is None else round(after, 3), lost)
 
 
-def _polar(analysis: Analysis, drift: np.ndarray, cases: dict[str, Capability | None]) -> tuple[np.ndarray, dict]:
-    """Directions (deg) and, per case, the highest wind speed (m/s) held at each with the drift load beside it."""
-    deg = np.arange(0.0, 360.0, POLAR_STEP_DEG)
-    unit = wind_load(analysis.model.wind_scale, analysis.model.wind_curve, np.ones(len(deg)), np.deg2rad(-deg))
-    out = {}
-    for label, cap in cases.items():
-        out[label] = np.zeros(len(deg)) if cap is None else np.sqrt(cap.largest_scale(drift, unit))
-    return deg, out
+def wind_reach(model: Model, cap: Capability | None, drift: np.ndarray, from_deg: np.ndarray) -> np.ndarray:
+    """(m,) the highest wind speed (m/s) the thrusters of `cap` hold from each direction (deg, where the relative
+    wind comes from, clockwise off the bow) with the `drift` load (N, N, N m) beside it; 0 without a polytope."""
+    from_deg = np.asarray(from_deg, dtype=float)
+    if cap is None:
+        return np.zeros(len(from_deg))
+    unit = wind_load(model.wind_scale, model.wind_curve, np.ones(len(from_deg)), np.deg2rad(-from_deg))
+    return np.sqrt(cap.largest_scale(drift, unit))
 
 
 def voyage_reserve(analysis: Analysis) -> VoyageReserve:
     """The reserve of the voyage at every sample, at each episode, and its capability plot; raises CapabilityError
     when even the intact thrusters cannot push every way."""
-    vessel = analysis.voyage.vessel
+    vessel, model = analysis.voyage.vessel, analysis.model
     load = environmental_load(analysis)
-    intact = capability(vessel)
-    failures = single_failures(vessel)
+    turning = turning_azimuths(analysis)
+    intact = capability(vessel, turning=turning)
+    failures = single_failures(vessel, turning=turning)
     worst, worst_i = worst_single_failure(load, failures)
-    episodes = tuple(_episode_reserve(analysis, e, load, intact) for e in analysis.episodes)
-    drift = np.nanmedian(load - equation_wind_load(analysis.model, analysis.drive), axis=0) \
-        if np.isfinite(load).any() else np.zeros(3)
-    cases: dict[str, Capability | None] = {"intact": intact}
-    by_worst = min(failures, key=lambda k: _mean_reach(failures[k], drift, analysis))
-    cases[f"worst single failure ({by_worst} lost)"] = failures[by_worst]
+    episodes = tuple(_episode_reserve(analysis, e, load, intact, turning) for e in analysis.episodes)
+    drift = np.nan_to_num(np.nanmedian(load - equation_wind_load(model, analysis.drive), axis=0)
+                          if np.isfinite(load).any() else np.zeros(3))
+    deg = np.arange(0.0, 360.0, POLAR_STEP_DEG)
+    by_worst = min(failures, key=lambda k: float(wind_reach(model, failures[k], drift, deg).mean()))
+    cases = {"intact": intact, f"worst single failure ({by_worst} lost)": failures[by_worst],
+             **_episode_cases(analysis, episodes, turning)}
+    polar = {label: wind_reach(model, cap, drift, deg) for label, cap in cases.items()}
+    return VoyageReserve(load, intact.reserve(load), worst, worst_i, vessel.names, episodes, deg, polar, drift,
+                         by_worst)
+
+
+def _episode_cases(analysis: Analysis, episodes: tuple[EpisodeReserve, ...],
+                   turning: np.ndarray) -> dict[str, Capability | None]:
+    """Each episode's failure as a case of the capability plot: its thruster at its estimated effectiveness."""
+    vessel, out = analysis.voyage.vessel, {}
     for k, (e, er) in enumerate(zip(analysis.episodes, episodes, strict=True), 1):
-        if er.lost is not None:
-            share = np.array([(e.effectiveness or 0.0) if t.name == er.lost else 1.0 for t in vessel.thrusters])
-            try:
-                cases[f"episode {k}: {er.lost} at {max(0.0, e.effectiveness or 0.0):.0%}"] = capability(vessel, share)
-            except CapabilityError:
-                cases[f"episode {k}: {er.lost} at {max(0.0, e.effectiveness or 0.0):.0%}"] = None
-    deg, polar = _polar(analysis, np.nan_to_num(drift), cases)
-    return VoyageReserve(load, intact.reserve(load), worst, worst_i, vessel.names, episodes, deg, polar,
-                         np.nan_to_num(drift))
-
-
-def _mean_reach(cap: Capability | None, drift: np.ndarray, analysis: Analysis) -> float:
-    """The mean highest wind speed held over the directions: the single failure that leaves the least is the
-    capability plot's worst case."""
-    if cap is None:
-        return -1.0
-    return float(_polar(analysis, np.nan_to_num(drift), {"c": cap})[1]["c"].mean())
+        if er.lost is None:
+            continue
+        eff = max(0.0, e.effectiveness or 0.0)
+        share = np.array([eff if t.name == er.lost else 1.0 for t in vessel.thrusters])
+        try:
+            out[f"episode {k}: {er.lost} at {eff:.0%}"] = capability(vessel, share, turning=turning)
+        except CapabilityError:
+            out[f"episode {k}: {er.lost} at {eff:.0%}"] = None
+    return out
 
 
 def with_reserve(analysis: Analysis) -> tuple[Analysis, list[str]]:

@@ -70,6 +70,7 @@ class BatchItem:
     health: dict | None = None  # the summary's thruster_health
     baseline: dict | None = None  # the summary's thruster_health_baseline
     transients: tuple[dict, ...] = ()  # the summary's shorter alarms (over within the least episode length)
+    reserve: dict | None = None  # the summary's station-keeping reserve over the log (contract 1.2)
 
 
 def _not_a_log(p: Path) -> str | None:
@@ -146,7 +147,8 @@ def _item(job: BatchJob, summary: dict, summary_path: Path, out: Path, seconds: 
                      _relative(report, out) if job.report else None, summary["vessel"], summary["duration_s"],
                      summary["episodes"], summary["warnings"], None, seconds, summary.get("start_ns"),
                      summary.get("tool_version"), skipped, summary.get("thruster_health"),
-                     summary.get("thruster_health_baseline"), tuple(summary.get("transients", ())))
+                     summary.get("thruster_health_baseline"), tuple(summary.get("transients", ())),
+                     summary.get("reserve"))
 
 
 def up_to_date(job: BatchJob, out: Path) -> BatchItem | None:
@@ -358,6 +360,34 @@ def thrusters_in_trouble(items: list[BatchItem]) -> dict[str, dict[str, dict]]:
     return out
 
 
+LOW_RESERVE = 1.2  # batch.html lists the voyages whose reserve with the worst single failure fell below this
+
+
+def lowest_reserve(it: BatchItem) -> tuple[float | None, float | None, str | None]:
+    """The log's lowest reserve intact and with the worst single failure, and that failure's thruster."""
+    r = it.reserve or {}
+    intact, worst = r.get("intact") or {}, r.get("worst_single_failure") or {}
+    return intact.get("min"), worst.get("min"), worst.get("thruster")
+
+
+def _reserve_html(items: list[BatchItem]) -> str:
+    """The voyages whose reserve with the worst single thruster lost fell below LOW_RESERVE, lowest first."""
+    e = for_html
+    low = sorted(((w, it, i, who) for it in items for i, w, who in [lowest_reserve(it)]
+                  if w is not None and w < LOW_RESERVE), key=lambda x: (x[0], x[1].log))
+    head = f"<h2>Station-keeping reserve below {LOW_RESERVE:g}x</h2>"
+    if not low:
+        return head + ("<p>None: in every voyage with a reserve the thrusters could have held at least "
+                       f"{LOW_RESERVE:g} times the load of the moment with any one of them lost.</p>")
+    rows = "".join(f"<tr class='fail'><td>{e(Path(it.log).name)}<br><small>{e(it.log)}</small></td>"
+                   f"<td>{e(it.vessel or '')}</td><td>{'' if i is None else f'{i:.2f}x'}</td><td>{w:.2f}x</td>"
+                   f"<td>{e(who or '')}</td></tr>" for w, it, i, who in low)
+    return (head + "<p>The lowest multiple of the environmental load the thrusters could counter over the voyage "
+            "(1 = just enough), intact and with the worst single thruster lost.</p><table><tr><th>log</th>"
+            "<th>vessel</th><th>intact</th><th>worst single failure</th><th>thruster lost</th></tr>" + rows
+            + "</table>")
+
+
 def _health_html(trends: list, out: Path | None) -> str:
     """The trend test per vessel and group, and each vessel's history figure embedded (the page stays whole)."""
     import base64
@@ -427,13 +457,14 @@ def index_html(items: list[BatchItem], command: str, started: str, trends: list 
             "</style></head><body><h1>Batch index</h1>"
             f"<p>{len(items)} logs: {n_fail} with a thruster failure, {n_err} could not be analysed. "
             f"Started {e(started)}; dpfdi-batch {e(__version__)}; command <code>{e(command)}</code>.</p>"
-            + trouble_html + _health_html(trends or [], out) + "<h2>Logs, worst first</h2>"
+            + trouble_html + _reserve_html(items) + _health_html(trends or [], out) + "<h2>Logs, worst first</h2>"
             "<table><tr><th>log</th><th>vessel</th><th>duration [h]</th><th>status</th><th>episodes</th>"
             "<th>warnings / error</th></tr>" + "".join(rows) + "</table></body></html>\n")
 
 
 FLEET_COLUMNS = ("log", "vessel", "start_utc", "duration_h", "status", "episodes", "thrusters", "probabilities",
-                 "effectiveness", "shorter_alarms", "health", "baseline_health", "warnings", "error", "runtime_s",
+                 "effectiveness", "shorter_alarms", "health", "baseline_health", "reserve_intact_min",
+                 "reserve_worst_single_min", "reserve_worst_single_thruster", "warnings", "error", "runtime_s",
                  "tool_version", "skipped")
 
 
@@ -441,7 +472,8 @@ def fleet_table(items: list[BatchItem]):
     """One row per log, for polars or a spreadsheet: the episodes' thrusters (the group where undecided), their
     top probability and effectiveness, each joined by "; " in episode order; the shorter alarms ("group from-to s");
     each thruster's health over the log ("name effectiveness+-stderr", "; " between thrusters) and each group's
-    against the vessel's baseline ("group effectiveness+-stderr", empty where the log was not measured against one)."""
+    against the vessel's baseline ("group effectiveness+-stderr", empty where the log was not measured against one);
+    the lowest station-keeping reserve over the log, intact and with the worst single failure, and its thruster."""
     import polars as pl
 
     def joined(values) -> str:
@@ -450,6 +482,7 @@ def fleet_table(items: list[BatchItem]):
     rows = []
     for it in items:
         eps = it.episodes
+        intact, worst, who = lowest_reserve(it)
         rows.append({
             "log": it.log, "vessel": it.vessel,
             "start_utc": None if it.start_ns is None else time.strftime("%Y-%m-%dT%H:%M:%SZ",
@@ -466,9 +499,12 @@ def fleet_table(items: list[BatchItem]):
             "baseline_health": joined(f"{g} {v['effectiveness']:.2f}+-{v.get('stderr') or 0:.2f}"
                                       for g, v in ((it.baseline or {}).get("groups") or {}).items()
                                       if v.get("effectiveness") is not None),
+            "reserve_intact_min": intact, "reserve_worst_single_min": worst, "reserve_worst_single_thruster": who,
             "warnings": joined(it.warnings), "error": it.error or "", "runtime_s": round(it.seconds, 3),
             "tool_version": it.tool_version or __version__, "skipped": it.skipped})
     schema = {c: pl.String for c in FLEET_COLUMNS} | {"duration_h": pl.Float64, "episodes": pl.Int64,
+                                                        "reserve_intact_min": pl.Float64,
+                                                        "reserve_worst_single_min": pl.Float64,
                                                         "runtime_s": pl.Float64, "skipped": pl.Boolean}
     return pl.DataFrame(rows, schema=schema)
 

@@ -1,13 +1,14 @@
-"""What the thrusters can hold: the set of body forces (X, Y, N) they can produce together, and the largest multiple
-of an environmental load that set can counter (the station-keeping reserve; 1 = just enough).
+"""What the thrusters can hold: the set of body forces (X, Y, N) they can produce together, and the largest multiple of
+an environmental load that set can counter (the station-keeping reserve; 1 = just enough).
 
 The set is the Minkowski sum of each thruster's own: a fixed-direction thruster (tunnel, main) pushes along its
-column of T from -astern rating to +rating; an azimuth anywhere inside its disc of rating (a polygon inscribed in it,
-as a capability analysis lets the allocation turn it). Built once as a convex polytope {tau : a_k . tau <= b_k}, the
-reserve of any number of loads is then a closed form, vectorised over them: max lambda with -lambda load in the set
-is min over the faces the load's opposite points through of b_k / (a_k . (-load)). This is the linear programme of a
-DP capability analysis (maximise lambda subject to T f = -lambda load and each thruster within its limits), solved
-by its polytope instead of once per sample. Thrust limits only: no forbidden zones, no thruster-hull interaction.
+column of T from -astern rating to +rating; an azimuth anywhere inside its disc of rating (a polygon inscribed in
+it, as a capability analysis lets the allocation turn it), or, where it is said not to turn, along its own
+direction. Built once as a convex polytope {tau : a_k . tau <= b_k}, the reserve of any number of loads is then a
+closed form, vectorised over them: max lambda with -lambda load in the set is min over the faces the load's opposite
+points through of b_k / (a_k . (-load)). This is the linear programme of a DP capability analysis (maximise lambda
+subject to T f = -lambda load and each thruster within its limits), solved by its polytope instead of once per
+sample. Thrust limits only: no forbidden zones, no thruster-hull interaction.
 """
 
 from __future__ import annotations
@@ -69,9 +70,10 @@ class Capability:
         return ratio.min(axis=1)
 
 
-def _generator(t: Thruster, share: float, sides: int) -> np.ndarray:
-    """The body forces (k, 3) whose hull is what thruster `t` can produce at `share` of its rating."""
-    if t.kind == "azimuth":
+def _generator(t: Thruster, share: float, sides: int, turns: bool) -> np.ndarray:
+    """The body forces (k, 3) whose hull is what thruster `t` can produce at `share` of its rating (an azimuth
+    that `turns` anywhere in its disc, else along its vessel-file direction)."""
+    if t.kind == "azimuth" and turns:
         phi = 2 * np.pi * np.arange(sides) / sides
         fx, fy = share * t.max_thrust_n * np.cos(phi), share * t.max_thrust_n * np.sin(phi)
         return np.column_stack([fx, fy, t.x_m * fy - t.y_m * fx])
@@ -92,13 +94,16 @@ def _minkowski_hull(generators: list[np.ndarray]) -> np.ndarray:
 
 
 def capability(vessel: Vessel, effectiveness: np.ndarray | None = None, label: str = "intact",
-               sides: int = AZIMUTH_SIDES) -> Capability:
+               sides: int = AZIMUTH_SIDES, turning: np.ndarray | None = None) -> Capability:
     """The attainable set of `vessel`'s thrusters, each at `effectiveness` (N,) of its rating (1 each by default;
-    0 is a thruster lost). Raises CapabilityError when the thrusters left cannot push every way."""
-    share = np.ones(len(vessel.thrusters)) if effectiveness is None else np.clip(np.asarray(effectiveness), 0, 1)
+    0 is a thruster lost); `turning` (N,) says which azimuths turn (default: all; one that does not pushes along
+    its vessel-file direction). Raises CapabilityError when the thrusters left cannot push every way."""
+    n = len(vessel.thrusters)
+    share = np.ones(n) if effectiveness is None else np.clip(np.asarray(effectiveness), 0, 1)
+    turns = np.ones(n, dtype=bool) if turning is None else np.asarray(turning, dtype=bool)
     arm = max(vessel.length_overall_m / 2.0, 1.0)
-    gens = [_generator(t, s, sides) * np.array([1.0, 1.0, 1.0 / arm])
-            for t, s in zip(vessel.thrusters, share, strict=True) if s > 0]
+    gens = [_generator(t, s, sides, tn) * np.array([1.0, 1.0, 1.0 / arm])
+            for t, s, tn in zip(vessel.thrusters, share, turns, strict=True) if s > 0]
     if not gens:
         raise CapabilityError(f"{label}: no thruster left")
     pts = _minkowski_hull(gens)
@@ -113,7 +118,8 @@ def capability(vessel: Vessel, effectiveness: np.ndarray | None = None, label: s
     return Capability(a, np.maximum(b, 0.0), arm, label)
 
 
-def single_failures(vessel: Vessel, sides: int = AZIMUTH_SIDES) -> dict[str, Capability | None]:
+def single_failures(vessel: Vessel, sides: int = AZIMUTH_SIDES,
+                    turning: np.ndarray | None = None) -> dict[str, Capability | None]:
     """Each thruster lost in turn: its name -> the others' attainable set (None where they cannot push every way,
     a loss the vessel cannot hold station after in some direction whatever the load)."""
     out: dict[str, Capability | None] = {}
@@ -121,7 +127,7 @@ def single_failures(vessel: Vessel, sides: int = AZIMUTH_SIDES) -> dict[str, Cap
         share = np.ones(len(vessel.thrusters))
         share[i] = 0.0
         try:
-            out[name] = capability(vessel, share, f"{name} lost", sides)
+            out[name] = capability(vessel, share, f"{name} lost", sides, turning)
         except CapabilityError:
             out[name] = None
     return out

@@ -1,5 +1,6 @@
 """The simulated DP controller: PID with wind feed-forward and a grouped pseudo-inverse allocation (azimuth
-thrusters at their vessel-file angle, or turned to where the allocation wants their force)."""
+thrusters at their vessel-file angle, or turned to where the allocation wants their force), or a redistributed
+pseudo-inverse that deselects a tripped thruster and allocates a saturated thruster's share to the others."""
 
 from __future__ import annotations
 
@@ -79,3 +80,26 @@ def turning_allocation(vessel: Vessel) -> TurningAllocation:
     A = G @ Winv @ Bg.T @ np.linalg.pinv(Bg @ Winv @ Bg.T)
     return TurningAllocation(A, np.array(fixed), np.array(azi, dtype=int), np.array(ax, dtype=int),
                              np.array(ay, dtype=int))
+
+
+def redistributed_allocation(T: np.ndarray, tau: np.ndarray, upper: np.ndarray, lower: np.ndarray,
+                             available: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """Commands (N,) for body force `tau` (3,): the pseudo-inverse over the `available` thrusters, weighted by
+    `weights` (their capacity); a thruster that would pass its limit (`lower` <= u <= `upper`) is held there and
+    what it cannot give is allocated again over the others (the redistributed pseudo-inverse), so a saturated
+    or deselected thruster's share is not lost while another can still push."""
+    u = np.zeros(T.shape[1])
+    free = np.asarray(available, dtype=bool).copy()
+    for _ in range(T.shape[1]):
+        if not free.any():
+            break
+        rest = tau - T[:, ~free] @ u[~free]
+        w2 = weights[free] ** 2
+        Tf = T[:, free]
+        u[free] = w2 * (Tf.T @ (np.linalg.pinv((Tf * w2) @ Tf.T) @ rest))
+        over = free & ((u > upper) | (u < lower))
+        if not over.any():
+            break
+        u[over] = np.clip(u[over], lower[over], upper[over])
+        free &= ~over
+    return u

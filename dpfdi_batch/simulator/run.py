@@ -14,7 +14,7 @@ import numpy as np
 from ..model.dynamics import wrap
 from ..model.vessel import Vessel
 from ..model.windcoef import Blendermann
-from .control import allocation_matrix, pole_placement, turning_allocation
+from .control import allocation_matrix, pole_placement, redistributed_allocation, turning_allocation
 from .environment import gauss_markov, wave_drift, wind_series
 from .scenario import Scenario
 
@@ -96,6 +96,8 @@ def simulate_run(scenario: Scenario, vessel: Vessel, curve: Blendermann | None =
     # The controller is designed from the vessel file; the hull it drives is the scenario's truth.
     gains = pole_placement(vessel)
     A = allocation_matrix(vessel)
+    redistribute = scenario.allocation == "redistributed"
+    astern = np.array([th.astern_n for th in vessel.thrusters])
     turning = turning_allocation(vessel) if scenario.azimuths == "turning" else None
     T = vessel.T
     umax = vessel.max_thrust_n
@@ -139,7 +141,9 @@ def simulate_run(scenario: Scenario, vessel: Vessel, curve: Blendermann | None =
         e_b = np.array([c * en + s * ee, -s * en + c * ee, ep])
         integ = np.clip(integ + e_b * dt, -integ_max, integ_max)
         tau_c = -kp * e_b - kd * v - ki * integ + tau_ff[k]
-        if turning is None:
+        if redistribute:  # the DP knows a tripped thruster (it delivers nothing) and allocates without it
+            u = redistributed_allocation(T, tau_c, umax, -astern, eff[k] > 0, umax)
+        elif turning is None:
             u = np.clip(A @ tau_c, -umax, umax)
         else:  # azimuths turn towards the direction of their allocated force and push along where they point
             virtual = turning.A @ tau_c

@@ -67,6 +67,9 @@ class Scenario:
     wind_area_factor: float = 1.0
     thrust_factors: tuple[float, ...] = ()
     feedforward: str = "truth"
+    allocation: str = "grouped"  # grouped: thrusters of a vessel-file group share one demand (a main pair gives no
+    # yaw moment of its own), clipped at their ratings | redistributed: every thruster its own demand, a tripped
+    # one (delivering nothing) deselected and a saturated one's share allocated to the others (fixed azimuths)
     azimuths: str = "fixed"  # fixed: azimuth thrusters stay at their vessel-file angle | turning: the allocation
     # turns them to where it wants their force (at AZIMUTH_RATE_DEG_S), and the log carries their angle
     current_speed_mps: float = 0.0
@@ -142,7 +145,7 @@ _SECTIONS = {
               "wind_area_factor": "wind_area_factor", "thrust_factors": "thrust_factors",
               "feedforward": "feedforward"},
     "current": {"speed_mps": "current_speed_mps", "to_deg": "current_to_deg"},
-    "dp": {"azimuths": "azimuths"},
+    "dp": {"azimuths": "azimuths", "allocation": "allocation"},
     "waves": {"drift_force_std_n": "drift_force_std_n", "drift_time_constant_s": "drift_time_constant_s",
               "hs_m": "sea_hs_m", "tp_s": "sea_tp_s", "from_deg": "sea_from_deg",
               "amplitude_m": "wave_amplitude_m", "period_s": "wave_period_s",
@@ -198,6 +201,11 @@ def parse_scenario(doc: dict, name: str, **overrides) -> Scenario:
         raise PipelineFileError(f"{name}: scenario.duration_s must be positive")
     if kw.get("azimuths", "fixed") not in ("fixed", "turning"):
         raise PipelineFileError(f"{name}: dp.azimuths must be one of ['fixed', 'turning']")
+    if kw.get("allocation", "grouped") not in ("grouped", "redistributed"):
+        raise PipelineFileError(f"{name}: dp.allocation must be one of ['grouped', 'redistributed']")
+    if kw.get("allocation") == "redistributed" and kw.get("azimuths") == "turning":
+        raise PipelineFileError(f"{name}: dp.allocation = 'redistributed' keeps azimuths at their vessel-file angle; "
+                                "it cannot be combined with dp.azimuths = 'turning'")
     if kw.get("feedforward", "truth") not in FEEDFORWARD:
         raise PipelineFileError(f"{name}: truth.feedforward must be one of {list(FEEDFORWARD)}")
     for key in ("mass_factor", "damping_factor", "wind_area_factor"):

@@ -119,6 +119,15 @@ def test_a_second_run_skips_what_is_up_to_date_and_force_redoes_it(tmp_path):
         {k: v["effectiveness"] for k, v in summary_a.items()}, abs=0.006)
     assert table["skipped"].to_list() == [True, True] and table["start_utc"].str.starts_with("2025").all()
     assert pl.read_parquet(out / "fleet.parquet").equals(table)
+    page = (out / "batch.html").read_text()
+    low = page.split("Station-keeping reserve below 1.2x</h2>")[1].split("<h2>")[0]
+    for name in ("a", "b"):  # each log's lowest reserve in the table, and batch.html lists it where below 1.2
+        reserve = json.loads((out / f"{name}.summary.json").read_text())["reserve"]
+        row = table.filter(pl.col("log").str.ends_with(f"{name}.mcap"))
+        assert row["reserve_intact_min"][0] == pytest.approx(reserve["intact"]["min"])
+        assert row["reserve_worst_single_min"][0] == pytest.approx(reserve["worst_single_failure"]["min"])
+        assert row["reserve_worst_single_thruster"][0] == reserve["worst_single_failure"]["thruster"]
+        assert (f"{name}.mcap" in low) == (reserve["worst_single_failure"]["min"] < 1.2)
 
     shutil.copy(sample_path("fault_free_wind_shift"), logs / "b.mcap")  # new content under the old name
     (out / "a.summary.json").unlink()  # as if a run was killed before a's summary was written

@@ -7,7 +7,7 @@ from mcap.reader import make_reader
 from dpfdi_batch.errors import PipelineFileError
 from dpfdi_batch.resources import scenario_path
 from dpfdi_batch.simulator import load_scenario, parse_scenario, resolve_vessel, simulate_run
-from dpfdi_batch.simulator.control import allocation_matrix
+from dpfdi_batch.simulator.control import allocation_matrix, redistributed_allocation
 from dpfdi_batch.simulator.samples import SAMPLES
 
 from ..conftest import make_log, sample_path
@@ -65,6 +65,28 @@ def test_allocation_reproduces_the_demand_when_nothing_saturates(vessel):
         np.testing.assert_allclose(vessel.T @ u, tau, rtol=1e-9, atol=1e-6)
         # thrusters of one group share one demand
         assert u[0] == pytest.approx(u[1]) and u[2] == pytest.approx(u[3]) and u[4] == pytest.approx(u[5])
+
+
+def test_a_redistributing_allocation_gives_a_saturated_or_tripped_thrusters_share_to_the_others(vessel):
+    """A yaw moment the bow pair alone cannot give with bow1 tripped: bow2 saturates, the rest comes from the stern
+    tunnels and the mains' differential thrust, and the whole demand is met within every rating."""
+    upper, lower = vessel.max_thrust_n, -vessel.max_thrust_n
+    available = np.array([name != "bow1" for name in vessel.names])
+    tau = np.array([0.0, 1.0e5, 6.0e6])
+    u = redistributed_allocation(vessel.T, tau, upper, lower, available, vessel.max_thrust_n)
+    assert u[0] == 0.0 and u[1] == pytest.approx(upper[1])  # bow1 deselected, bow2 at its rating
+    assert np.all(u <= upper + 1e-6) and np.all(u >= lower - 1e-6)
+    np.testing.assert_allclose(vessel.T @ u, tau, rtol=1e-9, atol=1e-3)
+    assert u[4] != pytest.approx(u[5])  # the mains push unequally: a moment of their own
+    clipped = np.clip(allocation_matrix(vessel) @ tau, lower, upper)  # the grouped default, bow1 delivering nothing
+    assert np.abs(vessel.T @ (clipped * available) - tau).max() > 1e4
+
+
+def test_a_redistributing_allocation_keeps_azimuths_fixed():
+    doc = {"scenario": {"name": "t", "duration_s": 10.0, "seed": 1}, "dp": {"allocation": "redistributed",
+                                                                           "azimuths": "turning"}}
+    with pytest.raises(PipelineFileError, match=r"cannot be combined with dp\.azimuths = 'turning'"):
+        parse_scenario(doc, "t")
 
 
 def test_same_seed_gives_the_same_bytes(tmp_path):
