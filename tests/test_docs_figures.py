@@ -3,12 +3,14 @@ blocks between the generators' markers are rebuilt from benchmarks/results/ and 
 
 import pytest
 
+from benchmarks.capability import docs as capability_docs
 from benchmarks.fdi import docs as fdi_docs
 from benchmarks.fdi.docs import RESULTS, current_block
 from benchmarks.fleet import docs as fleet_docs
 from benchmarks.speed import docs as speed_docs
 
-BLOCKS = [block for generator in (fdi_docs, speed_docs, fleet_docs) for block in generator.blocks(RESULTS)]
+BLOCKS = [block for generator in (fdi_docs, speed_docs, fleet_docs, capability_docs)
+          for block in generator.blocks(RESULTS)]
 
 
 @pytest.mark.parametrize(("path", "name", "text"), BLOCKS, ids=[f"{p.name}:{n}" for p, n, _ in BLOCKS])
@@ -16,7 +18,8 @@ def test_generated_block_matches_its_results_files(path, name, text):
     committed = current_block(path, name)
     assert committed is not None, f"{path.name} has no {name} markers"
     assert committed == text, (f"{path.name}'s {name} block is not what benchmarks/results gives: run "
-                               "python -m benchmarks.fdi.docs, benchmarks.speed.docs and benchmarks.fleet.docs")
+                               "python -m benchmarks.fdi.docs, benchmarks.speed.docs, benchmarks.fleet.docs and "
+                               "benchmarks.capability.docs")
 
 
 def test_scorecard_says_which_targets_are_met():
