@@ -83,6 +83,9 @@ def test_the_reserve_after_a_loss_is_in_the_summary_and_the_verdict(outdir):
     reserve = summary["reserve"]
     assert reserve["worst_single_failure"]["min"] < reserve["intact"]["min"] <= reserve["intact"]["median"]
     assert reserve["worst_single_failure"]["thruster"] in summary["episodes"][0]["probabilities"]
+    # each thruster at its effectiveness over the log (main_port's loss in it): no more than intact, at every sample
+    assert reserve["as_estimated"]["min"] <= reserve["intact"]["min"]
+    assert reserve["as_estimated"]["median"] < reserve["intact"]["median"]
     text = verdict_text(summary)
     undecided = ", the worse case of its group," if ep["thruster"] is None else ""
     assert f"with main_port lost{undecided} the thrusters could still hold {ep['reserve_after']:.1f}x the load" in text

@@ -45,6 +45,7 @@ class VoyageReserve:
     polar: dict[str, np.ndarray]  # case label -> (m,) highest wind speed held, m/s
     drift_n: np.ndarray  # (3,) the current and drift load of the plot: the median over the log
     worst_case: str  # the thruster whose loss leaves the least reach on the plot (the mean of its speeds)
+    as_estimated: np.ndarray | None = None  # (n,) each thruster at its effectiveness over the log (thruster_health)
 
     def as_dict(self) -> dict:
         """The summary's `reserve` (contract 1.2): intact and worst single failure over the log, {min, median}."""
@@ -53,10 +54,12 @@ class VoyageReserve:
             return {}
         worst = np.where(np.isfinite(self.worst), self.worst, np.inf)
         at = int(np.argmin(np.where(ok, worst, np.inf)))
-        return {"intact": _stats(self.intact[ok]),
-                "worst_single_failure": {**_stats(self.worst[ok & np.isfinite(self.worst)]),
-                                         "thruster": self.names[int(self.worst_thruster[at])]},
-                "samples": int(ok.sum()), "basis": BASIS}
+        out = {"intact": _stats(self.intact[ok]),
+               "worst_single_failure": {**_stats(self.worst[ok & np.isfinite(self.worst)]),
+                                        "thruster": self.names[int(self.worst_thruster[at])]}}
+        if self.as_estimated is not None:
+            out["as_estimated"] = _stats(self.as_estimated[ok])  # this tool's: each thruster as thruster_health has it
+        return {**out, "samples": int(ok.sum()), "basis": BASIS}
 
 
 def _stats(x: np.ndarray) -> dict:
@@ -136,7 +139,18 @@ def voyage_reserve(analysis: Analysis) -> VoyageReserve:
              **_episode_cases(analysis, episodes, turning)}
     polar = {label: wind_reach(model, cap, drift, deg) for label, cap in cases.items()}
     return VoyageReserve(load, intact.reserve(load), worst, worst_i, vessel.names, episodes, deg, polar, drift,
-                         by_worst)
+                         by_worst, _as_estimated(analysis, load, turning))
+
+
+def _as_estimated(analysis: Analysis, load: np.ndarray, turning: np.ndarray) -> np.ndarray | None:
+    """(n,) the reserve with each thruster at its effectiveness over the log (None without thruster health)."""
+    if analysis.health is None:
+        return None
+    try:
+        return capability(analysis.voyage.vessel, np.clip(analysis.health.effectiveness, 0.0, 1.0), "as estimated",
+                          turning=turning).reserve(load)
+    except CapabilityError:
+        return np.zeros(len(load))
 
 
 def _episode_cases(analysis: Analysis, episodes: tuple[EpisodeReserve, ...],

@@ -207,8 +207,9 @@ def _reserve_table(summary: dict) -> list[str]:
     rows = ["<h2>Station-keeping reserve</h2>", f"<p>{_e(reserve.get('basis', ''))}.</p>",
             "<table><tr><th>case</th><th>lowest</th><th>median</th></tr>"]
     worst = reserve.get("worst_single_failure") or {}
-    for label, r in (("intact", reserve.get("intact")), (f"worst single failure ({worst.get('thruster')} lost)",
-                                                          worst)):
+    for label, r in (("intact", reserve.get("intact")),
+                     ("each thruster at its effectiveness over the log", reserve.get("as_estimated")),
+                     (f"worst single failure ({worst.get('thruster')} lost)", worst)):
         if r and r.get("min") is not None:
             rows.append(f"<tr><td>{_e(label)}</td><td>{r['min']:.2f}x</td><td>{r['median']:.2f}x</td></tr>")
     for k, e in enumerate(summary["episodes"], 1):
