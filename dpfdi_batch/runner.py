@@ -7,6 +7,7 @@ import hashlib
 import json
 import tempfile
 from collections.abc import Callable
+from contextlib import contextmanager, nullcontext
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -77,6 +78,24 @@ def check_out_dir(out: Path, option: str = "--out", probe: str = ".dpfdi-probe-"
             pass
     except OSError as err:
         raise DpfdiError(f"{out}: cannot write outputs there ({err.strerror or err})") from err
+
+
+@contextmanager
+def out_folder(out: Path, option: str = "--out", probe: str = ".dpfdi-probe-"):
+    """The output folder checked (check_out_dir) for the run inside; the folders this made are removed again when
+    the run fails and left them empty, so a log that cannot be analysed leaves no empty folder behind."""
+    out = Path(out)
+    made = [p for p in (out, *out.parents) if not p.exists()]  # deepest first
+    check_out_dir(out, option, probe)
+    try:
+        yield out
+    except BaseException:
+        for folder in made:
+            try:
+                folder.rmdir()  # only an empty one
+            except OSError:
+                break
+        raise
 
 
 def load_voyage(log: Path, vessel_path: Path | None = None, pipeline: Path | str | None = None
@@ -219,36 +238,35 @@ def analyze_file(log: Path, out_dir: Path = DEFAULT_OUT, vessel_path: Path | Non
     report = proc.outputs.report if report is None else report
     annotated = proc.outputs.annotated_mcap if annotated is None else annotated
     log, out_dir = Path(log), Path(out_dir)
-    check_out_dir(out_dir, probe=f"{staged_prefix(log.stem)}probe-")
-    if evidence_dir is not None:
-        check_out_dir(Path(evidence_dir), "--evidence")
-    step("reading the log")
-    voyage, source, facts = _read_voyage(log, vessel_path, pipeline, proc)
-    voyage, span = _restricted(voyage, window, proc)
-    step("calibrating, detecting, isolating")
-    analysis, base_record, found = _analysed(voyage, proc, log, wind_store, baseline, span)
-    summary = _summary(analysis, log, source, base_record, proc, span, facts,
-                       configuration_sha256(proc, pipeline, vessel_path, report, annotated), found)
-    with OutputSet(out_dir, log.stem) as outputs:
-        fit_doc, stored = _wind_fit_file(outputs, analysis, log, wind_store, summary)
-        reps = None
-        if evidence_dir is not None or (report and "replay" in proc.outputs.figures):
-            from .fdi.replay import replays  # lazy: only runs that draw or bundle replays need it
+    evidence = nullcontext() if evidence_dir is None else out_folder(Path(evidence_dir), "--evidence")
+    with out_folder(out_dir, probe=f"{staged_prefix(log.stem)}probe-"), evidence:
+        step("reading the log")
+        voyage, source, facts = _read_voyage(log, vessel_path, pipeline, proc)
+        voyage, span = _restricted(voyage, window, proc)
+        step("calibrating, detecting, isolating")
+        analysis, base_record, found = _analysed(voyage, proc, log, wind_store, baseline, span)
+        summary = _summary(analysis, log, source, base_record, proc, span, facts,
+                           configuration_sha256(proc, pipeline, vessel_path, report, annotated), found)
+        with OutputSet(out_dir, log.stem) as outputs:
+            fit_doc, stored = _wind_fit_file(outputs, analysis, log, wind_store, summary)
+            reps = None
+            if evidence_dir is not None or (report and "replay" in proc.outputs.figures):
+                from .fdi.replay import replays  # lazy: only runs that draw or bundle replays need it
 
-            reps = replays(analysis, proc.outputs.replay_s)
-        if report or annotated:
-            _report_and_copy(outputs, log, analysis, summary, proc, (report, annotated), reps, facts, source, command,
-                             step)
-        summary["outputs"] = list(outputs.names)
-        if evidence_dir is not None:  # its own set, in its own folder, with the summary as it will stand
-            from .report.bundle import write_evidence  # lazy: pyarrow is only needed for the bundle
+                reps = replays(analysis, proc.outputs.replay_s)
+            if report or annotated:
+                _report_and_copy(outputs, log, analysis, summary, proc, (report, annotated), reps, facts, source,
+                                 command, step)
+            summary["outputs"] = list(outputs.names)
+            if evidence_dir is not None:  # its own set, in its own folder, with the summary as it will stand
+                from .report.bundle import write_evidence  # lazy: pyarrow is only needed for the bundle
 
-            summary["evidence"] = str(evidence_dir)
-            write_evidence(evidence_dir, analysis, summary, fit_doc, reps, command)
-        if stored is not None:  # into the store only once the rest of the set is whole
-            save_fit(stored, fit_doc)
-        step("writing the summary")
-        path = outputs.commit(summary_bytes(summary))
+                summary["evidence"] = str(evidence_dir)
+                write_evidence(evidence_dir, analysis, summary, fit_doc, reps, command)
+            if stored is not None:  # into the store only once the rest of the set is whole
+                save_fit(stored, fit_doc)
+            step("writing the summary")
+            path = outputs.commit(summary_bytes(summary))
     return RunResult(summary, path, analysis)
 
 

@@ -162,6 +162,11 @@ def test_bad_input_exits_2_with_one_line(tmp_path):
     assert result.exit_code == 2
     assert "broken.mcap" in result.output and "Traceback" not in result.output
     assert not list(tmp_path.glob("*.summary.json"))
+    out = tmp_path / "new" / "out"  # folders the failed run made are gone again; one that was there stays
+    evidence = tmp_path / "evidence"
+    result = runner.invoke(app, ["analyze", str(bad), "--out", str(out), "--evidence", str(evidence)])
+    assert result.exit_code == 2 and not (tmp_path / "new").exists() and not evidence.exists()
+    assert tmp_path.is_dir()
 
 
 def test_every_command_has_help():
