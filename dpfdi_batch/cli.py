@@ -22,48 +22,6 @@ def _fail(err: Exception) -> typer.Exit:
     return typer.Exit(EXIT_BAD_INPUT)
 
 
-@app.command()
-def simulate(
-    scenario: Annotated[str, typer.Argument(help="Scenario TOML file, or the stem of a shipped scenario "
-                                                 "(e.g. bow1_total).")],
-    out: Annotated[Path, typer.Option("--out", "-o", help="MCAP file to write.")],
-    style: Annotated[str, typer.Option(help="Log style: osc (simulator export) or vessel (DP logger).")] = "osc",
-    duration: Annotated[float | None, typer.Option(help="Override the scenario's duration, s.")] = None,
-    seed: Annotated[int | None, typer.Option(help="Override the scenario's seed.")] = None,
-) -> None:
-    """Simulate a DP scenario and write its log as MCAP (reproducible byte for byte for one seed)."""
-    from .resources import scenario_path
-    from .simulator import load_scenario, resolve_vessel, write_simulated_log
-
-    try:
-        path = Path(scenario)
-        if not path.exists() and scenario_path(scenario).is_file():
-            path = scenario_path(scenario)
-        sc, text = load_scenario(path, duration_s=duration, seed=seed)
-        vessel, vessel_text = resolve_vessel(sc.vessel, Path(scenario).parent)
-        write_simulated_log(sc, text, vessel, vessel_text, out, style)
-    except (DpfdiError, ValueError) as err:
-        raise _fail(err) from None
-    typer.echo(f"wrote {out} ({sc.duration_s:g} s of {sc.name}, {style} style)")
-
-
-@app.command("make-samples")
-def make_samples(
-    out_dir: Annotated[Path, typer.Argument(help="Folder to write the sample logs into.")] = Path("sample_logs"),
-) -> None:
-    """Regenerate every sample log of `sample_logs/` from the shipped scenarios."""
-    from .resources import scenario_path
-    from .simulator import load_scenario, resolve_vessel, write_simulated_log
-    from .simulator.samples import SAMPLES
-
-    with typer.progressbar(SAMPLES, label="simulating") as bar:
-        for s in bar:
-            sc, text = load_scenario(scenario_path(s.scenario))
-            vessel, vessel_text = resolve_vessel(sc.vessel)
-            write_simulated_log(sc, text, vessel, vessel_text, out_dir / f"{s.stem}.mcap", s.style)
-    typer.echo(f"wrote {len(SAMPLES)} logs to {out_dir}")
-
-
 def _command_line() -> str:
     """The command as typed, for the report's record of how the run was made."""
     import shlex
@@ -353,6 +311,49 @@ def fit_wind_cmd(
 
     text = _run(str(log), lambda: wind_fit_report(log, vessel, pipeline, span, out, store, form))
     typer.echo(text)
+
+
+# The simulator's commands come after the ones that read logs (typer lists commands as they are defined).
+@app.command()
+def simulate(
+    scenario: Annotated[str, typer.Argument(help="Scenario TOML file, or the stem of a shipped scenario "
+                                                 "(e.g. bow1_total).")],
+    out: Annotated[Path, typer.Option("--out", "-o", help="MCAP file to write.")],
+    style: Annotated[str, typer.Option(help="Log style: osc (simulator export) or vessel (DP logger).")] = "osc",
+    duration: Annotated[float | None, typer.Option(help="Override the scenario's duration, s.")] = None,
+    seed: Annotated[int | None, typer.Option(help="Override the scenario's seed.")] = None,
+) -> None:
+    """Simulate a DP scenario and write its log as MCAP (reproducible byte for byte for one seed)."""
+    from .resources import scenario_path
+    from .simulator import load_scenario, resolve_vessel, write_simulated_log
+
+    try:
+        path = Path(scenario)
+        if not path.exists() and scenario_path(scenario).is_file():
+            path = scenario_path(scenario)
+        sc, text = load_scenario(path, duration_s=duration, seed=seed)
+        vessel, vessel_text = resolve_vessel(sc.vessel, Path(scenario).parent)
+        write_simulated_log(sc, text, vessel, vessel_text, out, style)
+    except (DpfdiError, ValueError) as err:
+        raise _fail(err) from None
+    typer.echo(f"wrote {out} ({sc.duration_s:g} s of {sc.name}, {style} style)")
+
+
+@app.command("make-samples")
+def make_samples(
+    out_dir: Annotated[Path, typer.Argument(help="Folder to write the sample logs into.")] = Path("sample_logs"),
+) -> None:
+    """Regenerate every sample log of `sample_logs/` from the shipped scenarios."""
+    from .resources import scenario_path
+    from .simulator import load_scenario, resolve_vessel, write_simulated_log
+    from .simulator.samples import SAMPLES
+
+    with typer.progressbar(SAMPLES, label="simulating") as bar:
+        for s in bar:
+            sc, text = load_scenario(scenario_path(s.scenario))
+            vessel, vessel_text = resolve_vessel(sc.vessel)
+            write_simulated_log(sc, text, vessel, vessel_text, out_dir / f"{s.stem}.mcap", s.style)
+    typer.echo(f"wrote {len(SAMPLES)} logs to {out_dir}")
 
 
 def main() -> None:

@@ -173,6 +173,9 @@ def test_every_command_has_help():
     for cmd in ([], ["analyze"], ["inspect"], ["fit-wind"], ["simulate"], ["make-samples"]):
         result = runner.invoke(app, [*cmd, "--help"])
         assert result.exit_code == 0 and "Usage" in result.output
+    listed = runner.invoke(app, ["--help"]).output
+    order = [listed.index(f"│ {c} ") for c in ("analyze", "batch", "inspect", "fit-wind", "simulate", "make-samples")]
+    assert order == sorted(order)  # what a user runs first comes first; the simulator's commands last
 
 
 def test_inspect_shows_style_topics_and_rates():

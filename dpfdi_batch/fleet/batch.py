@@ -333,6 +333,17 @@ def _episode_text(e: dict) -> str:
     return f"{who} from {e['detected_at_s']:.0f} s {end}"
 
 
+def _probability_text(e: dict) -> str:
+    """What an episode's probability is of: the named thruster's ("bow1 0.91"), else its group's ("bow group
+    1.00"), else the likeliest thruster's."""
+    if e.get("thruster"):
+        return f"{e['thruster']} {e['probabilities'].get(e['thruster'], 0.0):.2f}"
+    if e.get("group") and e.get("group_probability") is not None:
+        return f"{e['group']} group {e['group_probability']:.2f}"
+    name, p = max(e["probabilities"].items(), key=lambda kv: kv[1])
+    return f"{name} {p:.2f}"
+
+
 def worst_first(items: list[BatchItem]) -> list[BatchItem]:
     """Logs with a failure first (most episodes, then the lowest effectiveness), then those that could not be
     analysed, then degraded ones, then the rest; by path within each."""
@@ -469,8 +480,9 @@ FLEET_COLUMNS = ("log", "vessel", "start_utc", "duration_h", "status", "episodes
 
 
 def fleet_table(items: list[BatchItem]):
-    """One row per log, for polars or a spreadsheet: the episodes' thrusters (the group where undecided), their
-    top probability and effectiveness, each joined by "; " in episode order; the shorter alarms ("group from-to s");
+    """One row per log, for polars or a spreadsheet: the episodes' thrusters (the group where undecided), the
+    probability of what each names ("bow1 0.91", "bow group 1.00") and effectiveness, each joined by "; " in
+    episode order; the shorter alarms ("group from-to s");
     each thruster's health over the log ("name effectiveness+-stderr", "; " between thrusters) and each group's
     against the vessel's baseline ("group effectiveness+-stderr", empty where the log was not measured against one);
     the lowest station-keeping reserve over the log, intact and with the worst single failure, and its thruster."""
@@ -490,7 +502,7 @@ def fleet_table(items: list[BatchItem]):
             "duration_h": None if it.duration_s is None else round(it.duration_s / 3600.0, 4),
             "status": it.status, "episodes": len(eps),
             "thrusters": joined(short_culprit(e["thruster"], e["group"]) for e in eps),
-            "probabilities": joined(f"{max(e['probabilities'].values()):.2f}" for e in eps),
+            "probabilities": joined(_probability_text(e) for e in eps),
             "effectiveness": joined("" if e.get("effectiveness") is None else f"{e['effectiveness']:.2f}" for e in eps),
             "shorter_alarms": joined(f"{t['group'] or 'undecided'} {t['detected_at_s']:.0f}-{t['ended_at_s']:.0f} s"
                                      for t in it.transients),

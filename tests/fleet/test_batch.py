@@ -112,6 +112,9 @@ def test_a_second_run_skips_what_is_up_to_date_and_force_redoes_it(tmp_path):
     table = pl.read_csv(out / "fleet.csv")
     assert table.columns == list(FLEET_COLUMNS) and table.height == 2
     assert table.filter(pl.col("log").str.ends_with("a.mcap"))["thrusters"].to_list() == ["bow group"]
+    a_episode = json.loads((out / "a.summary.json").read_text())["episodes"][0]  # what the probability is of
+    assert table.filter(pl.col("log").str.ends_with("a.mcap"))["probabilities"].to_list() == [
+        f"bow group {a_episode['group_probability']:.2f}"]
     health = dict(part.split(" ") for part in table.filter(pl.col("log").str.ends_with("a.mcap"))["health"][0]
                   .split("; "))  # "bow1 0.77+-0.38" per thruster, from a's summary
     summary_a = json.loads((out / "a.summary.json").read_text())["thruster_health"]
