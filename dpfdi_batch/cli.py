@@ -255,11 +255,14 @@ class _BatchLog:
 
     def __call__(self, item) -> None:
         self.count += 1
-        # an error names its log already
-        what = item.error or (f"{item.log}: {len(item.episodes)} episode(s)" if item.episodes
-                              else f"{item.log}: no failure")
-        line = for_terminal(f"[{self.count}/{self.total}] {item.status}{' (up to date)' if item.skipped else ''} "
-                            f"{what} ({item.seconds:.1f} s)")
+        from .fleet.batch import episode_text
+
+        # an error names its log already; the verdict first, then the input's quality (never read as the vessel's)
+        what = item.error or (f"{item.log}: " + ("; ".join(episode_text(e) for e in item.episodes)
+                                                 if item.episodes else "no failure"))
+        quality = "could not be analysed" if item.status == "error" else f"input {item.status}"
+        line = for_terminal(f"[{self.count}/{self.total}] {what} ({quality}"
+                            f"{', up to date' if item.skipped else ''}, {item.seconds:.1f} s)")
         self._line(line)
         if self.bar is not None:
             self.bar.update(1)

@@ -327,7 +327,8 @@ def exit_status(items: list[BatchItem]) -> int:
     return 2 if any(it.status == "error" for it in items) else 0
 
 
-def _episode_text(e: dict) -> str:
+def episode_text(e: dict) -> str:
+    """An episode in a few words: who, from when to when ("bow group from 1515 s to the end")."""
     who = short_culprit(e["thruster"], e["group"])
     end = "to the end" if e["ended_at_s"] is None else f"to {e['ended_at_s']:.0f} s"
     return f"{who} from {e['detected_at_s']:.0f} s {end}"
@@ -452,7 +453,7 @@ def index_html(items: list[BatchItem], command: str, started: str, trends: list 
         link = f"<a href='{e(it.report)}'>{name}</a>" if it.report else name
         if it.summary:
             link += f" <small>(<a href='{e(it.summary)}'>summary</a>)</small>"
-        eps = "<br>".join(e(_episode_text(x)) for x in it.episodes) or ("-" if it.status != "error" else "")
+        eps = "<br>".join(e(episode_text(x)) for x in it.episodes) or ("-" if it.status != "error" else "")
         note = e(it.error) if it.error else "<br>".join(e(w) for w in it.warnings)
         cls = "err" if it.status == "error" else ("fail" if it.episodes else "")
         dur = "" if it.duration_s is None else f"{it.duration_s / 3600:.2f}"
