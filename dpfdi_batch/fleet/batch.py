@@ -372,6 +372,8 @@ def thrusters_in_trouble(items: list[BatchItem]) -> dict[str, dict[str, dict]]:
     return out
 
 
+INPUT_TEXT = {"ok": "read whole", "degraded": "degraded (see warnings)", "error": "could not be analysed"}  # a log's
+# status as batch.html says it: the input's quality, beside the verdict, never read as the vessel's health
 LOW_RESERVE = 1.2  # batch.html lists the voyages whose reserve with the worst single failure fell below this
 
 
@@ -458,7 +460,8 @@ def index_html(items: list[BatchItem], command: str, started: str, trends: list 
         cls = "err" if it.status == "error" else ("fail" if it.episodes else "")
         dur = "" if it.duration_s is None else f"{it.duration_s / 3600:.2f}"
         rows.append(f"<tr class='{cls}'><td>{link}<br><small>{e(it.log)}</small></td><td>{e(it.vessel or '')}</td>"
-                    f"<td>{dur}</td><td>{e(it.status)}</td><td>{eps}</td><td><small>{note}</small></td></tr>")
+                    f"<td>{dur}</td><td>{eps}</td><td>{e(INPUT_TEXT.get(it.status, it.status))}</td>"
+                    f"<td><small>{note}</small></td></tr>")
     trouble_html = ("<h2>Thrusters in trouble</h2><table><tr><th>vessel</th><th>thruster</th><th>episodes</th>"
                     "<th>logs</th><th>lowest effectiveness</th></tr>" + "".join(trouble) + "</table>"
                     if trouble else "<h2>Thrusters in trouble</h2><p>None: no log of this batch shows a failure.</p>")
@@ -470,7 +473,7 @@ def index_html(items: list[BatchItem], command: str, started: str, trends: list 
             f"<p>{len(items)} logs: {n_fail} with a thruster failure, {n_err} could not be analysed. "
             f"Started {e(started)}; dpfdi-batch {e(__version__)}; command <code>{e(command)}</code>.</p>"
             + trouble_html + _reserve_html(items) + _health_html(trends or [], out) + "<h2>Logs, worst first</h2>"
-            "<table><tr><th>log</th><th>vessel</th><th>duration [h]</th><th>status</th><th>episodes</th>"
+            "<table><tr><th>log</th><th>vessel</th><th>duration [h]</th><th>episodes</th><th>input</th>"
             "<th>warnings / error</th></tr>" + "".join(rows) + "</table></body></html>\n")
 
 

@@ -53,6 +53,8 @@ def test_a_batch_survives_bad_logs_and_indexes_every_one(tmp_path):
     logs_part = page.split("Logs, worst first")[1]
     order = [logs_part.index(x) for x in ("day1/voyage.mcap", "broken.mcap", "day2/voyage.mcap")]
     assert order == sorted(order)  # the failure, then the log that could not be read, then the clean ones
+    assert "<th>episodes</th><th>input</th>" in logs_part and "<th>status</th>" not in logs_part
+    assert "could not be analysed" in logs_part and ">ok<" not in logs_part  # the input's quality, in words
     trouble = page.split("Thrusters in trouble")[1].split("Logs, worst first")[0]
     assert "<td>OSV-83</td><td>bow group</td><td>1</td><td>1</td>" in trouble
     assert "(<a href='day1/voyage.summary.json'>summary</a>)" in page
