@@ -32,6 +32,7 @@ def test_five_thruster_vessel_with_an_azimuth():
 @pytest.mark.parametrize("edit, words", [
     (("mass_kg = 4.0e6", "mass_kg = -4.0e6"), "vessel.mass_kg must be positive"),
     (("max_thrust_n = 8.0e4", "max_thrust_n = 0.0"), "thrusters[0].max_thrust_n must be positive"),
+    (("max_thrust_n = 8.0e4\n", ""), "missing key thrusters[0].max_thrust_n"),  # no rating: no reserve to guess
     (("1.84032e+09]]", "-1.84032e+09]]"), "positive definite"),
     (('name = "PSV-5"\n', ""), "missing key vessel.name"),
     (('kind = "tunnel"', 'kind = "jet"'), "thrusters[0].kind"),
