@@ -89,9 +89,9 @@ def environmental_load(analysis: Analysis) -> np.ndarray:
 
 def _episode_reserve(analysis: Analysis, e: Episode, load: np.ndarray, intact: Capability,
                      turning: np.ndarray) -> EpisodeReserve:
-    vessel, dt = analysis.voyage.vessel, analysis.voyage.dt
-    onset = e.onset_s if e.onset_s is not None else float(analysis.verdicts.starts[e.span.first]) * dt
-    i0 = int(round(onset / dt))
+    vessel, dt, t = analysis.voyage.vessel, analysis.voyage.dt, analysis.voyage.t_s
+    # the onset's sample (a voyage cut to a --from/--to window keeps the log's times, so not onset / dt)
+    i0 = int(np.searchsorted(t, e.onset_s)) if e.onset_s is not None else int(analysis.verdicts.starts[e.span.first])
     before = load[max(0, i0 - int(round(BEFORE_S / dt))): i0]
     before = before[np.isfinite(before).all(axis=1)]
     if not len(before):
