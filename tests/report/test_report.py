@@ -185,13 +185,13 @@ def test_the_outputs_are_what_they_were(two, tmp_path):
     """Issue 40's check: every output but the figures and the page (tests/golden.py says why) is the same as the
     fingerprint committed in tests/golden_outputs/, so a change of structure that changes a result is seen. After
     a change meant to alter results: `python -m tests.golden`, and say in the commit why they changed."""
-    from ..golden import GOLDEN, fingerprint, golden
+    from ..golden import GOLDEN, differences, fingerprint, golden
 
     out, _summary = two
-    assert fingerprint(out, "bow_two_episodes") == golden("bow_two_episodes")
+    assert not differences(fingerprint(out, "bow_two_episodes"), golden("bow_two_episodes"))[:20]
     stem = "vessel_style_main_port"
     analyze_file(sample_path(stem), tmp_path, command=f"dpfdi-batch analyze {stem}.mcap", **GOLDEN[stem])
-    assert fingerprint(tmp_path, stem) == golden(stem)
+    assert not differences(fingerprint(tmp_path, stem), golden(stem))[:20]
 
 
 def test_a_copy_that_cannot_be_made_leaves_the_rest_of_the_set_saying_so(tmp_path, monkeypatch):
