@@ -154,7 +154,8 @@ def batch(
     report: ReportOpt = None,
     mcap: McapOpt = None,
     wind_store: WindStoreOpt = None,
-    jobs: Annotated[int, typer.Option(help="Logs analysed in parallel (processes).", min=1)] = 1,
+    jobs: Annotated[int | None, typer.Option(help="Logs analysed in parallel (processes). Default: one per core, "
+                                             "or 1 with --wind-store (name order).", min=1)] = None,
     vessels: Annotated[Path | None, typer.Option(help="A folder of vessel files: each log's is picked by the "
                                                  "vessels.toml patterns there, else the vessel the log names, else "
                                                  "its folder's name (README); a log with none is an error.")] = None,
@@ -175,14 +176,14 @@ def batch(
     OUT/fleet.csv, one row per log; OUT/batch.log gets a line per log as it finishes (and so does the terminal
     when it is not one: a progress bar otherwise). A log whose outputs are up to date (same input sha256, tool
     version and configuration) is not analysed again unless --force: a run stopped half way finishes the rest
-    when run again. With --jobs 1 the logs are analysed in name order, so with --wind-store each voyage can start from
-    the fits of the ones before it.
+    when run again. With --jobs 1 (the default with --wind-store) the logs are analysed in name order, so each
+    voyage can start from the fits of the ones before it.
 
     Exit status: 1 a failure found in some log, else 2 some log could not be analysed, else 0.
     """
     import time
 
-    from .fleet.batch import error_item, exit_status, plan, run_batch, write_index
+    from .fleet.batch import default_workers, error_item, exit_status, plan, run_batch, write_index
 
     command = _command_line()
     started = time.strftime("%Y-%m-%d %H:%M:%S %Z")
@@ -192,8 +193,9 @@ def batch(
         todo = plan(logs, out, vessel=vessel, method=method, pipeline=mapping, report=report, annotated=mcap,
                     wind_store=wind_store, command=command, vessels=vessels, time_limit_s=time_limit,
                     processing=processing)
+        workers = default_workers(len(todo), wind_store) if jobs is None else jobs
         with _BatchLog(out / "batch.log", len(todo), command) as told:
-            items = run_batch(todo, out, jobs, progress=told, force=force, scheduler=scheduler)
+            items = run_batch(todo, out, workers, progress=told, force=force, scheduler=scheduler)
             told.done(exit_status(items))
     except DpfdiError as err:
         raise _fail(err) from err

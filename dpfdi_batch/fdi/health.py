@@ -22,9 +22,9 @@ from .isolation import total_loss_modes
 
 MAX_WINDOWS = 240  # windows the detectable loss is measured on, spread over the log
 ESTIMATE_STDERR = 0.05  # an episode's effectiveness to within half a step of the isolation grid
-BASIS = ("relative to the log's own calibration: 1 outside episodes, each episode's estimate inside it, averaged "
-         "over the log; a thruster already degraded when the log starts reads as healthy (it cannot be told from "
-         "the wind and current in steady DP)")
+BASIS = ("relative to the log's own calibration: a thruster delivers 100 % of its command outside episodes and "
+         "each episode's estimate inside it, averaged over the log; a thruster already degraded when the log starts "
+         "reads as healthy (it cannot be told from the wind and current in steady DP)")
 
 
 @dataclass(frozen=True)

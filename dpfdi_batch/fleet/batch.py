@@ -228,6 +228,15 @@ def _analyse(job: BatchJob, out: Path, t0: float) -> BatchItem:
     return _item(job, res.summary, res.summary_path, out, time.perf_counter() - t0, False)
 
 
+def default_workers(n_logs: int, wind_store: Path | None) -> int:
+    """Processes a batch uses when not told: one per core this process may run on (no more than there are logs), or
+    one with a wind store, so the logs are analysed in name order and each voyage starts from the fits before it."""
+    if wind_store is not None:
+        return 1
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    return max(1, min(cores, n_logs))
+
+
 def run_batch(jobs: list[BatchJob], out: Path, workers: int = 1,
               progress: Callable[[BatchItem], None] | None = None, force: bool = False,
               scheduler: str | None = None) -> list[BatchItem]:

@@ -9,7 +9,7 @@ import pytest
 from typer.testing import CliRunner
 
 from dpfdi_batch.cli import app
-from dpfdi_batch.fleet.batch import BatchItem, exit_status, find_logs
+from dpfdi_batch.fleet.batch import BatchItem, default_workers, exit_status, find_logs
 
 from ..conftest import sample_path
 
@@ -245,3 +245,10 @@ def test_what_a_stopped_run_left_staged_is_dropped_and_nothing_else(tmp_path):
         p.write_text("")
     drop_staged(tmp_path, stem)
     assert sorted(tmp_path.iterdir()) == sorted(kept)
+
+
+def test_a_batch_uses_every_core_unless_a_wind_store_needs_name_order(tmp_path):
+    cores = len(os.sched_getaffinity(0))
+    assert default_workers(100, None) == cores
+    assert default_workers(1, None) == 1  # no more processes than logs
+    assert default_workers(100, tmp_path / "winds") == 1

@@ -116,6 +116,19 @@ def test_the_report_says_what_was_left_after_each_loss(two):
         assert f"{e['reserve_before']:.2f}x / {e['reserve_after']:.2f}x" in page
 
 
+def test_the_health_table_says_the_loss_each_thruster_could_hide_in_words(two):
+    """Detection's blind share per thruster as a loss of its command, and a thruster whose total loss would pass
+    unseen (a main propeller under beam wind) said so, not as "not even a total loss"."""
+    out, summary = two
+    page = (out / "bow_two_episodes.report.html").read_text()
+    for name, h in summary["thruster_health"].items():
+        d = h["detectable_loss"]
+        said = "none: even its total loss would pass unseen" if d >= 1.0 else f"a loss of {d:.0%} of its command"
+        assert f"<td>{name}</td><td>{h['effectiveness']:.0%}</td>" in page and f"<td>{said}</td></tr>" in page
+    assert any(h["detectable_loss"] >= 1.0 for h in summary["thruster_health"].values())
+    assert "a thruster delivers 100 % of its command outside episodes" in page
+
+
 def test_text_from_the_log_is_escaped(tmp_path):
     evil = "<script>alert(1)</script>"
     text = (ROOT / "pipelines" / "vessels" / "osv83.toml").read_text().replace('name = "OSV-83"', f'name = "{evil}"')
