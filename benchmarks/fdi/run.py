@@ -193,6 +193,12 @@ CANDIDATES = {
     "default, bias memory learnt, confirmed on its final span": replace(
         METHODS["default"], bias_memories=(300.0, 600.0, 900.0, 1800.0), confirm_final=True,
         name="default, bias memory learnt, confirmed on its final span"),
+    # issue 34: the sequential test with a drift memory long enough to hold a lasting loss's evidence against a
+    # hull's slow wave drift, and the equation error low-passed past the wave periods before it (first-order loads)
+    **{(nm := f"default, sequential test memory {m:g} s, low-passed {sm:g} s, ratio {r:g}"): replace(
+        METHODS["default"], glr_memory_s=m, glr_smooth_s=sm, glr_ratio=r, name=nm)
+       for m, sm, r in ((300.0, 30.0, 8.0), (300.0, 30.0, 12.0), (300.0, 30.0, 16.0), (120.0, 30.0, 8.0),
+                        (300.0, 0.0, 8.0), (600.0, 30.0, 10.0))},
     # issue 34: a confirmed alarm during which the vessel went 3 m or 3 deg off station is an episode however short
     "default, excursion episodes": replace(METHODS["default"], excursion_episodes=True,
                                            name="default, excursion episodes"),

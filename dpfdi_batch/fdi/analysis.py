@@ -365,7 +365,8 @@ def _sequential_alarms(cal: Calibration, config: MethodConfig, dt: float) -> Seq
     if cal.loss is None:
         return None
     at = cal.loss.crossings(cal.loss_limit)
-    known = np.minimum(at + int(round(SEQUENTIAL_LOOKAHEAD_S / dt)), len(cal.loss.statistic) - 1)
+    ahead = SEQUENTIAL_LOOKAHEAD_S + config.glr_smooth_s / 2  # the centred fits see this far past a sample
+    known = np.minimum(at + int(round(ahead / dt)), len(cal.loss.statistic) - 1)
     return SequentialAlarms(known, cal.loss.onset[at], int(round(GLR_QUIET_MEMORIES * config.glr_memory_s / dt)))
 
 

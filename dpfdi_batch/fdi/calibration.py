@@ -14,6 +14,7 @@ import numpy as np
 from ..errors import AnalysisError
 from ..ingest.voyage import Voyage
 from ..model.dynamics import Model, relative_wind, wrap
+from ..model.signals import smooth
 from ..model.windcoef import NoWind
 from ..model.windfit import WindFit, WindPrior, fit_wind
 from ..model.windows import Drive, predict, valid_starts
@@ -159,15 +160,25 @@ def calibrate_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind
             keep = below
             threshold = calibrate(r_cal[keep], config)
     misfit0 = float(np.mean((r_cal[keep] ** 2).mean(axis=1)))
-    loss, limit = None, np.inf
-    if config.glr_ratio > 0:
-        # the sequential test takes no evidence where the error is held (equation_error): an alarm at a log's
-        # first or last samples would be the smoothing's edge, not a thruster
-        loss = loss_evidence(err, drive.forces_each(), valid & equation_interior(n, dt), dt, config.glr_memory_s,
-                             config.glr_horizon_s, config.glr_grid_s)
-        limit = loss_limit(loss, usable & (np.arange(n) < cal_end), config.glr_ratio)
+    loss, limit = sequential_test(err, drive, valid, usable & (np.arange(n) < cal_end), config)
     return Calibration(fit, curve_source, model, drive, err, validation, threshold, misfit0, float(t[cal_end - 1]),
                        int(keep.sum()), int((~keep).sum()), float(excluded.sum() * dt), loss, limit)
+
+
+def sequential_test(err: np.ndarray, drive: Drive, valid: np.ndarray, limit_from: np.ndarray,
+                    config: MethodConfig) -> tuple[LossEvidence | None, float]:
+    """The sequential test's evidence of a loss per sample and its limit, set on the samples `limit_from`; none
+    without glr_ratio. The test takes no evidence where the error is held (equation_error) or where its own
+    low-pass (glr_smooth_s) extrapolates: an alarm at a log's first or last samples would be a smoothing's edge."""
+    if config.glr_ratio <= 0:
+        return None, np.inf
+    dt, forces = drive.dt, drive.forces_each()
+    if config.glr_smooth_s > 0:
+        err = smooth(err, dt, config.glr_smooth_s)
+        forces = np.stack([smooth(f, dt, config.glr_smooth_s) for f in forces])
+    inside = valid & equation_interior(len(err), dt, config.glr_smooth_s)
+    loss = loss_evidence(err, forces, inside, dt, config.glr_memory_s, config.glr_horizon_s, config.glr_grid_s)
+    return loss, loss_limit(loss, limit_from, config.glr_ratio)
 
 
 def bias_samples(config: MethodConfig, dt: float) -> tuple[int, int | None]:

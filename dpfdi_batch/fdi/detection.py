@@ -120,10 +120,10 @@ def equation_error(model: Model, drive: Drive, tau_w: np.ndarray | None = None) 
     return err
 
 
-def equation_interior(n: int, dt: float) -> np.ndarray:
-    """(n,) the samples at least half the equation error's smoothing span from either end of the log (all of them
-    in a log too short to have any)."""
-    half = int(round(EQUATION_SMOOTH_S / 2 / dt))
+def equation_interior(n: int, dt: float, extra_s: float = 0.0) -> np.ndarray:
+    """(n,) the samples at least half the equation error's smoothing span (and half of an `extra_s` smoothing of
+    it) from either end of the log (all of them in a log too short to have any)."""
+    half = int(round((EQUATION_SMOOTH_S + extra_s) / 2 / dt))
     inside = np.zeros(n, dtype=bool)
     inside[half: n - half] = True
     return inside if inside.any() else ~inside

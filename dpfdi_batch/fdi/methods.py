@@ -51,6 +51,9 @@ class MethodConfig:
     glr_memory_s: float = 60.0  # the test's drift estimate: an exponential mean of the equation error over this
     glr_horizon_s: float = 240.0  # the test looks for onsets up to this long ago
     glr_grid_s: float = 5.0  # ...on a grid of this spacing
+    glr_smooth_s: float = 0.0  # > 0: the test sees the equation error and the commanded forces low-passed over this
+    # span (a centred Savitzky-Golay fit, so its alarms are known half the span later): a hull's first-order wave
+    # loads, at wave periods, stay out of the evidence and out of the weights its axes get
     isolation: str = "paper"  # paper (total-loss modes from t_d, eq. 8-9) | posterior (partial-loss grid)
     isolation_horizon_s: float = 120.0  # paper isolation: [t_d, t_d + horizon]
     isolation_windows: int = 6  # posterior isolation: at most this many non-overlapping windows
