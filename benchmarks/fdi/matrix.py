@@ -343,10 +343,10 @@ def matrix(subset: str) -> list[Case]:
                          + mismatched_fault_free(3.0, TUNING_SEEDS, weather, vessel="psv5"))
     if subset == "outside-tune":  # outside physics on the seeds choices are made on
         return outside(OUTSIDE_TUNING_SEEDS)
-    if subset == "outside-report":  # ...on seeds drawn once after the choices (benchmarks/sealed.py)
-        from benchmarks.sealed import seeds
+    if subset in OUTSIDE_REPORTING:  # ...on seeds drawn once after a round's choices (benchmarks/sealed.py): one
+        from benchmarks.sealed import seeds  # set per round, so a round's choices never saw its seeds
 
-        return outside(seeds("outside-report"))
+        return outside(seeds(subset))
     raise ValueError(f"unknown subset {subset!r}: {', '.join(SUBSETS)}")
 
 
@@ -358,5 +358,6 @@ def matrix_case(subset: str, name: str) -> Case:
     raise ValueError(f"no case {name!r} in subset {subset!r}")
 
 
+OUTSIDE_REPORTING = ("outside-report", "outside-report2")  # sealed sets of outside physics, a round each
 SUBSETS = ("ci", "full", "holdout", "long", "tune", "tune-nodrift", "shapes", "report", "fresh", "trips", *UNSEEN_SEEDS,
-           "tune-seas", "outside-tune", "outside-report")
+           "tune-seas", "outside-tune", *OUTSIDE_REPORTING)
