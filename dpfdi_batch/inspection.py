@@ -101,7 +101,7 @@ def wind_fit_report(log: Path, vessel_path: Path | None, pipeline: str | None, s
     vessel, source = resolve_vessel(raw, vessel_path)
     voyage = build_voyage(raw, vessel, pipe)
     config = replace(DEFAULT, calibration="leading", calibration_s=span_s, wind=replace(DEFAULT.wind, form=form),
-                     glr_ratio=0.0)  # the sequential test is detection's, not the fit's
+                     glr_ratio=0.0, slow_glr_ratio=0.0)  # the sequential tests are detection's, not the fit's
     cal = calibrate_voyage(voyage, config)  # the fit and its validation: no detection needed
     fit, val = cal.fit, cal.validation
     g = np.deg2rad(np.linspace(fit.gamma_range_deg_[0], fit.gamma_range_deg_[1], 5))

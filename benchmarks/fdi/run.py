@@ -200,6 +200,10 @@ CANDIDATES = {
        for m, sm, r in ((300.0, 30.0, 8.0), (300.0, 30.0, 12.0), (300.0, 30.0, 16.0), (120.0, 30.0, 8.0),
                         (300.0, 0.0, 8.0), (600.0, 30.0, 10.0), (120.0, 30.0, 10.0), (60.0, 30.0, 8.0),
                         (180.0, 30.0, 8.0))},
+    # issue 34: the fast test kept for calm water and a second, low-passed one beside it for seas
+    **{(nm := f"default, slow sequential test memory {m:g} s, low-passed {sm:g} s, ratio {r:g}"): replace(
+        METHODS["default"], slow_glr_ratio=r, slow_glr_memory_s=m, slow_glr_smooth_s=sm, name=nm)
+       for m, sm, r in ((120.0, 30.0, 10.0), (120.0, 30.0, 8.0))},
     # issue 34: a confirmed alarm during which the vessel went 3 m or 3 deg off station is an episode however short
     "default, excursion episodes": replace(METHODS["default"], excursion_episodes=True,
                                            name="default, excursion episodes"),

@@ -154,7 +154,8 @@ def learn_bias_memory(voyage: Voyage, config: MethodConfig, wind_curve=None,
     a candidate the log is too short for is passed over. Unchanged without candidates."""
     if not config.bias or not config.bias_memories:
         return config
-    probe = replace(config, glr_ratio=0.0)  # the windows' misfit does not depend on the sequential test: left out
+    # the windows' misfit does not depend on the sequential tests: left out
+    probe = replace(config, glr_ratio=0.0, slow_glr_ratio=0.0)
     first = calibrate_voyage(voyage, probe, wind_curve, wind_prior)
     curve = first.model.wind_curve  # nor does the wind fit on the bias memory: made once
     best, best_misfit = config.bias_memory_s, first.misfit0
@@ -361,13 +362,17 @@ GLR_QUIET_MEMORIES = 3.0  # after an episode, the sequential test counts onsets 
 
 
 def _sequential_alarms(cal: Calibration, config: MethodConfig, dt: float) -> SequentialAlarms | None:
-    """The samples where the sequential test of a loss rises over its limit, and the onset it found at each."""
-    if cal.loss is None:
-        return None
-    at = cal.loss.crossings(cal.loss_limit)
+    """The samples where a sequential test of a loss rises over its limit, and the onset it found at each."""
+    tests = [_test_alarms(loss, limit, c, dt) for _name, loss, limit, c in cal.sequential_tests(config)]
+    return SequentialAlarms.merged(tests) if tests else None
+
+
+def _test_alarms(loss, limit: float, config: MethodConfig, dt: float) -> SequentialAlarms:
+    at = loss.crossings(limit)
     ahead = SEQUENTIAL_LOOKAHEAD_S + config.glr_smooth_s / 2  # the centred fits see this far past a sample
-    known = np.minimum(at + int(round(ahead / dt)), len(cal.loss.statistic) - 1)
-    return SequentialAlarms(known, cal.loss.onset[at], int(round(GLR_QUIET_MEMORIES * config.glr_memory_s / dt)))
+    known = np.minimum(at + int(round(ahead / dt)), len(loss.statistic) - 1)
+    quiet = np.full(len(at), int(round(GLR_QUIET_MEMORIES * config.glr_memory_s / dt)))
+    return SequentialAlarms(known, loss.onset[at], quiet)
 
 
 def _over_within(detected_sample: int, end_sample: int | None, dt: float, least_s: float) -> bool:

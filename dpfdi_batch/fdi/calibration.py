@@ -7,7 +7,7 @@ goes on to detection and isolation.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -88,6 +88,15 @@ class Calibration:
     excluded_s: float  # time left out of the wind fit and threshold: earlier passes' episodes
     loss: LossEvidence | None = None  # the sequential test's statistic per sample (glr_ratio > 0)
     loss_limit: float = np.inf  # ...and the statistic that raises an alarm, set outside the excluded samples
+    slow_loss: LossEvidence | None = None  # the second, low-passed sequential test (slow_glr_ratio > 0)
+    slow_loss_limit: float = np.inf
+
+    def sequential_tests(self, config: MethodConfig) -> list[tuple[str, LossEvidence, float, MethodConfig]]:
+        """Each sequential test that runs: its name ("sequential test", "slow sequential test"), evidence, limit
+        and the configuration it ran with."""
+        tests = [("sequential test", self.loss, self.loss_limit, config),
+                 ("slow sequential test", self.slow_loss, self.slow_loss_limit, slow_test(config))]
+        return [t for t in tests if t[1] is not None]
 
 
 def calibrate_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind_prior: WindPrior | None = None,
@@ -160,9 +169,17 @@ def calibrate_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind
             keep = below
             threshold = calibrate(r_cal[keep], config)
     misfit0 = float(np.mean((r_cal[keep] ** 2).mean(axis=1)))
-    loss, limit = sequential_test(err, drive, valid, usable & (np.arange(n) < cal_end), config)
+    limit_from = usable & (np.arange(n) < cal_end)
+    loss, limit = sequential_test(err, drive, valid, limit_from, config)
+    slow, slow_limit = sequential_test(err, drive, valid, limit_from, slow_test(config))
     return Calibration(fit, curve_source, model, drive, err, validation, threshold, misfit0, float(t[cal_end - 1]),
-                       int(keep.sum()), int((~keep).sum()), float(excluded.sum() * dt), loss, limit)
+                       int(keep.sum()), int((~keep).sum()), float(excluded.sum() * dt), loss, limit, slow, slow_limit)
+
+
+def slow_test(config: MethodConfig) -> MethodConfig:
+    """The second sequential test's configuration: the first's with the slow test's ratio, memory and low-pass."""
+    return replace(config, glr_ratio=config.slow_glr_ratio, glr_memory_s=config.slow_glr_memory_s,
+                   glr_smooth_s=config.slow_glr_smooth_s, slow_glr_ratio=0.0)
 
 
 def sequential_test(err: np.ndarray, drive: Drive, valid: np.ndarray, limit_from: np.ndarray,

@@ -191,22 +191,34 @@ def verdicts(r: np.ndarray, threshold: Threshold, starts: np.ndarray, bias: np.n
     return WindowVerdicts(starts, r, ratio.max(axis=1), first, bias, scale)
 
 
+NO_END = -(2**62)  # no episode has ended yet
+
+
 @dataclass(frozen=True)
 class SequentialAlarms:
-    """A second test's alarms for `detect_episodes`: the samples where it crossed its limit (sorted) and the onset it
-    found at each. `quiet` (samples): after an episode ends, only onsets this long after the end count. The test's
-    drift estimate has learnt the episode's loss by then, so the thruster's return looks to it like the loss of one
-    that pushes the other way until its memory has passed."""
+    """The sequential tests' alarms for `detect_episodes`: the samples where one crossed its limit (sorted), the onset
+    it found at each and its `quiet` (samples): after an episode ends, only onsets this long after the end count. The
+    test's drift estimate has learnt the episode's loss by then, so the thruster's return looks to it like the loss
+    of one that pushes the other way until its memory has passed."""
 
     at: np.ndarray
     onset: np.ndarray
-    quiet: int
+    quiet: np.ndarray
 
-    def next(self, sample: int, onset_from: int) -> int | None:
-        """Index of the first alarm at or after `sample` whose onset is at or after `onset_from`, or None."""
+    def next(self, sample: int, last_end: int) -> int | None:
+        """Index of the first alarm at or after `sample` whose onset is its quiet after `last_end` (the last
+        episode's end) or later, or None."""
         i = int(np.searchsorted(self.at, sample))
-        ok = np.flatnonzero(self.onset[i:] >= onset_from)
+        ok = np.flatnonzero(self.onset[i:] >= last_end + self.quiet[i:])
         return i + int(ok[0]) if len(ok) else None
+
+    @staticmethod
+    def merged(tests: list[SequentialAlarms]) -> SequentialAlarms:
+        """Several tests' alarms as one, in the order they are known."""
+        at = np.concatenate([t.at for t in tests])
+        order = np.argsort(at, kind="stable")
+        return SequentialAlarms(at[order], np.concatenate([t.onset for t in tests])[order],
+                                np.concatenate([t.quiet for t in tests])[order])
 
 
 def _first_clean_run(alarm: np.ndarray, slot: np.ndarray, end_after: int) -> int | None:
@@ -284,9 +296,9 @@ def detect_episodes(residual_fn, starts: np.ndarray, threshold: Threshold, step:
     slot = starts // step
     spans: list[EpisodeSpan] = []
     pos = 0
-    deaf_until = 0  # the sequential test's alarms count from onsets here on (see SequentialAlarms.quiet)
+    last_end = NO_END  # the last episode's end: the sequential tests' alarms count from their quiet after it
     while pos < B:
-        found = _next_alarm(scan, pos, rule, threshold, length, lookahead, sequential, deaf_until)
+        found = _next_alarm(scan, pos, rule, threshold, length, lookahead, sequential, last_end)
         if found is None:
             break
         a, rise, detected, alarm = found
@@ -307,7 +319,7 @@ def detect_episodes(residual_fn, starts: np.ndarray, threshold: Threshold, step:
             e, span = _unsettled_end(scan, span, busy_idx, unsettled)
             restart = e is not None
         if sequential is not None and span.end_sample is not None:  # kept or dropped, the test has learnt it
-            deaf_until = max(deaf_until, span.end_sample + sequential.quiet)
+            last_end = max(last_end, span.end_sample)
         if final is not None and not final(span, scan.verdicts()):
             scan.restore(a, before)
             pos = a + 1
@@ -387,12 +399,12 @@ def _window_alarm(scan: _Scan, pos: int, rule: AlarmRule, threshold: Threshold, 
 
 
 def _next_alarm(scan: _Scan, pos: int, rule: AlarmRule, threshold: Threshold, length: int, lookahead: int,
-                sequential: SequentialAlarms | None, deaf_until: int) -> tuple[int, int, int, str] | None:
+                sequential: SequentialAlarms | None, last_end: int) -> tuple[int, int, int, str] | None:
     """The next alarm from window `pos`, the windows' or the sequential test's, whichever is known sooner; the
     test's episode starts at the window on or before the onset it found."""
     found = _window_alarm(scan, pos, rule, threshold, length, lookahead)
     if sequential is not None:
-        i = sequential.next(int(scan.starts[pos]), deaf_until)
+        i = sequential.next(int(scan.starts[pos]), last_end)
         if i is not None and (found is None or sequential.at[i] < found[2]):
             a = int(np.clip(np.searchsorted(scan.starts, sequential.onset[i], side="right") - 1, pos,
                             len(scan.starts) - 1))

@@ -96,14 +96,16 @@ def episode_timeline(analysis, n: int, N: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def detectable_loss(analysis) -> np.ndarray:
-    """Per thruster (N,): the smallest loss of command that the windows or, where it runs, the sequential test
+    """Per thruster (N,): the smallest loss of command that the windows or, where they run, the sequential tests
     would have raised an alarm for at a typical time of the log (`window_detectable_loss`,
-    glr.LossEvidence.detectable_share), the smaller of the two."""
+    glr.LossEvidence.detectable_share), the smallest of them."""
     loss = window_detectable_loss(analysis)
     cal = analysis.calibration
-    if cal is None or cal.loss is None:
+    if cal is None:
         return loss
-    return np.minimum(loss, cal.loss.detectable_share(cal.loss_limit, analysis.voyage.valid))
+    for _name, ev, limit, _config in cal.sequential_tests(analysis.method):
+        loss = np.minimum(loss, ev.detectable_share(limit, analysis.voyage.valid))
+    return loss
 
 
 def window_detectable_loss(analysis) -> np.ndarray:

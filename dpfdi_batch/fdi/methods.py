@@ -54,6 +54,11 @@ class MethodConfig:
     glr_smooth_s: float = 0.0  # > 0: the test sees the equation error and the commanded forces low-passed over this
     # span (a centred Savitzky-Golay fit, so its alarms are known half the span later): a hull's first-order wave
     # loads, at wave periods, stay out of the evidence and out of the weights its axes get
+    slow_glr_ratio: float = 0.0  # > 0: a second sequential test beside the first, its own limit this multiple of
+    # its median: the equation error low-passed over slow_glr_smooth_s and a drift memory of slow_glr_memory_s, for a
+    # loss under a sea's wave loads that the first (fast, for calm water) test cannot tell from them
+    slow_glr_memory_s: float = 120.0
+    slow_glr_smooth_s: float = 30.0
     isolation: str = "paper"  # paper (total-loss modes from t_d, eq. 8-9) | posterior (partial-loss grid)
     isolation_horizon_s: float = 120.0  # paper isolation: [t_d, t_d + horizon]
     isolation_windows: int = 6  # posterior isolation: at most this many non-overlapping windows
@@ -98,6 +103,7 @@ DEFAULT = replace(
     later_failures=True, later_unless_back=True, end_after_clean_windows=9, back_ratio=0.8, back_min_signature=0.25,
     standing_back_ratio=1.0, end_unsettled=True,
     gain_grid=(1.25, 1.5, 2.0), min_duration_s=240.0, episode_isolation_windows=60, glr_ratio=4.5, glr_memory_s=20.0,
+    slow_glr_ratio=10.0, slow_glr_memory_s=120.0, slow_glr_smooth_s=30.0,  # 2026-12-22, on the tuning seeds (issue 34)
 )
 METHODS: dict[str, MethodConfig] = {"paper": PAPER, "default": DEFAULT}
 

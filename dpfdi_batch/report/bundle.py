@@ -61,6 +61,8 @@ The alarm limit at each time into a window is in `limit.csv` / `limit.parquet` (
 | ratio | - | statistic / the test's alarm limit (over 1 where it rises: an alarm, if sooner than the windows') |
 | thruster | - | the thruster that statistic is for (empty where no loss is evident) |
 | onset_s | s | the onset it was found for |
+| slow_statistic, slow_ratio | - | the same of the slow sequential test (low-passed, longer memory), where it runs |
+| slow_thruster, slow_onset_s | -, s | ...its thruster and onset |
 
 ## replay: each episode's counterfactual replay from its onset
 
@@ -109,7 +111,7 @@ def _write(stage: Path, analysis: Analysis, summary: dict, fit_doc, replays, com
         window = f", the window {lo:.1f} s to {hi:.1f} s"
     tables = {"frame": frame, "windows": _windows(analysis), "limit": _limit(analysis),
               "replay": _replay_table(replays)}
-    if analysis.calibration is not None and analysis.calibration.loss is not None:
+    if analysis.calibration is not None and analysis.calibration.sequential_tests(analysis.method):
         tables["sequential"] = _sequential(analysis, frame["t_s"].to_numpy())
     names = []
     for key, table in tables.items():
@@ -141,10 +143,13 @@ def _sequential(analysis: Analysis, t_s: np.ndarray) -> pl.DataFrame:
     """The sequential test's statistic at each sample of the frame (the window's, where one was given)."""
     cal, t = analysis.calibration, analysis.voyage.t_s
     rows = np.searchsorted(t, t_s)
-    ev = cal.loss
     names = np.array(["", *analysis.voyage.vessel.names])
-    return pl.DataFrame({"t_s": t[rows], "statistic": ev.statistic[rows], "ratio": ev.statistic[rows] / cal.loss_limit,
-                         "thruster": names[ev.thruster[rows] + 1], "onset_s": t[ev.onset[rows]]})
+    columns = {"t_s": t[rows]}
+    for name, ev, limit, _config in cal.sequential_tests(analysis.method):
+        prefix = "" if name == "sequential test" else "slow_"
+        columns.update({f"{prefix}statistic": ev.statistic[rows], f"{prefix}ratio": ev.statistic[rows] / limit,
+                        f"{prefix}thruster": names[ev.thruster[rows] + 1], f"{prefix}onset_s": t[ev.onset[rows]]})
+    return pl.DataFrame(columns)
 
 
 def _limit(analysis: Analysis) -> pl.DataFrame:

@@ -55,6 +55,10 @@ def _shade_episodes(ax, analysis: Analysis, end_s: float) -> None:
         ax.axvline(e.detected_at_s, color="tab:red", lw=1.2, ls="--", label="detection" if k == 0 else None)
 
 
+SEQUENTIAL_LINES = {"sequential test": ("tab:orange", "sequential test of a thruster's loss / its limit"),
+                    "slow sequential test": ("tab:purple", "slow sequential test (low-passed, for seas) / its limit")}
+
+
 def _window_peaks(ax, analysis: Analysis) -> None:
     """One point per detection window: its residual's peak over the threshold, the alarm level at 1."""
     v, t = analysis.verdicts, analysis.voyage.t_s
@@ -62,10 +66,11 @@ def _window_peaks(ax, analysis: Analysis) -> None:
     ax.plot(t[v.starts], np.clip(ratio, 1e-2, None), lw=0.7, color="tab:blue",
             label=f"peak of r / threshold in each {analysis.method.window_s:.0f} s window")
     cal = analysis.calibration
-    if cal is not None and cal.loss is not None and len(v.starts):
-        peak = np.maximum.reduceat(cal.loss.statistic, v.starts) / cal.loss_limit  # the test's peak since each start
-        ax.plot(t[v.starts], np.clip(peak, 1e-2, None), lw=0.7, color="tab:orange",
-                label="sequential test of a thruster's loss / its limit")
+    tests = cal.sequential_tests(analysis.method) if cal is not None and len(v.starts) else []
+    for name, ev, limit, _config in tests:
+        peak = np.maximum.reduceat(ev.statistic, v.starts) / limit  # the test's peak since each start
+        color, label = SEQUENTIAL_LINES[name]
+        ax.plot(t[v.starts], np.clip(peak, 1e-2, None), lw=0.7, color=color, label=label)
     ax.axhline(1.0, color="k", lw=1.0, ls=":", label="alarm level (residual at its threshold, test at its limit)")
     ax.set_yscale("log")
     ax.set_ylabel("peak over its alarm level [-]")

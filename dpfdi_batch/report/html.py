@@ -192,7 +192,8 @@ def _health_table(summary: dict) -> list[str]:
             "<th>smallest loss detection would see</th></tr>"]
     for name, h in health.items():
         d = h.get("detectable_loss")
-        seen = "-" if d is None else ("none: even its total loss would pass unseen" if d >= 1.0 else f"a loss of {d:.0%} of its command")
+        seen = ("-" if d is None else "none: even its total loss would pass unseen" if d >= 1.0
+                else f"a loss of {d:.0%} of its command")
         rows.append(f"<tr><td>{_e(name)}</td><td>{h['effectiveness']:.0%}</td><td>{h['stderr']:.0%}</td>"
                     f"<td>{h['load']:.0%}</td><td>{_e(seen)}</td></tr>")
     rows.append("</table>")

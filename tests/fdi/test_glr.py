@@ -151,3 +151,17 @@ def test_the_low_pass_finds_a_loss_under_wave_frequency_loads():
         hits = ev.crossings(limit)
         assert len(hits) and 4000 <= hits[0] <= 4000 + minute, hits[:3]
         assert ev.thruster[hits[0]] == 1
+
+
+def test_two_tests_alarms_merge_in_the_order_known_each_deaf_for_its_own_memory_after_an_episode():
+    """The fast test (quiet 60 samples after an episode) and the slow one (quiet 720): merged in time; after an
+    episode ending at 1000 the fast test's alarm with an onset at 1100 counts, the slow one's at 1200 does not."""
+    from dpfdi_batch.fdi.detection import NO_END, SequentialAlarms
+
+    fast = SequentialAlarms(np.array([500, 1150]), np.array([480, 1100]), np.array([60, 60]))
+    slow = SequentialAlarms(np.array([300, 1250, 2000]), np.array([250, 1200, 1900]), np.array([720, 720, 720]))
+    both = SequentialAlarms.merged([fast, slow])
+    assert both.at.tolist() == [300, 500, 1150, 1250, 2000] and both.onset.tolist() == [250, 480, 1100, 1200, 1900]
+    assert both.next(0, NO_END) == 0
+    assert both.next(1001, 1000) == 2  # the fast one: 1100 >= 1000 + 60
+    assert both.next(1151, 1000) == 4  # the slow one at 1250 is deaf (1200 < 1720); the one at 2000 is not
