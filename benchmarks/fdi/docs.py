@@ -443,15 +443,23 @@ OUTSIDE_RUNS = (("fdi-outside-tune-baseline.json", "tuning seeds, the default of
                 ("fdi-outside-tune-excursion.json", "tuning seeds, 2026-12-21"),
                 ("fdi-outside-tune-learnt.json", "tuning seeds, 2026-12-21"),
                 ("fdi-outside-tune-confirm.json", "tuning seeds, 2026-12-21"),
-                ("fdi-outside-report-sealed.json", "sealed reporting seeds, run once, 2026-12-21"))
+                ("fdi-outside-report-sealed.json", "sealed reporting seeds, run once, 2026-12-21"),
+                ("fdi-outside-tune-glr-drift.json", "tuning seeds, 2026-12-22"),
+                ("fdi-outside-tune-glr-drift2.json", "tuning seeds, 2026-12-22"),
+                ("fdi-outside-tune-glr-slow.json", "tuning seeds, 2026-12-22"),
+                ("fdi-outside-report2-sealed.json", "sealed reporting seeds, run once, 2026-12-22"))
 SEAS_RUNS = (("fdi-tune-seas-excursion.json", "tuning seeds, 2026-12-21"),
              ("fdi-tune-seas-learnt.json", "tuning seeds, 2026-12-21"),
-             ("fdi-tune-seas-confirm.json", "tuning seeds, 2026-12-21"))
-CALM_RUNS = (("fdi-tune-learnt.json", "tuning seeds, 2026-12-21"),)
-OUTSIDE_HEADLINE = "fdi-outside-report-sealed.json"  # the README's outside targets: the sealed reporting run
-OUTSIDE_HEADLINE_METHODS = (
-    ("default", "the default"),
-    ("default, bias memory learnt, confirmed on its final span", "the candidate of 2026-12-21, not adopted"))
+             ("fdi-tune-seas-confirm.json", "tuning seeds, 2026-12-21"),
+             ("fdi-tune-seas-glr-drift.json", "tuning seeds, 2026-12-22"),
+             ("fdi-tune-seas-glr-slow.json", "tuning seeds, 2026-12-22"))
+CALM_RUNS = (("fdi-tune-learnt.json", "tuning seeds, 2026-12-21"),
+             ("fdi-tune-glr-drift.json", "tuning seeds, every second log, 2026-12-22"),
+             ("fdi-tune-glr-slow.json", "tuning seeds, every second log, 2026-12-22"))
+# the README's outside targets: the sealed reporting runs, (file, method, what it is)
+OUTSIDE_HEADLINE = (
+    ("fdi-outside-report2-sealed.json", "default", "the default since 2026-12-22, with the slow sequential test"),
+    ("fdi-outside-report2-sealed.json", "default until 2026-12-22", "the default before it, on the same seeds"))
 OUTSIDE_COLUMNS = ("run", "method", "vessel", "failures", "detected", "total >= 15 % load", "50 % >= 15 % load",
                    "delay median (s)", "off station within 300 s: an episode", "false alarms",
                    "false alarms per h")
@@ -664,8 +672,8 @@ def blocks(results: Path) -> list[tuple[Path, str, str]]:
                        optional_json(results / "fdi-loss-statistic.json"),
                        optional_json(results / "health-detectable.json"))
     targets = "\n".join(scorecard_lines(report, results))
-    outside = "\n\n".join("\n".join(outside_target_lines(results, OUTSIDE_HEADLINE, m, label))
-                          for m, label in OUTSIDE_HEADLINE_METHODS)
+    outside = "\n\n".join("\n".join(outside_target_lines(results, name, m, label))
+                          for name, m, label in OUTSIDE_HEADLINE)
     return [(benchmarks_md, "fdi-anywhere", anywhere),
             (benchmarks_md, "fdi-episode-end", "\n".join(episode_end_lines(results))),
             (benchmarks_md, "fdi-glr-memory", "\n".join(glr_memory_lines(results))),
