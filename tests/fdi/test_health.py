@@ -108,12 +108,15 @@ def test_an_hour_not_judged_is_null_and_every_summary_is_strict_json(outputs):
 
 
 def test_the_loss_it_could_have_missed_counts_the_sequential_test(outputs, vessel):
-    """Where the sequential test runs, a loss it would find counts as one detection would see: `detectable_loss` is
-    the smaller of the windows' and the test's, and on the busiest thruster the test's is the smaller."""
+    """Where the sequential tests run, a loss one of them would find counts as one detection would see:
+    `detectable_loss` is the smallest of the windows' and each test's, and on the busiest thruster a test's is the
+    smaller."""
     analysis = outputs["fault_free"].analysis
     windows = window_detectable_loss(analysis)
     cal = analysis.calibration
-    test = cal.loss.detectable_share(cal.loss_limit, analysis.voyage.valid)
+    fast = cal.loss.detectable_share(cal.loss_limit, analysis.voyage.valid)
+    slow = cal.slow_loss.detectable_share(cal.slow_loss_limit, analysis.voyage.valid)
+    test = np.minimum(fast, slow)
     got = analysis.health.detectable_loss
     np.testing.assert_allclose(got, np.minimum(windows, test))
     busiest = int(np.argmax(analysis.health.load))
