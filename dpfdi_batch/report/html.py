@@ -55,6 +55,11 @@ def _e(x) -> str:
     return for_html(x)
 
 
+def _when(summary: dict, t_s: float, digits: str) -> str:
+    """A time of the log as HTML: seconds from its start, and its UTC beneath."""
+    return f"{t_s:{digits}} s<br><small>{_e(_utc(summary['start_ns'], t_s))}</small>"
+
+
 def _utc(start_ns: int, t_s: float | None) -> str:
     if t_s is None:
         return "end of log"
@@ -91,13 +96,14 @@ def render(summary: dict, verdict: str, figures: dict[str, bytes], command: str,
         for k, e in enumerate(eps, 1):
             top = sorted(e["probabilities"].items(), key=lambda kv: -kv[1])[:3]
             eff = "-" if e["effectiveness"] is None else f"{e['effectiveness']:.0%}"
-            ended = "ongoing at end of log" if e["ended_at_s"] is None else f"{e['ended_at_s']:.1f} s"
+            ended = "ongoing at end of log" if e["ended_at_s"] is None else _when(summary, e["ended_at_s"], ".1f")
             onset = "-" if e.get("onset_s") is None else (
-                f"{e['onset_s']:.0f} s ({e['onset_interval_s'][0]:.0f} to {e['onset_interval_s'][1]:.0f} s)")
+                f"{_when(summary, e['onset_s'], '.0f')}<br><small>({e['onset_interval_s'][0]:.0f} to "
+                f"{e['onset_interval_s'][1]:.0f} s)</small>")
             parts.append(
-                f"<tr><td>{k}</td><td>{_e(onset)}</td><td>{e['detected_at_s']:.1f} s<br>"
+                f"<tr><td>{k}</td><td>{onset}</td><td>{e['detected_at_s']:.1f} s<br>"
                 f"<small>{_e(_utc(summary['start_ns'], e['detected_at_s']))}"
-                f"{'<br>by ' + _e(e['alarm']) if e.get('alarm') else ''}</small></td><td>{_e(ended)}</td>"
+                f"{'<br>by ' + _e(e['alarm']) if e.get('alarm') else ''}</small></td><td>{ended}</td>"
                 f"<td>{_e(e['thruster'] or 'undecided')}</td>"
                 f"<td>{_group_cell(e)}</td><td>{_e(eff)}</td>"
                 f"<td>{_e(', '.join(f'{n} {p:.2f}' for n, p in top))}</td></tr>")
@@ -175,7 +181,7 @@ def _transients_table(summary: dict) -> list[str]:
     for e in short:
         eff = "-" if e["effectiveness"] is None else f"{e['effectiveness']:.0%}"
         rows.append(f"<tr><td>{e['detected_at_s']:.1f} s<br><small>{_e(_utc(summary['start_ns'], e['detected_at_s']))}"
-                    f"</small></td><td>{e['ended_at_s']:.1f} s</td><td>{_group_cell(e)}"
+                    f"</small></td><td>{_when(summary, e['ended_at_s'], '.1f')}</td><td>{_group_cell(e)}"
                     f"</td><td>{_e(e['thruster'] or 'undecided')}</td>"
                     f"<td>{_e(eff)}</td><td>{e['explained']:.0%}</td></tr>")
     rows.append("</table>")

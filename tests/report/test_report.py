@@ -1,6 +1,7 @@
 """Outputs: the annotated MCAP (checked by the mcap library and by Foxglove's TypeScript reader), the PNG
 figures and the self-contained HTML report (escaped, rendered in headless Chromium)."""
 
+import datetime as dt
 import json
 import os
 import shutil
@@ -127,6 +128,16 @@ def test_the_health_table_says_the_loss_each_thruster_could_hide_in_words(two):
         assert f"<td>{name}</td><td>{h['effectiveness']:.0%}</td>" in page and f"<td>{said}</td></tr>" in page
     assert any(h["detectable_loss"] >= 1.0 for h in summary["thruster_health"].values())
     assert "a thruster delivers 100 % of its command outside episodes" in page
+
+
+def test_an_episode_s_onset_and_end_are_given_in_utc_as_its_detection_is(two):
+    out, summary = two
+    page = (out / "bow_two_episodes.report.html").read_text()
+    start = dt.datetime.fromtimestamp(summary["start_ns"] / 1e9, tz=dt.UTC)
+    first = summary["episodes"][0]
+    for t_s in (first["onset_s"], first["ended_at_s"]):
+        utc = (start + dt.timedelta(seconds=t_s)).strftime("%Y-%m-%d %H:%M:%S UTC")
+        assert f"s<br><small>{utc}</small>" in page, (t_s, utc)
 
 
 def test_text_from_the_log_is_escaped(tmp_path):
