@@ -158,12 +158,22 @@ def render(summary: dict, verdict: str, figures: dict[str, bytes], command: str,
         f"<tr><th>tool</th><td>dpfdi-batch {_e(summary['tool_version'])}, "
         f"Python {_e(platform.python_version())}</td></tr>",
         f"<tr><th>input SHA-256</th><td><code>{_e(input_sha256)}</code></td></tr>",
-        f"<tr><th>pipeline</th><td>{_e(summary['pipeline'])}; velocity {_e(summary['velocity_source'])}</td></tr>",
+        f"<tr><th>logger mapping</th><td>{_e(summary['pipeline'])}; velocity {_e(summary['velocity_source'])}"
+        "</td></tr>",
+        *_processing_row(summary.get("processing")),
         f"<tr><th>parameters</th><td>{_e(params)}</td></tr>",
         f"<tr><th>probabilities</th><td>{_e(summary['probabilities_kind'])}</td></tr></table>",
         "</body></html>",
     ]
     return "\n".join(parts)
+
+
+def _processing_row(processing: dict | None) -> list[str]:
+    """The processing pipeline the run used (name, file, sha256), where the summary records one."""
+    if not processing:
+        return []
+    return [f"<tr><th>processing pipeline</th><td>{_e(processing.get('name', ''))} "
+            f"({_e(processing.get('file', ''))}, SHA-256 <code>{_e(processing.get('sha256', ''))}</code>)</td></tr>"]
 
 
 def _transients_table(summary: dict) -> list[str]:

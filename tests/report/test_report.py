@@ -140,6 +140,15 @@ def test_an_episode_s_onset_and_end_are_given_in_utc_as_its_detection_is(two):
         assert f"s<br><small>{utc}</small>" in page, (t_s, utc)
 
 
+def test_the_run_table_tells_the_logger_mapping_from_the_processing_pipeline(two):
+    out, summary = two
+    page = (out / "bow_two_episodes.report.html").read_text()
+    assert f"<tr><th>logger mapping</th><td>{summary['pipeline']};" in page
+    proc = summary["processing"]
+    assert f"<tr><th>processing pipeline</th><td>{proc['name']} (" in page and proc["sha256"] in page
+    assert "<th>pipeline</th>" not in page
+
+
 def test_text_from_the_log_is_escaped(tmp_path):
     evil = "<script>alert(1)</script>"
     text = (ROOT / "pipelines" / "vessels" / "osv83.toml").read_text().replace('name = "OSV-83"', f'name = "{evil}"')
