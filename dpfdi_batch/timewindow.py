@@ -45,6 +45,13 @@ def parse_time(text: str, start_ns: int, what: str) -> float:
     return t.timestamp() - start_ns / 1e9
 
 
+def utc_text(start_ns: int, t_s: float | None) -> str:
+    """A time of the log as a reader's UTC ('2026-12-14 03:12:00 UTC'; None: the end of the log)."""
+    if t_s is None:
+        return "end of log"
+    return dt.datetime.fromtimestamp(start_ns / 1e9 + t_s, tz=dt.UTC).strftime("%Y-%m-%d %H:%M:%S UTC")
+
+
 def _utc(start_ns: int, t_s: float) -> str:
     return dt.datetime.fromtimestamp(start_ns / 1e9 + t_s, dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
 

@@ -57,6 +57,18 @@ def test_a_utc_window_is_the_same_window(incident, tmp_path):
     assert res.exit_code == 2 and "after the log ends" in res.output
 
 
+def test_the_judged_window_is_echoed_in_utc_too(incident):
+    out, _bundle, summary = incident
+    start = dt.datetime.fromtimestamp(summary["start_ns"] / 1e9, tz=dt.UTC)
+    win = summary["window"]  # its end: the log's last sample at or before --to
+    utc = [(start + dt.timedelta(seconds=t)).strftime("%Y-%m-%d %H:%M:%S UTC") for t in (win["from_s"], win["to_s"])]
+    page = (out / "bow_two_episodes.report.html").read_text()
+    assert f"judged only from {FROM_S:.0f} s ({utc[0]}) to {TO_S:.0f} s ({utc[1]})" in page
+    from dpfdi_batch.report.summary import verdict_text
+
+    assert f"judged from {FROM_S:.0f} s to {TO_S:.0f} s, {utc[0]} to {utc[1]}" in verdict_text(summary)
+
+
 def test_the_replay_figure_is_in_the_report(incident):
     out, _bundle, _summary = incident
     png = out / "bow_two_episodes.replay1.png"

@@ -4,11 +4,11 @@ how the run was made. Figures are embedded; every string read from a log or a fi
 from __future__ import annotations
 
 import base64
-import datetime as dt
 import platform
 
 from ..model.windfit import form_phrase
 from ..safetext import for_html
+from ..timewindow import utc_text as _utc
 
 FIGURE_CAPTIONS = {
     "residual": "Each detection window's residual peak against the alarm level (log scale), and the sequential "
@@ -55,15 +55,18 @@ def _e(x) -> str:
     return for_html(x)
 
 
+def _judged(summary: dict) -> str:
+    """The span of a --from/--to run, in seconds and UTC, escaped."""
+    win, start = summary["window"], summary["start_ns"]
+    return (f"{win['from_s']:.0f} s ({_e(_utc(start, win['from_s']))}) to {win['to_s']:.0f} s "
+            f"({_e(_utc(start, win['to_s']))})")
+
+
 def _when(summary: dict, t_s: float, digits: str) -> str:
     """A time of the log as HTML: seconds from its start, and its UTC beneath."""
     return f"{t_s:{digits}} s<br><small>{_e(_utc(summary['start_ns'], t_s))}</small>"
 
 
-def _utc(start_ns: int, t_s: float | None) -> str:
-    if t_s is None:
-        return "end of log"
-    return dt.datetime.fromtimestamp(start_ns / 1e9 + t_s, tz=dt.UTC).strftime("%Y-%m-%d %H:%M:%S UTC")
 
 
 def render(summary: dict, verdict: str, figures: dict[str, bytes], command: str, input_sha256: str) -> str:
@@ -80,7 +83,7 @@ def render(summary: dict, verdict: str, figures: dict[str, bytes], command: str,
         f"{_e(_utc(summary['start_ns'], 0.0))}, {summary['duration_s']:.0f} s long; method "
         f"<b>{_e(summary['method'])}</b>"
         + (f" (processing pipeline {_e(summary['processing']['name'])})" if summary.get("processing") else "")
-        + (f"; judged only from {summary['window']['from_s']:.0f} s to {summary['window']['to_s']:.0f} s, "
+        + (f"; judged only from {_judged(summary)}, "
            f"calibrated on {summary['window']['calibrated_on_s'][0]:.0f} to "
            f"{summary['window']['calibrated_on_s'][1]:.0f} s" if summary.get("window") else "") + ".</p>",
         f"<div id='verdict' class='verdict {klass}'>{_e(verdict)}</div>",

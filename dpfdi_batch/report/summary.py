@@ -16,6 +16,7 @@ from ..fdi.explain import caveats
 from ..fdi.health import BASIS as HEALTH_BASIS
 from ..model.capability import RESERVE_CAP
 from ..model.windstore import STORE_PRIOR
+from ..timewindow import utc_text
 from .culprit import culprit
 
 FORMAT = "dpfdi.summary/1"
@@ -163,7 +164,9 @@ def verdict_text(doc: dict) -> str:
     """One paragraph for the terminal: what failed, when, how sure."""
     eps = doc["episodes"]
     win = doc.get("window")
-    within = "" if not win else f", judged from {win['from_s']:.0f} s to {win['to_s']:.0f} s"
+    start = doc["start_ns"]
+    within = "" if not win else (f", judged from {win['from_s']:.0f} s to {win['to_s']:.0f} s, "
+                                 f"{utc_text(start, win['from_s'])} to {utc_text(start, win['to_s'])}")
     head = f"{doc['input']} ({doc['vessel']}, {doc['duration_s']:.0f} s, method {doc['method']}{within}): "
     if not eps:
         text = head + "no thruster failure found."
