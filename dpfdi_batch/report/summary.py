@@ -160,13 +160,16 @@ def reserve_phrase(e: dict) -> str:
             f"{e['reserve_before']:.1f}x)")
 
 
+def _judged(win: dict, start_ns: int) -> str:
+    return (f", judged from {win['from_s']:.0f} s to {win['to_s']:.0f} s, {utc_text(start_ns, win['from_s'])} to "
+            f"{utc_text(start_ns, win['to_s'])}")
+
+
 def verdict_text(doc: dict) -> str:
     """One paragraph for the terminal: what failed, when, how sure."""
     eps = doc["episodes"]
     win = doc.get("window")
-    start = doc["start_ns"]
-    within = "" if not win else (f", judged from {win['from_s']:.0f} s to {win['to_s']:.0f} s, "
-                                 f"{utc_text(start, win['from_s'])} to {utc_text(start, win['to_s'])}")
+    within = "" if not win else _judged(win, doc["start_ns"])
     head = f"{doc['input']} ({doc['vessel']}, {doc['duration_s']:.0f} s, method {doc['method']}{within}): "
     if not eps:
         text = head + "no thruster failure found."
