@@ -59,6 +59,9 @@ SEQUENTIAL_LINES = {"sequential test": ("tab:orange", "sequential test of a thru
                     "slow sequential test": ("tab:purple", "slow sequential test (low-passed, for seas) / its limit")}
 
 
+LEGEND_HEADROOM = 50.0  # the top of the log-scale axis, over the data's: room for a legend of two rows
+
+
 def _window_peaks(ax, analysis: Analysis) -> None:
     """One point per detection window: its residual's peak over the threshold, the alarm level at 1."""
     v, t = analysis.verdicts, analysis.voyage.t_s
@@ -73,6 +76,8 @@ def _window_peaks(ax, analysis: Analysis) -> None:
         ax.plot(t[v.starts], np.clip(peak, 1e-2, None), lw=0.7, color=color, label=label)
     ax.axhline(1.0, color="k", lw=1.0, ls=":", label="alarm level (residual at its threshold, test at its limit)")
     ax.set_yscale("log")
+    lo, hi = ax.get_ylim()
+    ax.set_ylim(lo, hi * LEGEND_HEADROOM)  # the legend's rows sit above the data, not over it
     ax.set_ylabel("peak over its alarm level [-]")
 
 

@@ -61,3 +61,28 @@ def test_a_long_log_gets_an_overview_and_a_zoom_on_its_episode(long_log):
     assert hi < 9000 - analysis.method.window_s or lo > 9000 + ZOOM_S  # not in the episode
     page = (tmp / "out" / "three_hours.report.html").read_text()
     assert "id='fig-zooms'" in page and "id='fig-residual'" in page
+
+
+def test_the_detection_overview_s_legend_sits_above_every_line():
+    """The overview's legend (windows, both sequential tests, alarm level, episodes, detections: two rows) is drawn
+    over the axis's headroom, never over a line of the data."""
+    from dpfdi_batch.fdi.analysis import analyze_voyage
+    from dpfdi_batch.fdi.methods import METHODS
+    from dpfdi_batch.report.figures import _shade_episodes, _window_peaks, pyplot
+    from dpfdi_batch.runner import load_voyage
+
+    from ..conftest import sample_path
+
+    analysis = analyze_voyage(load_voyage(sample_path("bow_two_episodes"))[0], METHODS["default"])
+    plt = pyplot()
+    fig, axes = plt.subplots(2, 1, figsize=(11, 6.4), sharex=True)
+    top = axes[0]
+    _window_peaks(top, analysis)
+    _shade_episodes(top, analysis, float(analysis.voyage.t_s[-1]))
+    legend = top.legend(loc="upper left", fontsize=8, ncol=4)  # as residual_figure draws it
+    fig.canvas.draw()
+    bottom = top.transData.inverted().transform((0.0, legend.get_window_extent().y0))[1]
+    lines = [ln for ln in top.get_lines() if len(ln.get_ydata()) > 2]
+    assert len(lines) >= 3  # the windows and both sequential tests
+    assert max(float(np.nanmax(ln.get_ydata())) for ln in lines) < bottom
+    plt.close(fig)
