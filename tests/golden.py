@@ -55,7 +55,7 @@ def _annotated(path: Path) -> dict:
         reader = make_reader(fh, validate_crcs=True)
         copied, written = hashlib.sha256(), hashlib.sha256()
         counts: dict[str, int] = {}
-        sums: dict[str, dict[str, float]] = {}
+        sums: dict[str, dict[str, list[float]]] = {}  # topic -> field path -> [positive, negative] sums
         for _schema, channel, m in reader.iter_messages(log_time_order=False):
             counts[channel.topic] = counts.get(channel.topic, 0) + 1
             head = f"{channel.topic}|{m.log_time}|{m.publish_time}|".encode()

@@ -170,8 +170,9 @@ def calibrate_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind
             threshold = calibrate(r_cal[keep], config)
     misfit0 = float(np.mean((r_cal[keep] ** 2).mean(axis=1)))
     limit_from = usable & (np.arange(n) < cal_end)
-    loss, limit = sequential_test(err, drive, valid, limit_from, config)
-    slow, slow_limit = sequential_test(err, drive, valid, limit_from, slow_test(config))
+    forces = drive.forces_each() if config.glr_ratio > 0 or config.slow_glr_ratio > 0 else None  # once, for both
+    loss, limit = sequential_test(err, forces, dt, valid, limit_from, config)
+    slow, slow_limit = sequential_test(err, forces, dt, valid, limit_from, slow_test(config))
     return Calibration(fit, curve_source, model, drive, err, validation, threshold, misfit0, float(t[cal_end - 1]),
                        int(keep.sum()), int((~keep).sum()), float(excluded.sum() * dt), loss, limit, slow, slow_limit)
 
@@ -182,14 +183,14 @@ def slow_test(config: MethodConfig) -> MethodConfig:
                    glr_smooth_s=config.slow_glr_smooth_s, slow_glr_ratio=0.0)
 
 
-def sequential_test(err: np.ndarray, drive: Drive, valid: np.ndarray, limit_from: np.ndarray,
-                    config: MethodConfig) -> tuple[LossEvidence | None, float]:
-    """The sequential test's evidence of a loss per sample and its limit, set on the samples `limit_from`; none
-    without glr_ratio. The test takes no evidence where the error is held (equation_error) or where its own
-    low-pass (glr_smooth_s) extrapolates: an alarm at a log's first or last samples would be a smoothing's edge."""
+def sequential_test(err: np.ndarray, forces: np.ndarray | None, dt: float, valid: np.ndarray,
+                    limit_from: np.ndarray, config: MethodConfig) -> tuple[LossEvidence | None, float]:
+    """The sequential test's evidence of a loss per sample and its limit, set on the samples `limit_from`, from the
+    equation error and each thruster's commanded force (`Drive.forces_each`); none without glr_ratio. The test
+    takes no evidence where the error is held (equation_error) or where its own low-pass (glr_smooth_s)
+    extrapolates: an alarm at a log's first or last samples would be a smoothing's edge."""
     if config.glr_ratio <= 0:
         return None, np.inf
-    dt, forces = drive.dt, drive.forces_each()
     if config.glr_smooth_s > 0:
         err = smooth(err, dt, config.glr_smooth_s)
         forces = np.stack([smooth(f, dt, config.glr_smooth_s) for f in forces])

@@ -132,8 +132,6 @@ def test_the_low_pass_finds_a_loss_under_wave_frequency_loads():
     """Where the equation error holds a wave-frequency load twenty times its noise (a big hull in a sea), the test on
     the raw error rises no higher in the minute after a loss than it did before it, so no limit tells them apart; on
     the error low-passed over 30 s it crosses its limit within that minute, on the right thruster, and never before."""
-    from types import SimpleNamespace
-
     from dpfdi_batch.fdi.calibration import sequential_test
     from dpfdi_batch.fdi.methods import MethodConfig
 
@@ -141,13 +139,13 @@ def test_the_low_pass_finds_a_loss_under_wave_frequency_loads():
     for seed in (7, 8):
         err, forces = _scene(seed, loss_at=4000)
         err = err + _waves(seed, np.array([20e3, 30e3, 9e5]))
-        drive = SimpleNamespace(dt=DT, forces_each=lambda f=forces: f)
         usable = np.ones(N, dtype=bool)
         before = np.arange(N) < 4000 - minute
-        raw, _ = sequential_test(err, drive, usable, before, MethodConfig("raw", glr_ratio=8.0, glr_memory_s=60.0))
+        raw, _ = sequential_test(err, forces, DT, usable, before,
+                                 MethodConfig("raw", glr_ratio=8.0, glr_memory_s=60.0))
         assert raw.statistic[4000:4000 + minute].max() <= raw.statistic[before].max()
         config = MethodConfig("low-passed", glr_ratio=8.0, glr_memory_s=60.0, glr_smooth_s=30.0)
-        ev, limit = sequential_test(err, drive, usable, before, config)
+        ev, limit = sequential_test(err, forces, DT, usable, before, config)
         hits = ev.crossings(limit)
         assert len(hits) and 4000 <= hits[0] <= 4000 + minute, hits[:3]
         assert ev.thruster[hits[0]] == 1
