@@ -231,3 +231,26 @@ def test_inspect_describes_a_log_its_vessel_file_does_not_fit():
     assert result.exit_code == 0, result.output
     assert "/vessel/pose" in result.output and "cannot be analysed as it is" in result.output
     assert "length 6" in result.output and "5 thrusters" in result.output
+
+
+@pytest.mark.parametrize("sample", SAMPLES, ids=lambda s: s.stem)
+def test_a_model_never_validated_says_so_everywhere(sample, outdir):
+    """Validation on the held-back part of the log, or a note of why there was none, in the summary, the terminal
+    verdict and the report; never a silent `ok` with neither."""
+    from pathlib import Path
+
+    from dpfdi_batch.report.summary import verdict_text
+
+    summary = _summary(sample.stem, "default", outdir)
+    report = (Path(outdir) / f"{sample.stem}.report.html").read_text(encoding="utf-8")
+    assert ("validation" in summary) != ("validation_note" in summary), summary.get("validation_note")
+    said = "Model not validated" in verdict_text(summary)
+    assert said == ("validation_note" in summary)
+    assert ("Model not validated.</strong>" in report) == said
+    assert ("Validation on the held-back part" in report) == (not said)
+    if said:  # the held-back span it names is the last 40 % of the log, and that part lay in an episode or a gap
+        note = summary["validation_note"]
+        lo = summary["duration_s"] * summary["parameters"]["fit_fraction"]
+        assert f"({lo:.0f} to " in note and "inside episodes" in note
+        assert summary["episodes"] and any(e["ended_at_s"] is None or e["ended_at_s"] > lo
+                                           for e in summary["episodes"]), note

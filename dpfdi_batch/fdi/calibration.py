@@ -90,6 +90,7 @@ class Calibration:
     loss_limit: float = np.inf  # ...and the statistic that raises an alarm, set outside the excluded samples
     slow_loss: LossEvidence | None = None  # the second, low-passed sequential test (slow_glr_ratio > 0)
     slow_loss_limit: float = np.inf
+    unvalidated: str = ""  # why the model was not validated (validation None), in words; "" when it was
 
     def sequential_tests(self, config: MethodConfig) -> list[tuple[str, LossEvidence, float, MethodConfig]]:
         """Each sequential test that runs: its name ("sequential test", "slow sequential test"), evidence, limit
@@ -147,6 +148,7 @@ def calibrate_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind
         return trailing_bias(err, usable, starts, memory, least) if config.bias else None
 
     validation = _validate(model, drive, usable, fit_end, cal_end, S, bias_for)
+    unvalidated = "" if validation is not None else _unvalidated(t, dt, valid, excluded, fit_end, cal_end, config)
     if config.threshold == "mu_k_sigma":
         cal_step = S - 1
     else:
@@ -174,7 +176,21 @@ def calibrate_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind
     loss, limit = sequential_test(err, forces, dt, valid, limit_from, config)
     slow, slow_limit = sequential_test(err, forces, dt, valid, limit_from, slow_test(config))
     return Calibration(fit, curve_source, model, drive, err, validation, threshold, misfit0, float(t[cal_end - 1]),
-                       int(keep.sum()), int((~keep).sum()), float(excluded.sum() * dt), loss, limit, slow, slow_limit)
+                       int(keep.sum()), int((~keep).sum()), float(excluded.sum() * dt), loss, limit, slow, slow_limit,
+                       unvalidated)
+
+
+def _unvalidated(t: np.ndarray, dt: float, valid: np.ndarray, excluded: np.ndarray, fit_end: int, cal_end: int,
+                 config: MethodConfig) -> str:
+    """Why no validation window fitted in the held-back part of the calibration span, in words."""
+    held = slice(fit_end, cal_end)
+    in_episodes = float((excluded[held] & valid[held]).sum() * dt)
+    in_gaps = float((~valid[held]).sum() * dt)
+    return (f"no {config.window_s:.0f} s window of the held-back part of the calibration span "
+            f"({t[min(fit_end, len(t) - 1)]:.0f} to {t[cal_end - 1]:.0f} s, its last {1 - config.fit_fraction:.0%}) "
+            f"is free of episodes and gaps ({in_episodes:.0f} s of it inside episodes an earlier pass found, "
+            f"{in_gaps:.0f} s in gaps): the fitted model was not checked on data it was not fitted to, and its "
+            "thresholds rest on the fitted part alone")
 
 
 def slow_test(config: MethodConfig) -> MethodConfig:

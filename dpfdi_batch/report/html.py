@@ -55,6 +55,11 @@ def _e(x) -> str:
     return for_html(x)
 
 
+def _sentence(text: str) -> str:
+    """`text` with its first letter upper case (str.capitalize would lower the rest)."""
+    return text[:1].upper() + text[1:]
+
+
 def _judged(summary: dict) -> str:
     """The span of a --from/--to run, in seconds and UTC, escaped."""
     win, start = summary["window"], summary["start_ns"]
@@ -149,6 +154,9 @@ def render(summary: dict, verdict: str, figures: dict[str, bytes], command: str,
         parts.append(f"<p>Validation on the held-back part ({val['windows']} windows): position error RMS "
                      f"{val['position_rms_m']:.2f} m (max {val['position_max_m']:.2f} m), heading error RMS "
                      f"{val['heading_rms_deg']:.2f} deg (max {val['heading_max_deg']:.2f} deg).</p>")
+    elif summary.get("validation_note"):
+        parts.append(f"<p class=\"warn\"><strong>Model not validated.</strong> "
+                     f"{_e(_sentence(summary['validation_note'].removeprefix('not validated: ')))}.</p>")
     parts.append("<h2>Input warnings</h2>")
     if summary["warnings"]:
         parts.append("<ul>" + "".join(f"<li>{_e(w)}</li>" for w in summary["warnings"]) + "</ul>")

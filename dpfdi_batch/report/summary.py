@@ -117,6 +117,8 @@ def build_summary(analysis: Analysis, input_name: str, vessel_source: str, basel
                              "position_max_m": _num(val.position_max_m, 3),
                              "heading_rms_deg": _num(val.heading_rms_deg, 3),
                              "heading_max_deg": _num(val.heading_max_deg, 3)}
+    elif analysis.calibration is not None and analysis.calibration.unvalidated:
+        doc["validation_note"] = "not validated: " + analysis.calibration.unvalidated
     return doc
 
 
@@ -202,6 +204,8 @@ def verdict_text(doc: dict) -> str:
     prior = doc.get("wind_fit", {}).get("prior", "")
     if prior.startswith(STORE_PRIOR):
         text += f" Wind curves start from the {prior.rsplit(',', 1)[0]}."
+    if doc.get("validation_note"):
+        text += " Model not validated: no held-back window was free of episodes and gaps."
     if doc["status"] == "degraded":
         text += f" Input degraded: {len(doc['warnings'])} warning(s), see the summary."
     return text
