@@ -332,24 +332,59 @@ thinned to each pixel column's extremes, so every excursion shows)."""
     return png_bytes(fig)
 
 
+SAME_COMMAND_SHARE = 0.005  # commands within this share of the largest one everywhere are drawn as one line
+
+
+def command_lines(thrust: np.ndarray, names, groups, named: set,
+                  found_groups: set) -> list[tuple[list[int], str, bool]]:
+    """The lines of the command figure: thrusters with the same command over the whole log (a pair the allocation
+    drives alike) as one line, so none hides under another; each with its label and whether an episode was about
+    it: the thruster named, or its group found with the thruster undecided."""
+    finite = np.isfinite(thrust)
+    scale = SAME_COMMAND_SHARE * max(float(np.abs(thrust[finite]).max()) if finite.any() else 0.0, 1e-9)
+
+    def alike(i: int, j: int) -> bool:
+        both = finite[:, i] & finite[:, j]
+        return bool(both.any() and np.all(np.abs(thrust[both, i] - thrust[both, j]) <= scale))
+
+    lines: list[list[int]] = []
+    for j in range(thrust.shape[1]):
+        same = next((ln for ln in lines if alike(j, ln[0])), None)
+        if same is None:
+            lines.append([j])
+        else:
+            same.append(j)
+    out = []
+    for ln in lines:
+        label = " = ".join(names[j] for j in ln) + (" (one command)" if len(ln) > 1 else "")
+        hit = [names[j] for j in ln if names[j] in named]
+        undecided = sorted({groups[j] for j in ln if groups[j] in found_groups})
+        if hit:
+            label += ", named in an episode" if len(ln) == 1 else f", {' and '.join(hit)} named in an episode"
+        elif undecided:
+            label += f", {'/'.join(undecided)} group found, thruster undecided"
+        out.append((ln, label, bool(hit or undecided)))
+    return out
+
+
 def thrust_figure(analysis: Analysis) -> bytes:
-    """Commanded thrust of every thruster, the isolated ones drawn thick (min/max per pixel column on long logs)."""
+    """Commanded thrust of every thruster (min/max per pixel column on long logs), one line for thrusters with the
+    same command, drawn thick where an episode named the thruster or found its group."""
     plt = pyplot()
     voy = analysis.voyage
+    vessel = voy.vessel
     named = {e.thruster for e in analysis.episodes if e.thruster}
-    groups = {e.group for e in analysis.episodes if not e.thruster and e.group}
+    found_groups = {e.group for e in analysis.episodes if not e.thruster and e.group}
     fig, ax = plt.subplots(figsize=(11, 3.8))
     t, kn = minmax(voy.t_s, voy.thrust / 1e3)
-    for j, th in enumerate(voy.vessel.thrusters):
-        hot = th.name in named or (th.group or th.name) in groups
-        ax.plot(t, kn[:, j], lw=1.6 if hot else 0.6, alpha=1.0 if hot else 0.6,
-                label=th.name + (" (isolated)" if hot else ""))
+    for cols, label, hot in command_lines(voy.thrust, vessel.names, vessel.groups, named, found_groups):
+        ax.plot(t, kn[:, cols[0]], lw=1.6 if hot else 0.6, alpha=1.0 if hot else 0.6, label=label)
     _shade_episodes(ax, analysis, voy.duration_s)
     ax.set_xlabel("time since start of log [s]")
     ax.set_ylabel("commanded thrust [kN]")
     ax.set_title("Thruster commands")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, ncol=4)
+    ax.legend(fontsize=8, ncol=2)
     return png_bytes(fig)
 
 
@@ -379,17 +414,47 @@ def health_figure(analysis: Analysis) -> bytes:
     ax.set_title("Thruster health over the log", fontsize=10)
     ax.grid(axis="x", alpha=0.3)
     ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=2)
-    t, e = minmax(analysis.voyage.t_s, h.timeline)
-    for j, nm in enumerate(h.names):
-        axt.plot(t, e[:, j], color=cols[j], lw=1.2, ls="-" if j % 2 == 0 else "--", label=nm)
+    lines = through_log_lines(h.timeline, h.names, vessel.groups, analysis.episodes, analysis.voyage.t_s)
+    t, e = minmax(analysis.voyage.t_s, np.stack([v for v, _, _ in lines], axis=1))
+    for k, (_v, label, j) in enumerate(lines):
+        axt.plot(t, e[:, k], color=cols[j], lw=1.2, ls="-" if k % 2 == 0 else "--", label=label)
     _shade_episodes(axt, analysis, analysis.voyage.duration_s)
     axt.set_ylim(-0.05, 1.1)
     axt.set_xlabel("time since start of log [s]")
     axt.set_ylabel("expected share of command delivered [-]")
     axt.set_title("Through the log (episodes shaded)", fontsize=10)
     axt.grid(alpha=0.3)
-    axt.legend(fontsize=7, ncol=3, loc="lower left")
+    axt.legend(fontsize=7, ncol=3, loc="upper center", bbox_to_anchor=(0.5, -0.2))  # below: lines run at 0 and 1
     return png_bytes(fig)
+
+
+def through_log_lines(timeline: np.ndarray, names, groups, episodes,
+                      t: np.ndarray) -> list[tuple[np.ndarray, str, int]]:
+    """The health figure's lines through the log: (share of command delivered (n,), label, the thruster whose
+    colour it takes). Each thruster's expected share, except the thrusters of a group that an episode found with
+    the thruster undecided: one line for the group, at the failed one's share (the episode's effectiveness) while
+    undecided and its lowest thruster's elsewhere. The expectation under the pair's probabilities would draw each
+    of a pair at half its command during a total loss of one of them, which no thruster did."""
+    undecided = {e.group for e in episodes if e.thruster is None and e.group}
+    lines, done = [], set()
+    for j, nm in enumerate(names):
+        g = groups[j]
+        if g not in undecided:
+            lines.append((timeline[:, j], nm, j))
+            continue
+        if g in done:
+            continue
+        done.add(g)
+        members = [i for i, gi in enumerate(groups) if gi == g]
+        v = timeline[:, members].min(axis=1)
+        for e in episodes:
+            if e.thruster is None and e.group == g:
+                lo = int(np.searchsorted(t, e.detected_at_s if e.onset_s is None else e.onset_s, side="left"))
+                hi = len(t) if e.ended_at_s is None else int(np.searchsorted(t, e.ended_at_s, side="left"))
+                v[lo:hi] = 0.0 if e.effectiveness is None else e.effectiveness
+        who = " or ".join(names[i] for i in members)
+        lines.append((v, f"{who} (the failed one; undecided which)", j))
+    return lines
 
 
 CAPABILITY_MAX_MPS = 50.0  # the plot's outer ring: a curve beyond it is drawn on it

@@ -86,3 +86,47 @@ def test_the_detection_overview_s_legend_sits_above_every_line():
     assert len(lines) >= 3  # the windows and both sequential tests
     assert max(float(np.nanmax(ln.get_ydata())) for ln in lines) < bottom
     plt.close(fig)
+
+
+def test_thrusters_with_one_command_are_one_line_and_only_what_an_episode_found_is_marked():
+    """A pair the allocation drives alike is one line, so no line hides under another; a group found with its
+    thruster undecided is said so, not that each of its thrusters was isolated; a named thruster is named."""
+    from dpfdi_batch.report.figures import command_lines
+
+    t = np.linspace(0.0, 600.0, 601)
+    bow = 50e3 * np.sin(t / 60.0)
+    thrust = np.stack([bow, bow + 10.0, 80e3 * np.cos(t / 90.0), 20e3 + 0 * t], axis=1)
+    thrust[100:110, 1] = np.nan  # a gap in one of the pair does not split it
+    names, groups = ("bow1", "bow2", "main", "stern"), ("bow", "bow", "main", "stern")
+    lines = command_lines(thrust, names, groups, named=set(), found_groups={"bow"})
+    assert [ln[0] for ln in lines] == [[0, 1], [2], [3]]
+    assert lines[0][1] == "bow1 = bow2 (one command), bow group found, thruster undecided" and lines[0][2]
+    assert "isolated" not in " ".join(ln[1] for ln in lines) and not lines[1][2]
+    named = command_lines(thrust, names, groups, named={"main"}, found_groups=set())
+    assert named[1][1] == "main, named in an episode" and named[1][2] and not named[0][2]
+    apart = thrust.copy()
+    apart[300:, 1] = 0.0  # the pair driven apart (one of them stopped) is two lines
+    assert [ln[0] for ln in command_lines(apart, names, groups, set(), set())] == [[0], [1], [2], [3]]
+
+
+def test_health_through_the_log_draws_an_undecided_pair_as_the_failed_one_not_two_at_half():
+    """A total loss of one of a pair, thruster undecided (p = 0.52 / 0.48): the expectation is about half for each,
+    which no thruster delivered; the figure draws one line for the pair at the failed one's share while the episode
+    lasts, and every other thruster as it was."""
+    from types import SimpleNamespace
+
+    from dpfdi_batch.report.figures import through_log_lines
+
+    t = np.arange(0.0, 1000.0, 1.0)
+    timeline = np.ones((len(t), 3))
+    timeline[400:700, 0], timeline[400:700, 1] = 0.48, 0.52
+    episode = SimpleNamespace(thruster=None, group="bow", effectiveness=0.0, onset_s=400.0, detected_at_s=420.0,
+                              ended_at_s=700.0)
+    lines = through_log_lines(timeline, ("bow1", "bow2", "main"), ("bow", "bow", "main"), [episode], t)
+    assert [label for _, label, _ in lines] == ["bow1 or bow2 (the failed one; undecided which)", "main"]
+    pair = lines[0][0]
+    assert np.all(pair[400:700] == 0.0) and np.all(pair[:400] == 1.0) and np.all(pair[700:] == 1.0)
+    assert np.array_equal(lines[1][0], timeline[:, 2])
+    named = SimpleNamespace(**{**vars(episode), "thruster": "bow1"})
+    assert [label for _, label, _ in through_log_lines(timeline, ("bow1", "bow2", "main"), ("bow", "bow", "main"),
+                                                       [named], t)] == ["bow1", "bow2", "main"]
