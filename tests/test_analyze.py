@@ -36,7 +36,7 @@ def outdir(tmp_path_factory):
     return str(tmp_path_factory.mktemp("out"))
 
 
-# What the default method is known to get wrong on the sample logs (measured, see README "Limits"), each the one
+# What the default method is known to get wrong on the sample logs (measured, see docs/LIMITS.md), each the one
 # check it fails; every other check still runs on these logs, and nothing of another group may be reported.
 KNOWN_MISSES = {
     "stern2_total": "the stern pair carries little of its rating, so the vessel hardly moves",
