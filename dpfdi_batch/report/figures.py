@@ -49,6 +49,14 @@ def _group_colours(groups) -> dict[str, str]:
 
 
 def _shade_episodes(ax, analysis: Analysis, end_s: float) -> None:
+    """Each episode shaded from its detection to its end, with the detection's line; and, where --from/--to set a
+    window to judge, the log outside it greyed (calibrated on, not judged)."""
+    if analysis.detect_between is not None:
+        lo, hi = analysis.detect_between
+        outside = [(a, b) for a, b in ((0.0, lo), (hi, end_s)) if b > a]
+        for k, (a, b) in enumerate(outside):
+            ax.axvspan(a, b, color="0.55", alpha=0.2, lw=0,
+                       label="not judged (outside --from/--to)" if k == 0 else None)
     for k, e in enumerate(analysis.episodes):
         ax.axvspan(e.detected_at_s, e.ended_at_s if e.ended_at_s is not None else end_s, color="tab:red",
                    alpha=0.12, label="episode" if k == 0 else None)
@@ -59,7 +67,13 @@ SEQUENTIAL_LINES = {"sequential test": ("tab:orange", "sequential test of a thru
                     "slow sequential test": ("tab:purple", "slow sequential test (low-passed, for seas) / its limit")}
 
 
-LEGEND_HEADROOM = 50.0  # the top of the log-scale axis, over the data's: room for a legend of two rows
+LEGEND_HEADROOM = 400.0  # the top of the log-scale axis, over the data's: room for a legend of three rows
+
+
+def overview_legend(ax):
+    """The detection overview's legend (up to 7 entries: windows, both tests, alarm level, episode, detection, the
+    judged window) in three rows in the headroom above the data."""
+    return ax.legend(loc="upper left", fontsize=8, ncol=3)
 
 
 def _window_peaks(ax, analysis: Analysis) -> None:
@@ -94,7 +108,7 @@ def residual_figure(analysis: Analysis, ev: Evidence) -> bytes:
     top.set_title(f"Detection over the whole log (method {analysis.method.name}): a window above 1 alarms"
                   + ("" if detail else "; the zoom figure shows the residual itself"))
     top.grid(alpha=0.3, which="both")
-    top.legend(loc="upper left", fontsize=8, ncol=4)
+    overview_legend(top)
     if detail:
         ax = axes[1, 0]
         ax.plot(ev.t_s, ev.residual, lw=0.8, color="tab:blue", label=f"residual r ({analysis.method.residual})")
@@ -318,7 +332,7 @@ thinned to each pixel column's extremes, so every excursion shows)."""
     a1.set_aspect("equal", adjustable="datalim")
     a1.set_title("Track")
     a1.grid(alpha=0.3)
-    a1.legend(fontsize=8)
+    a1.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.16))  # below the axes: over no point
     a2.plot(*minmax(voy.t_s, np.rad2deg(eta[:, 2])), lw=0.6, color="tab:blue", label="measured heading")
     a2.plot(*minmax(ev.t_s, np.rad2deg(ev.predicted[:, 2])), lw=0.8, color="tab:orange", label="model, per window")
     if sp is not None:
@@ -328,7 +342,7 @@ thinned to each pixel column's extremes, so every excursion shows)."""
     a2.set_ylabel("heading psi [deg]")
     a2.set_title("Heading")
     a2.grid(alpha=0.3)
-    a2.legend(fontsize=8)
+    a2.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=3)
     return png_bytes(fig)
 
 
@@ -500,6 +514,17 @@ def capability_figure(analysis: Analysis) -> bytes:
     return png_bytes(fig)
 
 
+REPLAY_TRACK_MIN_M = 5.0  # the replay's track panel shows at least this far each way from the position at onset
+
+
+def replay_track_half_width(offsets: np.ndarray) -> float:
+    """Half the side of the replay's track panel (m): the measured track's farthest point from the onset with a
+    margin, at least REPLAY_TRACK_MIN_M; a replay that drifts further leaves the panel (its legend says how far),
+    where a panel scaled to it would shrink the measured track to a dot."""
+    far = float(np.nanmax(np.abs(offsets))) if np.isfinite(offsets).any() else 0.0
+    return max(REPLAY_TRACK_MIN_M, 1.3 * far)
+
+
 def replay_figure(rep) -> bytes:
     """Counterfactual replay of one episode: track (m from the position at the onset), heading (deg) and residual
     (m) over time, measured against the healthy vessel and each candidate failure run from the onset."""
@@ -507,18 +532,24 @@ def replay_figure(rep) -> bytes:
     fig, (ax, axh, axr) = plt.subplots(1, 3, figsize=(14, 4.4), gridspec_kw={"width_ratios": [1.1, 1, 1]})
     t = rep.t_s - rep.t_s[0]
     x0, y0 = rep.measured[0, 0], rep.measured[0, 1]
+    half = replay_track_half_width(rep.measured[:, :2] - rep.measured[0, :2])
     ax.plot(rep.measured[:, 1] - y0, rep.measured[:, 0] - x0, color="k", lw=2.2, label="measured")
     axh.plot(t, np.rad2deg(np.unwrap(rep.measured[:, 2])), color="k", lw=2.2, label="measured")
     styles = ("--", "-", "-.", ":")
     for m, label in enumerate(rep.labels):
         p = rep.probability[m]
         tag = f"{label}: residual {rep.residual_index[m]:.2f} m" + ("" if np.isnan(p) else f", p = {p:.2f}")
+        off = float(np.max(np.abs(rep.predicted[m, :, :2] - rep.measured[0, :2])))
+        if off > half:
+            tag += f" (leaves the plot: {off:.0f} m off)"
         ls = styles[m % len(styles)]
         ax.plot(rep.predicted[m, :, 1] - y0, rep.predicted[m, :, 0] - x0, ls=ls, lw=1.3, label=tag)
         axh.plot(t, np.rad2deg(np.unwrap(rep.predicted[m, :, 2])), ls=ls, lw=1.3)
         axr.plot(t, rep.residual[m], ls=ls, lw=1.3, label=label)
     ax.plot([0], [0], "ko", ms=5)
-    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlim(-half, half)
+    ax.set_ylim(-half, half)
+    ax.set_aspect("equal", adjustable="box")
     ax.set_xlabel("east of the position at onset [m]")
     ax.set_ylabel("north of the position at onset [m]")
     ax.set_title(f"Episode {rep.episode}: track from the onset at {rep.t_s[0]:.0f} s", fontsize=10)

@@ -64,27 +64,33 @@ def test_a_long_log_gets_an_overview_and_a_zoom_on_its_episode(long_log):
 
 
 def test_the_detection_overview_s_legend_sits_above_every_line():
-    """The overview's legend (windows, both sequential tests, alarm level, episodes, detections: two rows) is drawn
-    over the axis's headroom, never over a line of the data."""
+    """The overview's legend (windows, both sequential tests, alarm level, episodes, detections and, with --from/--to,
+    the part not judged: three rows) is drawn over the axis's headroom, never over a line of the data, and within the
+    axis's width."""
     from dpfdi_batch.fdi.analysis import analyze_voyage
     from dpfdi_batch.fdi.methods import METHODS
-    from dpfdi_batch.report.figures import _shade_episodes, _window_peaks, pyplot
+    from dpfdi_batch.report.figures import _shade_episodes, _window_peaks, overview_legend, pyplot
     from dpfdi_batch.runner import load_voyage
 
     from ..conftest import sample_path
 
-    analysis = analyze_voyage(load_voyage(sample_path("bow_two_episodes"))[0], METHODS["default"])
+    analysis = analyze_voyage(load_voyage(sample_path("bow_two_episodes"))[0], METHODS["default"],
+                              detect_between=(600.0, 2800.0))
     plt = pyplot()
     fig, axes = plt.subplots(2, 1, figsize=(11, 6.4), sharex=True)
     top = axes[0]
     _window_peaks(top, analysis)
     _shade_episodes(top, analysis, float(analysis.voyage.t_s[-1]))
-    legend = top.legend(loc="upper left", fontsize=8, ncol=4)  # as residual_figure draws it
+    legend = overview_legend(top)  # as residual_figure draws it
     fig.canvas.draw()
     bottom = top.transData.inverted().transform((0.0, legend.get_window_extent().y0))[1]
     lines = [ln for ln in top.get_lines() if len(ln.get_ydata()) > 2]
     assert len(lines) >= 3  # the windows and both sequential tests
     assert max(float(np.nanmax(ln.get_ydata())) for ln in lines) < bottom
+    box, axis_box = legend.get_window_extent(), top.get_window_extent()
+    assert len(legend.get_texts()) == 7, [t.get_text() for t in legend.get_texts()]
+    assert box.x1 <= axis_box.x1 and box.x0 >= axis_box.x0
+    assert "not judged (outside --from/--to)" in [t.get_text() for t in legend.get_texts()]
     plt.close(fig)
 
 
@@ -130,3 +136,15 @@ def test_health_through_the_log_draws_an_undecided_pair_as_the_failed_one_not_tw
     named = SimpleNamespace(**{**vars(episode), "thruster": "bow1"})
     assert [label for _, label, _ in through_log_lines(timeline, ("bow1", "bow2", "main"), ("bow", "bow", "main"),
                                                        [named], t)] == ["bow1", "bow2", "main"]
+
+
+def test_the_replay_s_track_panel_is_scaled_to_the_measured_track_not_to_a_replay_that_drifts_away():
+    """A measured track of a metre beside a healthy-vessel replay 120 m away: the panel keeps the measured track
+    readable (at least 5 m each way, its farthest point with a margin); a drift-off of 10 m is all in view."""
+    from dpfdi_batch.report.figures import REPLAY_TRACK_MIN_M, replay_track_half_width
+
+    rng = np.random.default_rng(1)
+    small = rng.normal(0.0, 0.3, (600, 2))
+    assert replay_track_half_width(small) == REPLAY_TRACK_MIN_M
+    drift = np.column_stack([np.linspace(0.0, 10.0, 600), np.zeros(600)])
+    assert 10.0 < replay_track_half_width(drift) < 15.0
