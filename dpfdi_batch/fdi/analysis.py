@@ -363,16 +363,16 @@ GLR_QUIET_MEMORIES = 3.0  # after an episode, the sequential test counts onsets 
 
 def _sequential_alarms(cal: Calibration, config: MethodConfig, dt: float) -> SequentialAlarms | None:
     """The samples where a sequential test of a loss rises over its limit, and the onset it found at each."""
-    tests = [_test_alarms(loss, limit, c, dt) for _name, loss, limit, c in cal.sequential_tests(config)]
+    tests = [_test_alarms(name, loss, limit, c, dt) for name, loss, limit, c in cal.sequential_tests(config)]
     return SequentialAlarms.merged(tests) if tests else None
 
 
-def _test_alarms(loss, limit: float, config: MethodConfig, dt: float) -> SequentialAlarms:
+def _test_alarms(name: str, loss, limit: float, config: MethodConfig, dt: float) -> SequentialAlarms:
     at = loss.crossings(limit)
     ahead = SEQUENTIAL_LOOKAHEAD_S + config.glr_smooth_s / 2  # the centred fits see this far past a sample
     known = np.minimum(at + int(round(ahead / dt)), len(loss.statistic) - 1)
     quiet = np.full(len(at), int(round(GLR_QUIET_MEMORIES * config.glr_memory_s / dt)))
-    return SequentialAlarms(known, loss.onset[at], quiet)
+    return SequentialAlarms(known, loss.onset[at], quiet, (name,) * len(at))
 
 
 def _over_within(detected_sample: int, end_sample: int | None, dt: float, least_s: float) -> bool:

@@ -49,6 +49,7 @@ ALARMS = {
     "window limit": "a window's residual crossed its limit",
     "window evidence": "windows above the reference in a row added up past the CUSUM limit",
     "sequential test": "the sequential test of a thruster's loss on the equation error crossed its limit",
+    "slow sequential test": "the slow sequential test (the equation error low-passed, for seas) crossed its limit",
     "later failure": "a second failure's model stopped explaining the windows of an episode under way",
 }
 
@@ -204,6 +205,7 @@ class SequentialAlarms:
     at: np.ndarray
     onset: np.ndarray
     quiet: np.ndarray
+    test: tuple[str, ...] = ()  # the test that raised each alarm (one of ALARMS); () for "sequential test" all
 
     def next(self, sample: int, last_end: int) -> int | None:
         """Index of the first alarm at or after `sample` whose onset is its quiet after `last_end` (the last
@@ -217,8 +219,13 @@ class SequentialAlarms:
         """Several tests' alarms as one, in the order they are known."""
         at = np.concatenate([t.at for t in tests])
         order = np.argsort(at, kind="stable")
+        names = [n for t in tests for n in (t.test or ("sequential test",) * len(t.at))]
         return SequentialAlarms(at[order], np.concatenate([t.onset for t in tests])[order],
-                                np.concatenate([t.quiet for t in tests])[order])
+                                np.concatenate([t.quiet for t in tests])[order], tuple(names[k] for k in order))
+
+    def name(self, i: int) -> str:
+        """What raised alarm i (ALARMS)."""
+        return self.test[i] if self.test else "sequential test"
 
 
 def _first_clean_run(alarm: np.ndarray, slot: np.ndarray, end_after: int) -> int | None:
@@ -408,7 +415,7 @@ def _next_alarm(scan: _Scan, pos: int, rule: AlarmRule, threshold: Threshold, le
         if i is not None and (found is None or sequential.at[i] < found[2]):
             a = int(np.clip(np.searchsorted(scan.starts, sequential.onset[i], side="right") - 1, pos,
                             len(scan.starts) - 1))
-            found = a, a, int(sequential.at[i]), "sequential test"
+            found = a, a, int(sequential.at[i]), sequential.name(i)
     return found
 
 

@@ -156,10 +156,13 @@ def test_two_tests_alarms_merge_in_the_order_known_each_deaf_for_its_own_memory_
     episode ending at 1000 the fast test's alarm with an onset at 1100 counts, the slow one's at 1200 does not."""
     from dpfdi_batch.fdi.detection import NO_END, SequentialAlarms
 
-    fast = SequentialAlarms(np.array([500, 1150]), np.array([480, 1100]), np.array([60, 60]))
-    slow = SequentialAlarms(np.array([300, 1250, 2000]), np.array([250, 1200, 1900]), np.array([720, 720, 720]))
+    fast = SequentialAlarms(np.array([500, 1150]), np.array([480, 1100]), np.array([60, 60]), ("sequential test",) * 2)
+    slow = SequentialAlarms(np.array([300, 1250, 2000]), np.array([250, 1200, 1900]), np.array([720, 720, 720]),
+                            ("slow sequential test",) * 3)
     both = SequentialAlarms.merged([fast, slow])
     assert both.at.tolist() == [300, 500, 1150, 1250, 2000] and both.onset.tolist() == [250, 480, 1100, 1200, 1900]
+    assert [both.name(i) for i in range(5)] == ["slow sequential test", "sequential test", "sequential test",
+                                                "slow sequential test", "slow sequential test"]  # each says its test
     assert both.next(0, NO_END) == 0
     assert both.next(1001, 1000) == 2  # the fast one: 1100 >= 1000 + 60
     assert both.next(1151, 1000) == 4  # the slow one at 1250 is deaf (1200 < 1720); the one at 2000 is not
