@@ -280,7 +280,8 @@ def _batch_result(items, out: Path, index: Path, page: Path) -> None:
     for it in items:
         found = f"{len(it.episodes)} episode(s)" if it.episodes else "no failure"
         warned = f", {len(it.warnings)} warning(s)" if it.warnings else ""
-        typer.echo(for_terminal(f"{it.status:>8}  " + (it.error if it.error else f"{it.log}: {found}{warned}")))
+        # the verdict, then the input's quality in words: a bare "ok" beside a failure reads as the vessel's health
+        typer.echo(for_terminal(it.error if it.error else f"{it.log}: {found} (input {it.status}{warned})"))
     skipped_n = sum(1 for it in items if it.skipped)
     if skipped_n:
         typer.echo(f"{skipped_n} of {len(items)} logs up to date from an earlier run, not analysed again "

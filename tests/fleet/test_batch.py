@@ -112,6 +112,8 @@ def test_a_second_run_skips_what_is_up_to_date_and_force_redoes_it(tmp_path):
     # each log's line: the verdict, then the input's quality, never a bare "ok" beside a failure
     assert re.search(r"a\.mcap: bow group from \d+ s to the end \(input (ok|degraded), ", text), text
     assert re.search(r"b\.mcap: no failure \(input (ok|degraded), ", text), text
+    assert re.search(r"a\.mcap: 1 episode\(s\) \(input (ok|degraded)", text), text  # the closing list, too
+    assert not re.search(r"^\s*(ok|degraded)\s", text, re.M), text
     text, second = run()
     assert "2 of 2 logs up to date" in text and second["skipped_up_to_date"] == 2
     assert [it["episodes"] for it in second["items"]] == [it["episodes"] for it in first["items"]]
