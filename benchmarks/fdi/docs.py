@@ -447,15 +447,18 @@ OUTSIDE_RUNS = (("fdi-outside-tune-baseline.json", "tuning seeds, the default of
                 ("fdi-outside-tune-glr-drift.json", "tuning seeds, 2026-12-22"),
                 ("fdi-outside-tune-glr-drift2.json", "tuning seeds, 2026-12-22"),
                 ("fdi-outside-tune-glr-slow.json", "tuning seeds, 2026-12-22"),
-                ("fdi-outside-report2-sealed.json", "sealed reporting seeds, run once, 2026-12-22"))
+                ("fdi-outside-report2-sealed.json", "sealed reporting seeds, run once, 2026-12-22"),
+                ("fdi-outside-tune-evidence-group.json", "tuning seeds, 2026-12-25"))
 SEAS_RUNS = (("fdi-tune-seas-excursion.json", "tuning seeds, 2026-12-21"),
              ("fdi-tune-seas-learnt.json", "tuning seeds, 2026-12-21"),
              ("fdi-tune-seas-confirm.json", "tuning seeds, 2026-12-21"),
              ("fdi-tune-seas-glr-drift.json", "tuning seeds, 2026-12-22"),
-             ("fdi-tune-seas-glr-slow.json", "tuning seeds, 2026-12-22"))
+             ("fdi-tune-seas-glr-slow.json", "tuning seeds, 2026-12-22"),
+             ("fdi-tune-seas-evidence-group.json", "tuning seeds, 2026-12-25"))
 CALM_RUNS = (("fdi-tune-learnt.json", "tuning seeds, 2026-12-21"),
              ("fdi-tune-glr-drift.json", "tuning seeds, every second log, 2026-12-22"),
-             ("fdi-tune-glr-slow.json", "tuning seeds, every second log, 2026-12-22"))
+             ("fdi-tune-glr-slow.json", "tuning seeds, every second log, 2026-12-22"),
+             ("fdi-tune-evidence-group.json", "tuning seeds, every second log, 2026-12-25"))
 # the README's outside targets: the sealed reporting runs, (file, method, what it is)
 OUTSIDE_HEADLINE = (
     ("fdi-outside-report2-sealed.json", "default", "the default since 2026-12-22, with the slow sequential test"),
@@ -606,6 +609,27 @@ def outside_target_lines(results: Path, name: str, method: str = "default", labe
     return head + md_table(rows, ("target", "required", "measured", "met"))
 
 
+EPISODE_KINDS = ("episode-kinds-outside-tune.json", "episode-kinds-tune-seas-tune.json")  # episode_kinds.py's files
+
+
+def episode_kind_lines(results: Path, files=EPISODE_KINDS) -> list[str]:
+    """The default's episodes on tuning subsets by what they were (detection, repeat, false alarm), what raised them
+    and what their isolation named: one row per subset, alarm and naming, a column per kind."""
+    rows: dict[tuple[str, str, str], dict[str, int]] = {}
+    for name in files:
+        doc = optional_json(results / name)
+        if doc is None:
+            continue
+        for r in doc["episodes"]:
+            key = (f"`{r['subset']}` ({name}, {doc['meta']['date']})", r["alarm"], r["named"])
+            rows.setdefault(key, {})[r["kind"]] = rows.get(key, {}).get(r["kind"], 0) + 1
+    kinds = ("detection", "repeat", "false alarm")
+    out = ["| subset | raised by | isolation named | " + " | ".join(kinds) + " |", "|---|---|---|---|---|---|"]
+    for (subset, alarm, named), n in sorted(rows.items()):
+        out.append(f"| {subset} | {alarm} | {named} | " + " | ".join(str(n.get(k, 0)) for k in kinds) + " |")
+    return out
+
+
 def sealed_lines() -> list[str]:
     """Every run of a sealed reporting set (benchmarks/results/sealed.json), with its commit and sha256."""
     from benchmarks.sealed import load
@@ -682,6 +706,7 @@ def blocks(results: Path) -> list[tuple[Path, str, str]]:
             (benchmarks_md, "sealed-runs", "\n".join(sealed_lines())),
             (benchmarks_md, "fdi-seas", "\n".join(outside_lines(results, SEAS_RUNS))),
             (benchmarks_md, "fdi-calm-check", "\n".join(outside_lines(results, CALM_RUNS))),
+            (benchmarks_md, "fdi-episode-kinds", "\n".join(episode_kind_lines(results))),
             (readme, "fdi-outside-targets", outside),
             (readme, "fdi-headline", headline(report, optional_json(results / "fdi-fresh-only.json"))),
             (readme, "fdi-targets", targets)]

@@ -208,6 +208,9 @@ CANDIDATES = {
     # issue 34: a confirmed alarm during which the vessel went 3 m or 3 deg off station is an episode however short
     "default, excursion episodes": replace(METHODS["default"], excursion_episodes=True,
                                            name="default, excursion episodes"),
+    # issue 34: an alarm of the windows' accumulated evidence alone stands only where its isolation decides a group
+    "default, evidence needs a group": replace(METHODS["default"], evidence_needs_group=True,
+                                               name="default, evidence needs a group"),
     "leading, 30 s windows, 10 s step": replace(_D, step_s=10.0, window_s=30.0,
                                                 name="leading, 30 s windows, 10 s step"),
     "leading, 60 s windows, 10 s step": replace(_D, step_s=10.0, window_s=60.0,

@@ -269,6 +269,9 @@ class _Judge:
         iso = self.isolate(span, verdicts)
         if iso.explained < c.min_explained:
             return False
+        if c.evidence_needs_group and span.alarm == "window evidence" and (
+                group_probability(iso.probabilities, self.voyage.vessel.groups) < c.decide_probability):
+            return False  # weak evidence that no failure mode picks out: a disturbance, not a thruster's loss
         return not (c.gain_grid and c.isolation == "posterior" and _gain_explains(span, verdicts, self.run, iso))
 
     def lasting(self, span: EpisodeSpan, verdicts: WindowVerdicts, after: int | None = None) -> int | None:
@@ -551,13 +554,19 @@ def _later_failures(span: EpisodeSpan, iso: Isolation, v: WindowVerdicts, run: _
                                                   depth - 1)]
 
 
+def group_probability(p: np.ndarray, groups) -> float:
+    """The probability of the most probable thruster's group: the sum over its members."""
+    best = int(np.argmax(p))
+    return float(sum(pi for pi, g in zip(p, groups, strict=True) if g == groups[best]))
+
+
 def _episode(span: EpisodeSpan, iso: Isolation, config: MethodConfig, voyage: Voyage,
              verdicts_starts: np.ndarray) -> Episode:
     vessel = voyage.vessel
     names, groups = vessel.names, vessel.groups
     p = iso.probabilities
     best = int(np.argmax(p))
-    group_p = float(sum(pi for pi, g in zip(p, groups, strict=True) if g == groups[best]))
+    group_p = group_probability(p, groups)
     decided = config.isolation == "paper" or p[best] >= config.decide_probability
     # a group is named only when it is decided too: a group of one is its thruster, named at the same probability
     group = groups[best] if config.isolation == "paper" or group_p >= config.decide_probability else None

@@ -70,6 +70,8 @@ class MethodConfig:
     model_error: float = 0.15  # posterior isolation: relative model error on a failure's signature
     decide_probability: float = 0.6  # name a thruster only when its probability reaches this
     min_explained: float = 0.0  # reject an alarm unless the best failure mode removes this share of the misfit
+    evidence_needs_group: bool = False  # reject an alarm raised by the windows' accumulated evidence alone (no window
+    # over its limit, no sequential test) unless its isolation decides a group (decide_probability)
     cusum_min_duration_s: float = 0.0  # reject an alarm raised by CUSUM alone that is over sooner than this
     min_duration_s: float = 0.0  # reject any episode over sooner than this after its detection (end known, lasting
     # applied; a later failure's too): a passing excursion (wave drift, a gust), not a thruster that is down; earlier

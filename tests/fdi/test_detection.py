@@ -217,3 +217,33 @@ def test_the_sequential_test_finds_a_dead_thruster_sooner_than_the_windows():
         assert onset < ep[0].detected_at_s <= onset + 30.0, (name, ep[0].detected_at_s)
         assert late[0].detected_at_s >= ep[0].detected_at_s + 5.0, (name, late[0].detected_at_s)
         assert ep[0].onset_s is not None and abs(ep[0].onset_s - onset) <= 30.0
+
+
+def test_an_alarm_of_accumulated_evidence_alone_stands_only_where_its_isolation_decides_a_group():
+    """evidence_needs_group: windows' evidence alone (no window over its limit) whose failure modes pick out no group
+    (three thrusters far apart at p = 0.4 / 0.35 / 0.25) is a disturbance; the same alarm with a decided group stands,
+    and so does a window-limit alarm with no group decided."""
+    from types import SimpleNamespace
+
+    from dpfdi_batch.fdi.analysis import _Judge
+    from dpfdi_batch.fdi.detection import EpisodeSpan, WindowVerdicts
+    from dpfdi_batch.fdi.isolation import Isolation
+
+    def judge(config, p):
+        j = object.__new__(_Judge)
+        j.config, j.dt = config, 0.5
+        j.voyage = SimpleNamespace(vessel=SimpleNamespace(groups=("bow", "port", "stbd")))
+        iso = Isolation(np.array(p), np.full(3, 0.5), np.zeros(3), 2.0, np.zeros((3, 2)), np.zeros(2))  # explains 75 %
+        j.isolate = lambda span, verdicts: iso
+        return j
+
+    verdicts = WindowVerdicts(np.arange(10) * 20, np.zeros((10, 5)), np.full(10, 0.9), np.full(10, -1),
+                              np.zeros((10, 3)), np.ones(10))
+    evidence = EpisodeSpan(2, 5, 100, None, alarm="window evidence")
+    limit = replace(evidence, alarm="window limit")
+    rule = replace(METHODS["default"], evidence_needs_group=True, gain_grid=())
+    spread, decided = [0.4, 0.35, 0.25], [0.9, 0.05, 0.05]
+    assert not judge(rule, spread).confirmed(evidence, verdicts)
+    assert judge(rule, decided).confirmed(evidence, verdicts)
+    assert judge(rule, spread).confirmed(limit, verdicts)
+    assert judge(replace(rule, evidence_needs_group=False), spread).confirmed(evidence, verdicts)
