@@ -29,7 +29,7 @@ SECTIONS: dict[str, tuple[str, ...]] = {
                   "envelope_margin", "envelope_floor_m", "init", "bias", "bias_memory_s", "bias_memories",
                   "bias_least_s", "bias_short_margin", "cusum_reference", "cusum_limit", "cusum_min_duration_s",
                   "glr_ratio", "glr_memory_s", "glr_horizon_s", "glr_grid_s", "glr_smooth_s", "slow_glr_ratio",
-                  "slow_glr_memory_s", "slow_glr_smooth_s", "min_explained",
+                  "slow_glr_memory_s", "slow_glr_smooth_s", "min_explained", "evidence_needs_group",
                   "min_duration_s", "excursion_episodes", "confirm_final", "end_after_clean_windows", "back_ratio",
                   "back_min_signature", "standing_back_ratio", "end_unsettled"),
     "isolation": ("isolation", "isolation_horizon_s", "isolation_windows", "episode_isolation_windows",

@@ -237,12 +237,11 @@ def test_inspect_describes_a_log_its_vessel_file_does_not_fit():
 def test_a_model_never_validated_says_so_everywhere(sample, outdir):
     """Validation on the held-back part of the log, or a note of why there was none, in the summary, the terminal
     verdict and the report; never a silent `ok` with neither."""
-    from pathlib import Path
-
+    from dpfdi_batch.report.html import render
     from dpfdi_batch.report.summary import verdict_text
 
-    summary = _summary(sample.stem, "default", outdir)
-    report = (Path(outdir) / f"{sample.stem}.report.html").read_text(encoding="utf-8")
+    summary = _summary(sample.stem, "default", outdir)  # the page drawn from it here: other tests write the same
+    report = render(summary, verdict_text(summary), {}, "dpfdi-batch analyze", "0" * 64)  # folder with --method paper
     assert ("validation" in summary) != ("validation_note" in summary), summary.get("validation_note")
     said = "Model not validated" in verdict_text(summary)
     assert said == ("validation_note" in summary)

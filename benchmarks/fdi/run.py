@@ -106,7 +106,10 @@ CANDIDATES = {
     "default, ends only once settled": _SETTLED,
     "default, ends unsettled": replace(_ANY_LENGTH, name="default, ends unsettled"),  # the default from then
     "default until 2026-12-14": _D,
-    "default until 2026-12-22": replace(METHODS["default"], slow_glr_ratio=0.0, name="default until 2026-12-22"),
+    "default until 2026-12-22": replace(METHODS["default"], slow_glr_ratio=0.0, evidence_needs_group=False,
+                                        name="default until 2026-12-22"),
+    "default until 2026-12-25": replace(METHODS["default"], evidence_needs_group=False,
+                                        name="default until 2026-12-25"),
     "default, Fourier-form fit": _FOURIER,  # the default until 2026-12-15
     "default, Blendermann-form fit, min explained=0.5": replace(
         _SETTLED, min_explained=0.5, name="default, Blendermann-form fit, min explained=0.5"),

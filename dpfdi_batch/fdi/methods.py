@@ -106,6 +106,7 @@ DEFAULT = replace(
     standing_back_ratio=1.0, end_unsettled=True,
     gain_grid=(1.25, 1.5, 2.0), min_duration_s=240.0, episode_isolation_windows=60, glr_ratio=4.5, glr_memory_s=20.0,
     slow_glr_ratio=10.0, slow_glr_memory_s=120.0, slow_glr_smooth_s=30.0,  # 2026-12-22, on the tuning seeds (issue 34)
+    evidence_needs_group=True,  # 2026-12-25, on the tuning seeds (issue 34; fdi-*-evidence-group.json)
 )
 METHODS: dict[str, MethodConfig] = {"paper": PAPER, "default": DEFAULT}
 

@@ -133,10 +133,14 @@ def test_a_passing_alarm_is_judged_over_at_the_lenient_ratio(tmp_path):
     case = matrix_case("tune", "osv83-any-stern2-total-w15-current-s1")
     (failure,) = case.doc["failures"]
     _, _, voyage = load_case(case, tmp_path)  # simulated into tmp_path
-    a = analyze_voyage(voyage, METHODS["default"])
+    # the alarm is the windows' accumulated evidence, naming no group: since 2026-12-25 (evidence_needs_group) the
+    # default rejects it outright; the rule for passing alarms is looked at without that
+    assert not any(e.detected_at_s < failure["onset_s"] for e in analyze_voyage(voyage, METHODS["default"]).episodes)
+    lenient = replace(METHODS["default"], evidence_needs_group=False)
+    a = analyze_voyage(voyage, lenient)
     assert [e.group for e in a.episodes] == ["stern"] and a.episodes[0].detected_at_s >= failure["onset_s"]
     assert any(300.0 <= e.detected_at_s <= 450.0 for e in a.transients), a.transients
-    strict = analyze_voyage(voyage, replace(METHODS["default"], back_ratio=1.0)).episodes
+    strict = analyze_voyage(voyage, replace(lenient, back_ratio=1.0)).episodes
     assert any(e.detected_at_s < failure["onset_s"] for e in strict)  # what judging passing alarms so would do
 
 
@@ -148,7 +152,9 @@ def test_an_alarm_over_soon_stays_a_transient_though_its_thruster_then_shows_lit
     transient."""
     case = matrix_case("unseen", "psv5-any-stern-total-w12-calm-s8")
     _, _, voyage = load_case(case, tmp_path)  # simulated into tmp_path
-    a = analyze_voyage(voyage, METHODS["default"])
+    default = analyze_voyage(voyage, METHODS["default"])  # since 2026-12-25 that alarm (accumulated evidence
+    assert [e.group for e in default.episodes] == ["stern"] and not default.transients  # naming no group) is none
+    a = analyze_voyage(voyage, replace(METHODS["default"], evidence_needs_group=False))
     assert [e.group for e in a.episodes] == ["stern"] and a.episodes[0].detected_at_s > 2808.5
     assert [(round(e.detected_at_s), round(e.ended_at_s)) for e in a.transients] == [(667, 850)]
 
