@@ -358,6 +358,7 @@ def matrix_case(subset: str, name: str) -> Case:
     raise ValueError(f"no case {name!r} in subset {subset!r}")
 
 
-OUTSIDE_REPORTING = ("outside-report", "outside-report2")  # sealed sets of outside physics, a round each
+# sealed sets of outside physics, a round each
+OUTSIDE_REPORTING = ("outside-report", "outside-report2", "outside-report3")
 SUBSETS = ("ci", "full", "holdout", "long", "tune", "tune-nodrift", "shapes", "report", "fresh", "trips", *UNSEEN_SEEDS,
            "tune-seas", "outside-tune", *OUTSIDE_REPORTING)
