@@ -448,7 +448,8 @@ OUTSIDE_RUNS = (("fdi-outside-tune-baseline.json", "tuning seeds, the default of
                 ("fdi-outside-tune-glr-drift2.json", "tuning seeds, 2026-12-22"),
                 ("fdi-outside-tune-glr-slow.json", "tuning seeds, 2026-12-22"),
                 ("fdi-outside-report2-sealed.json", "sealed reporting seeds, run once, 2026-12-22"),
-                ("fdi-outside-tune-evidence-group.json", "tuning seeds, 2026-12-25"))
+                ("fdi-outside-tune-evidence-group.json", "tuning seeds, 2026-12-25"),
+                ("fdi-outside-report3-sealed.json", "sealed reporting seeds, run once, 2026-12-25"))
 SEAS_RUNS = (("fdi-tune-seas-excursion.json", "tuning seeds, 2026-12-21"),
              ("fdi-tune-seas-learnt.json", "tuning seeds, 2026-12-21"),
              ("fdi-tune-seas-confirm.json", "tuning seeds, 2026-12-21"),
@@ -461,8 +462,8 @@ CALM_RUNS = (("fdi-tune-learnt.json", "tuning seeds, 2026-12-21"),
              ("fdi-tune-evidence-group.json", "tuning seeds, every second log, 2026-12-25"))
 # the README's outside targets: the sealed reporting runs, (file, method, what it is)
 OUTSIDE_HEADLINE = (
-    ("fdi-outside-report2-sealed.json", "default", "the default since 2026-12-22, with the slow sequential test"),
-    ("fdi-outside-report2-sealed.json", "default until 2026-12-22", "the default before it, on the same seeds"))
+    ("fdi-outside-report3-sealed.json", "default", "the default since 2026-12-25, evidence needing a group"),
+    ("fdi-outside-report3-sealed.json", "default until 2026-12-25", "the default before it, on the same seeds"))
 OUTSIDE_COLUMNS = ("run", "method", "vessel", "failures", "detected", "total >= 15 % load", "50 % >= 15 % load",
                    "delay median (s)", "off station within 300 s: an episode", "false alarms",
                    "false alarms per h")
@@ -560,6 +561,31 @@ def outside_lines(results: Path, runs=OUTSIDE_RUNS) -> list[str]:
                 cases = [c for c in doc["cases"] if c["method"] == method and c["condition"]["vessel"] == hull]
                 rows.append(_outside_row(f"`{name}` ({run})", method, hull, cases))
     return md_table(rows, OUTSIDE_COLUMNS) if rows else ["(no results yet)"]
+
+
+HULL_NAMES = {"csad": "CSAD", "gunnerus": "Gunnerus"}  # the outside hulls as the prose names them
+
+
+def outside_hull_lines(results: Path, headline=None) -> list[str]:
+    """The README's sentence on a sealed outside run: per hull, each headline method's losses found and false alarms
+    over all its fault-free time (the rows of the outside table, in words)."""
+    headline = OUTSIDE_HEADLINE if headline is None else headline
+    name = headline[0][0]
+    doc = optional_json(results / name)
+    if doc is None:
+        return ["(no sealed outside run yet)"]
+    parts = []
+    for hull in dict.fromkeys(c["condition"]["vessel"] for c in doc["cases"]):
+        said = []
+        for _name, method, _label in headline:
+            cases = [c for c in doc["cases"] if c["method"] == method and c["condition"]["vessel"] == hull]
+            fails = _failures(cases)
+            alarms, hours, _lo, _hi = _alarm_rate(cases)
+            found = sum(1 for m in _matched(fails) if m)
+            said.append(f"`{method}` found {found} of {len(fails)} losses with {alarms} false alarm"
+                        f"{'' if alarms == 1 else 's'} in {hours:.1f} h")
+        parts.append(f"on {HULL_NAMES.get(hull, hull)}, " + "; ".join(said))
+    return [f"On `{name}` ({doc['meta']['date']}, run once): " + "; ".join(parts) + ".", ""]
 
 
 OUTSIDE_CALM_ENOUGH = ("Hs 1-2 m", "Hs 2-3 m", "Hs 3-4 m")  # issue 34's false-alarm target: seas up to Hs 4 m
@@ -696,8 +722,8 @@ def blocks(results: Path) -> list[tuple[Path, str, str]]:
                        optional_json(results / "fdi-loss-statistic.json"),
                        optional_json(results / "health-detectable.json"))
     targets = "\n".join(scorecard_lines(report, results))
-    outside = "\n\n".join("\n".join(outside_target_lines(results, name, m, label))
-                          for name, m, label in OUTSIDE_HEADLINE)
+    outside = "\n".join(outside_hull_lines(results)) + "\n" + "\n\n".join(
+        "\n".join(outside_target_lines(results, name, m, label)) for name, m, label in OUTSIDE_HEADLINE)
     return [(benchmarks_md, "fdi-anywhere", anywhere),
             (benchmarks_md, "fdi-episode-end", "\n".join(episode_end_lines(results))),
             (benchmarks_md, "fdi-glr-memory", "\n".join(glr_memory_lines(results))),
