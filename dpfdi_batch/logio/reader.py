@@ -20,8 +20,23 @@ from pathlib import Path
 import numpy as np
 import polars as pl
 from mcap.data_stream import ReadDataStream
-from mcap.records import Attachment, Channel, Chunk, Footer, Message, Metadata, Schema, Statistics
-from mcap.stream_reader import StreamReader
+from mcap.opcode import Opcode
+from mcap.records import (
+    Attachment,
+    AttachmentIndex,
+    Channel,
+    Chunk,
+    ChunkIndex,
+    DataEnd,
+    Footer,
+    Header,
+    Message,
+    Metadata,
+    MetadataIndex,
+    Schema,
+    Statistics,
+    SummaryOffset,
+)
 
 from ..errors import LogReadError
 from .decoders import DECODERS, Decoded, DecodeError, schema_problem
@@ -277,6 +292,49 @@ class _Collector:
         if self.unknown_channel:
             self.warnings.append(f"{self.unknown_channel} messages on undeclared channels were ignored")
 
+    def indexed_chunk(self, data: bytes, indexes: list[MessageOffsets]) -> bool:
+        """The messages of one decompressed chunk taken at the offsets its message indexes give, in vectorised steps
+        (no Python per record but one slice per kept message); the other records (schemas, channels) walked in the
+        spans between the messages. False, with nothing taken, where the indexes do not account for the chunk's
+        records exactly (then it is walked record by record)."""
+        found = indexed_messages(data, indexes)
+        if found is None:
+            return False
+        offs, length, channel, log_time, gaps = found
+        for lo, hi in gaps:  # schemas and channels, before the messages they declare
+            self.chunk_records(data[lo:hi])
+        for cid in np.unique(channel).tolist():
+            sel = np.flatnonzero(channel == cid)
+            if cid not in self.channels:
+                self.unknown_channel += len(sel)
+            elif self.keep(cid):
+                first, stop = (offs[sel] + _MESSAGE_HEAD).tolist(), (offs[sel] + 9 + length[sel]).tolist()
+                self.messages(cid, log_time[sel], [data[a: b] for a, b in zip(first, stop, strict=True)])
+            elif self.wanted is not None and cid in self.channels:
+                ok = log_time[sel][log_time[sel] <= INT64_MAX]
+                if len(ok):
+                    seen = self.skipped.setdefault(cid, [0, int(ok[0]), int(ok[0])])
+                    seen[0] += len(ok)
+                    seen[1], seen[2] = min(seen[1], int(ok.min())), max(seen[2], int(ok.max()))
+        return True
+
+    def messages(self, channel_id: int, log_time: np.ndarray, data: list[bytes]) -> None:
+        """`message` for many messages of one kept channel at once, in file order, flushed at the same batch sizes."""
+        good = log_time <= INT64_MAX
+        self.bad_time += int((~good).sum())
+        if not good.all():
+            data = [d for d, g in zip(data, good.tolist(), strict=True) if g]
+            log_time = log_time[good]
+        self.times[channel_id].extend(log_time.astype(np.int64).tolist())
+        at = 0
+        while at < len(data):
+            buf = self.pending[channel_id]
+            take = BATCH - len(buf)
+            buf.extend(data[at: at + take])
+            at += take
+            if len(buf) >= BATCH:
+                self.flush(channel_id)
+
     def chunk_records(self, data: bytes) -> None:
         """Walk the records of one decompressed chunk."""
         off, end = 0, len(data)
@@ -300,6 +358,106 @@ class _Collector:
             elif op == OP_CHANNEL:
                 self.channel(Channel.read(ReadDataStream(io.BytesIO(data[body: body + length]))))
             off = body + length
+
+
+_MESSAGE_HEAD = 9 + 22  # opcode, length; channel, sequence, log time, publish time
+
+
+@dataclass(frozen=True)
+class MessageOffsets:
+    """A message index record: its channel and the offset of each of its messages in the chunk before it."""
+
+    channel_id: int
+    offsets: np.ndarray  # int64
+
+
+def message_offsets(body: bytes) -> MessageOffsets:
+    """A message index record's body (channel u16, byte length u32, then log time u64 and offset u64 per message)
+    read with numpy, where the mcap library reads it entry by entry in Python."""
+    channel_id, nbytes = struct.unpack_from("<HI", body)
+    if 6 + nbytes > len(body) or nbytes % 16:
+        raise ValueError(f"message index of channel {channel_id} claims {nbytes} bytes of entries in a record of "
+                         f"{len(body)}")
+    pairs = np.frombuffer(body, "<u8", nbytes // 8, 6).reshape(-1, 2)
+    return MessageOffsets(channel_id, pairs[:, 1].astype(np.int64))
+
+
+_RECORD_TYPES = {Opcode.ATTACHMENT: Attachment, Opcode.ATTACHMENT_INDEX: AttachmentIndex, Opcode.CHANNEL: Channel,
+                 Opcode.CHUNK: Chunk, Opcode.CHUNK_INDEX: ChunkIndex, Opcode.DATA_END: DataEnd,
+                 Opcode.FOOTER: Footer, Opcode.HEADER: Header, Opcode.METADATA: Metadata,
+                 Opcode.METADATA_INDEX: MetadataIndex, Opcode.SCHEMA: Schema, Opcode.STATISTICS: Statistics,
+                 Opcode.SUMMARY_OFFSET: SummaryOffset}
+
+
+def stream_records(fh, size: int):
+    """The file's records in file order up to its footer, as the mcap library's StreamReader gives them with
+    `emit_chunks` (its record classes; unknown opcodes skipped), but each message index as MessageOffsets read in
+    one numpy step. Raises at the first record the file cuts short or whose length is past the file's size."""
+    if fh.read(len(MAGIC)) != MAGIC:
+        raise ValueError("no MCAP magic at the start")
+    while True:
+        head = fh.read(9)
+        if len(head) < 9:
+            raise EOFError("the file ends inside a record's header")
+        op, length = _HEAD.unpack(head)
+        if length > size:
+            raise ValueError(f"a record (opcode {op}) claims {length} bytes in a file of {size}")
+        body = fh.read(length)
+        if len(body) < length:
+            raise EOFError(f"the file ends inside a record (opcode {op}) of {length} bytes")
+        if op == Opcode.MESSAGE_INDEX:
+            yield message_offsets(body)
+        elif op == Opcode.MESSAGE:
+            yield Message.read(ReadDataStream(io.BytesIO(body)), length)
+        elif op in _RECORD_TYPES:
+            record = _RECORD_TYPES[op].read(ReadDataStream(io.BytesIO(body)))
+            yield record
+            if op == Opcode.FOOTER:
+                return
+
+
+def indexed_messages(data: bytes, indexes: list[MessageOffsets]):
+    """The message records of a decompressed chunk from its message indexes: (offsets, record lengths, channel ids,
+    log times (uint64), the spans between messages that hold other records), in file order; None where the indexes
+    do not account for the chunk's records exactly (an offset past the end, not a message record, overlapping, a
+    channel other than its index's, or a span between messages that is not whole records)."""
+    n = len(data)
+    offs = np.concatenate([ix.offsets for ix in indexes])
+    owner = np.repeat([ix.channel_id for ix in indexes], [len(ix.offsets) for ix in indexes])
+    if not len(offs) or offs.min() < 0 or offs.max() + _MESSAGE_HEAD > n:
+        return None
+    order = np.argsort(offs, kind="stable")
+    offs, owner = offs[order], owner[order]
+    raw = np.frombuffer(data, np.uint8)
+    at = offs[:, None] + np.arange(_MESSAGE_HEAD)
+    head = raw[at]  # (m, 31): each message's opcode, length and fixed fields
+    length = np.ascontiguousarray(head[:, 1:9]).view("<u8")[:, 0].astype(np.int64)
+    channel = np.ascontiguousarray(head[:, 9:11]).view("<u2")[:, 0].astype(np.int64)
+    log_time = np.ascontiguousarray(head[:, 15:23]).view("<u8")[:, 0]
+    ends = offs + 9 + length
+    if (np.any(head[:, 0] != OP_MESSAGE) or np.any(length < 22) or ends.max() > n or np.any(ends[:-1] > offs[1:])
+            or np.any(channel != owner)):
+        return None
+    starts = np.concatenate([[0], ends])
+    stops = np.concatenate([offs, [n]])
+    held = np.flatnonzero(stops > starts)  # spans that hold records other than messages (rarely any)
+    gaps = list(zip(starts[held].tolist(), stops[held].tolist(), strict=True))
+    if any(not _whole_records(data, a, b) for a, b in gaps):
+        return None
+    return offs, length, channel, log_time, gaps
+
+
+def _whole_records(data: bytes, lo: int, hi: int) -> bool:
+    """Whether data[lo:hi] is a run of whole records none of which is a message (the index would have named it)."""
+    off = lo
+    while off < hi:
+        if off + 9 > hi:
+            return False
+        op, length = _HEAD.unpack_from(data, off)
+        if op in (0, OP_MESSAGE) or off + 9 + length > hi:
+            return False
+        off += 9 + length
+    return True
 
 
 def _frames_to_topic(col: _Collector, cid: int) -> TopicData:
@@ -395,32 +553,45 @@ def _open_log(path: Path):
 
 
 def _read_records(fh: _Hashing, col: _Collector, size: int) -> _Ending:
-    """Every record up to the footer into `col`; a file that ends early or breaks is read up to where it does."""
+    """Every record up to the footer into `col`; a file that ends early or breaks is read up to where it does. A
+    chunk is read once the message indexes that follow it have come (the next record that is not one)."""
     ended = _Ending()
-    reader = StreamReader(fh, emit_chunks=True, record_size_limit=max(size, 1))
+    chunk: Chunk | None = None
+    indexes: list[MessageOffsets] = []
     try:
-        for record in reader.records:
+        for record in stream_records(fh, size):
+            if chunk is not None and isinstance(record, MessageOffsets):
+                indexes.append(record)
+                continue
+            if chunk is not None:
+                ended.bad_chunks += not _read_chunk(col, chunk, indexes)
+                chunk, indexes = None, []
             if isinstance(record, Footer):
                 ended.complete = True
                 break  # what follows the footer (the closing magic) is not a record
             if isinstance(record, Chunk):
-                ended.bad_chunks += not _read_chunk(col, record)
+                chunk = record
             elif isinstance(record, Statistics):
                 ended.stats = record
-            else:
+            elif not isinstance(record, MessageOffsets):
                 col.record(record)
     except LogReadError:
         raise
     except Exception as err:
         col.warnings.append(f"file ends early or is damaged at about byte {fh.tell()} of {size} "
                             f"({type(err).__name__}: {err}); read what came before")
+    if chunk is not None:  # the last chunk before the file ended or broke, its indexes as far as they came
+        ended.bad_chunks += not _read_chunk(col, chunk, indexes)
     return ended
 
 
-def _read_chunk(col: _Collector, chunk: Chunk) -> bool:
-    """The chunk's records into `col`; False (with a warning) when it is damaged and was skipped."""
+def _read_chunk(col: _Collector, chunk: Chunk, indexes: list[MessageOffsets] = ()) -> bool:
+    """The chunk's records into `col`, at its message indexes' offsets where they account for it exactly, else
+    record by record; False (with a warning) when it is damaged and was skipped."""
     try:
-        col.chunk_records(decompress_chunk(chunk))
+        data = decompress_chunk(chunk)
+        if not (indexes and col.indexed_chunk(data, indexes)):
+            col.chunk_records(data)
     except LogReadError:
         raise
     except Exception as err:

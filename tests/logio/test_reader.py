@@ -1,5 +1,7 @@
 """Reading MCAP logs, including every kind of damage a logger produces."""
 
+import struct
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -163,3 +165,55 @@ def test_a_field_whose_messages_disagree_on_its_shape_is_left_out_and_named(smal
     mapping.write_text((ROOT / "pipelines" / "osc.toml").read_text().replace('field = "psi"', 'field = "status"'))
     with pytest.raises(DpfdiError, match=r"has no field 'status' \(field 'status' was left out: it holds values"):
         load_voyage(log, None, mapping)
+
+
+def _same_topics(a, b) -> None:
+    assert a.topics.keys() == b.topics.keys()
+    for name, t in a.topics.items():
+        assert np.array_equal(t.log_time_ns, b.topics[name].log_time_ns), name
+        assert t.frame.equals(b.topics[name].frame), name
+
+
+def _message_index_at(path) -> int:
+    """Byte position of the first message index record of a file (its opcode)."""
+    data = path.read_bytes()
+    off = 8
+    while off < len(data):
+        op, length = struct.unpack_from("<BQ", data, off)
+        if op == 0x07:
+            return off
+        off += 9 + length
+    raise AssertionError("no message index")
+
+
+def test_chunks_are_read_at_their_message_index_offsets_and_a_wrong_index_falls_back_to_the_walk(tmp_path,
+                                                                                                 monkeypatch):
+    """Issue 39: every chunk of a sample is read from its message indexes, and the topics are those of the
+    record-by-record walk exactly; a message index whose offset points into a payload is not trusted: that chunk is
+    walked, with the same result and no warning."""
+    import dpfdi_batch.logio.reader as reader
+
+    path = sample_path("bow1_total")
+    used = []
+    real = reader._Collector.indexed_chunk
+    monkeypatch.setattr(reader._Collector, "indexed_chunk", lambda self, d, ix: used.append(real(self, d, ix)) or
+                        used[-1])
+    indexed = read_log(path)
+    assert used and all(used)
+    monkeypatch.setattr(reader._Collector, "indexed_chunk", lambda self, d, ix: False)
+    walked = read_log(path)
+    _same_topics(indexed, walked)
+    assert indexed.warnings == walked.warnings and indexed.intact
+
+    bad = tmp_path / "bad_index.mcap"
+    data = bytearray(path.read_bytes())
+    at = _message_index_at(path) + 9 + 6 + 8  # the first entry's offset, after channel, length and its log time
+    data[at: at + 8] = struct.pack("<Q", struct.unpack_from("<Q", data, at)[0] + 3)
+    bad.write_bytes(bytes(data))
+    used.clear()
+    monkeypatch.setattr(reader._Collector, "indexed_chunk", lambda self, d, ix: used.append(real(self, d, ix)) or
+                        used[-1])
+    damaged = read_log(bad)
+    assert used.count(False) == 1 and used.count(True) == len(used) - 1
+    _same_topics(damaged, walked)
+    assert damaged.warnings == walked.warnings
