@@ -16,6 +16,8 @@ from ..fdi.docs import optional_json, results_folder, write_blocks
 
 ROOT = Path(__file__).resolve().parents[2]
 STAGES = ("ingest", "analyze_summary_only", "analyze_with_report", "analyze_full")
+INDEXED_READ = ("speed-2026-12-25.json", "2026-12-25",  # the run after the indexed read (issue 39), its command
+                "python -m benchmarks.speed.run --hours 1 6 --results benchmarks/results/speed-2026-12-25.json")
 
 
 def _row(r: dict) -> str:
@@ -74,7 +76,8 @@ def ceiling_lines(c: dict | None) -> list[str]:
 
 
 def section(rows: list[dict], writers: dict | None, encodings: list[dict] | None = None,
-            fleet: dict | None = None, night: dict | None = None, ceiling: dict | None = None) -> str:
+            fleet: dict | None = None, night: dict | None = None, ceiling: dict | None = None,
+            later: dict | None = None) -> str:
     lines = ["| log | messages | bare read + decode | ingest (read, resample) | analyze, summary only | "
              "+ PNG/HTML report | + annotated MCAP | annotated copy alone (plain file copy) | episodes |",
              "|---|---|---|---|---|---|---|---|---|", *(_row(r) for r in rows), ""]
@@ -82,6 +85,17 @@ def section(rows: list[dict], writers: dict | None, encodings: list[dict] | None
         per_h = [f"{r['hours']:g} h: {r['analyze_full']['wall_s'] / r['hours']:.1f} s per hour of log" for r in rows]
         lines += ["Cost per hour of log, `analyze` with every output (wall time of a fresh process, imports "
                   "included): " + "; ".join(per_h) + ".", ""]
+    if later:
+        lines += [f"A later run, on {later['date']}, after issue 39's first step (the read at the message indexes' "
+                  f"offsets; `{later['command']}`, `benchmarks/results/{later['file']}`), with each row's read "
+                  "alone:", "", "| log | messages | bare read + decode | read_log alone | ingest (read, resample) | "
+                  "analyze, summary only | + PNG/HTML report | + annotated MCAP | annotated copy alone (plain file "
+                  "copy) | episodes |", "|---|---|---|---|---|---|---|---|---|---|"]
+        for r in later["rows"]:
+            read = f"{r['stages']['read']:.2f} s ({r['stages']['read'] / r['bare']['wall_s']:.2f}x)"
+            cells = _row(r).split(" | ")
+            lines.append(" | ".join([*cells[:3], read, *cells[3:]]))
+        lines.append("")
     if writers:
         n = writers["messages"]
         fox = writers.get("foxglove_sdk_s")
@@ -110,9 +124,12 @@ def blocks(results: Path) -> list[tuple[Path, str, str]]:
     def optional(name: str):
         return optional_json(results / name)
 
+    indexed = optional(INDEXED_READ[0])
+    file, day, command = INDEXED_READ
+    later = None if indexed is None else {"rows": indexed, "file": file, "date": day, "command": command}
     return [(ROOT / "docs" / "BENCHMARKS.md", "speed",
              section(sorted(rows, key=lambda r: r["hours"]), optional("writers.json"), optional("encodings.json"),
-                     optional("fleet.json"), optional("fleet-night.json"), optional("fleet-ceiling.json")))]
+                     optional("fleet.json"), optional("fleet-night.json"), optional("fleet-ceiling.json"), later))]
 
 
 def main(argv=None) -> int:
