@@ -346,9 +346,12 @@ def section(report: dict, tune: dict | None, ident: dict | None = None, true_win
     return "\n".join(lines)
 
 
+HEADLINE_METHODS = ("default", "paper", "dp warning 3 m/3 deg")  # the README's rows; every variant is in BENCHMARKS
+
+
 def headline(report: dict, fresh: dict | None = None) -> str:
     rows = {(r["method"], r["severity"]): r for r in report["tables"]["targets"]}
-    overall = {r["method"]: r for r in report["tables"]["overall"]}
+    overall = {r["method"]: r for r in report["tables"]["overall"] if r["method"] in HEADLINE_METHODS}
     out = [f"Measured in calm water on the project simulator's reporting seeds 3 and 4 ({report['meta']['cases']} "
            "simulated logs, onsets anywhere, hull and controller off the vessel file; `docs/BENCHMARKS.md`, "
            f"{report['meta']['date']}), with the methods as they were then (`default` is the default until "
@@ -368,6 +371,8 @@ def headline(report: dict, fresh: dict | None = None) -> str:
         hours = next(iter(ff.values()))["fault_free_hours"] if ff else 0
         out += ["", f"False alarms per hour on {hours:.0f} h of fault-free logs of two further seeds, both vessels "
                 f"(`fdi-fresh-only.json`, {fresh['meta']['date']}): {said}."]
+    out += ["", "The variants of the default measured on the same seeds are in `docs/BENCHMARKS.md` (\"Onsets "
+            "anywhere\")."]
     return "\n".join(out)
 
 
