@@ -68,6 +68,12 @@ class CaseResult:
     transient_alarms: int = 0  # shorter alarms no failure explains
 
 
+def during_failure(detected_at_s: float, failures: Sequence[TrueFailure]) -> bool:
+    """Whether an alarm came while a failure was on (or within 60 s of its end): one that matched no failure is then
+    the same failure seen again (a repeat), not a false alarm."""
+    return any(f.onset_s <= detected_at_s <= (f.end_s if f.end_s is not None else np.inf) + 60.0 for f in failures)
+
+
 def match(episodes: Sequence[dict], failures: Sequence[TrueFailure]) -> tuple[list[dict | None], int, int]:
     """Each failure takes the first unused episode detected within MATCH_WINDOW_S of its onset (and before
     its end); an episode left over while a failure lasts is a repeat (the same failure reported again), any
@@ -83,13 +89,8 @@ def match(episodes: Sequence[dict], failures: Sequence[TrueFailure]) -> tuple[li
         if hit is not None:
             used.add(hit)
         out.append(None if hit is None else episodes[hit])
-    # an episode detected while a failure is on and that did not match is the same failure seen again
-    def during_failure(e):
-        return any(f.onset_s <= e["detected_at_s"] <= (f.end_s if f.end_s is not None else np.inf) + 60.0
-                   for f in failures)
-
     left = [e for i, e in enumerate(episodes) if i not in used]
-    false = sum(1 for e in left if not during_failure(e))
+    false = sum(1 for e in left if not during_failure(e["detected_at_s"], failures))
     return out, false, len(left) - false
 
 

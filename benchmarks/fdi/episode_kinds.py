@@ -17,7 +17,7 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from datetime import date
 
-from dpfdi_batch.evaluation import match
+from dpfdi_batch.evaluation import during_failure, match
 from dpfdi_batch.fdi.analysis import analyze_voyage
 from dpfdi_batch.fdi.explain import caveats
 from dpfdi_batch.fdi.methods import DEFAULT
@@ -36,9 +36,8 @@ def case_episodes(case) -> list[dict]:
     hit = {id(m) for m in matched if m is not None}
     rows = []
     for k, (e, d) in enumerate(zip(analysis.episodes, docs, strict=True)):
-        during = any(f.onset_s <= e.detected_at_s <= (f.end_s if f.end_s is not None else float("inf")) + 60.0
-                     for f in failures)
-        kind = "detection" if id(d) in hit else "repeat" if during else "false alarm"
+        kind = ("detection" if id(d) in hit else "repeat" if during_failure(e.detected_at_s, failures)
+                else "false alarm")
         said = caveats(analysis, k)
         rows.append({"case": case.name, "kind": kind, "alarm": e.span.alarm, "detected_at_s": e.detected_at_s,
                      "lasted_s": None if e.ended_at_s is None else round(e.ended_at_s - e.detected_at_s, 1),

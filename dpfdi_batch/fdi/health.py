@@ -88,11 +88,17 @@ def episode_timeline(analysis, n: int, N: int) -> tuple[np.ndarray, np.ndarray]:
         p = np.asarray(iso.probabilities, dtype=float)
         m = p * est + (1.0 - p) * base
         v = p * (1.0 - p) * (est - base) ** 2 + p * ESTIMATE_STDERR**2
-        start = ep.detected_at_s if ep.onset_s is None else ep.onset_s
-        lo = int(np.searchsorted(t, start, side="left"))
-        hi = n if ep.ended_at_s is None else int(np.searchsorted(t, ep.ended_at_s, side="left"))
+        lo, hi = episode_samples(t, ep)
         mean[lo:hi], var[lo:hi] = m, v
     return mean, var
+
+
+def episode_samples(t: np.ndarray, ep) -> tuple[int, int]:
+    """The samples [lo, hi) an episode covers: from its onset (its detection where no onset was estimated) to its
+    end (the log's end while it lasts)."""
+    start = ep.detected_at_s if ep.onset_s is None else ep.onset_s
+    lo = int(np.searchsorted(t, start, side="left"))
+    return lo, len(t) if ep.ended_at_s is None else int(np.searchsorted(t, ep.ended_at_s, side="left"))
 
 
 def detectable_loss(analysis) -> np.ndarray:

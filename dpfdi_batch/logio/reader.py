@@ -203,9 +203,13 @@ class _Collector:
         """Count and time a message of a topic not asked for (declared channels only)."""
         if channel_id not in self.channels or log_time > INT64_MAX:
             return
-        seen = self.skipped.setdefault(channel_id, [0, log_time, log_time])
-        seen[0] += 1
-        seen[1], seen[2] = min(seen[1], log_time), max(seen[2], log_time)
+        self.tally_skipped(channel_id, 1, log_time, log_time)
+
+    def tally_skipped(self, channel_id: int, count: int, first: int, last: int) -> None:
+        """Add `count` skipped messages of a declared channel, log times `first` to `last`."""
+        seen = self.skipped.setdefault(channel_id, [0, first, last])
+        seen[0] += count
+        seen[1], seen[2] = min(seen[1], first), max(seen[2], last)
 
     def skipped_topics(self) -> dict[str, SkippedTopic]:
         """The topics not asked for; one whose schema no decoder can read is named undecodable instead, as it
@@ -310,12 +314,10 @@ class _Collector:
             elif self.keep(cid):
                 first, stop = (offs[sel] + _MESSAGE_HEAD).tolist(), (offs[sel] + 9 + length[sel]).tolist()
                 self.messages(cid, log_time[sel], [data[a: b] for a, b in zip(first, stop, strict=True)])
-            elif self.wanted is not None and cid in self.channels:
+            elif self.wanted is not None:
                 ok = log_time[sel][log_time[sel] <= INT64_MAX]
                 if len(ok):
-                    seen = self.skipped.setdefault(cid, [0, int(ok[0]), int(ok[0])])
-                    seen[0] += len(ok)
-                    seen[1], seen[2] = min(seen[1], int(ok.min())), max(seen[2], int(ok.max()))
+                    self.tally_skipped(cid, len(ok), int(ok.min()), int(ok.max()))
         return True
 
     def messages(self, channel_id: int, log_time: np.ndarray, data: list[bytes]) -> None:

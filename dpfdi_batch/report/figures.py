@@ -12,6 +12,7 @@ import numpy as np
 
 from ..fdi.analysis import Analysis
 from ..fdi.evidence import Evidence
+from ..fdi.health import episode_samples
 from ..model.windfit import BLENDERMANN_PRIOR
 from .culprit import culprit
 from .decimate import extremes, minmax
@@ -463,8 +464,7 @@ def through_log_lines(timeline: np.ndarray, names, groups, episodes,
         v = timeline[:, members].min(axis=1)
         for e in episodes:
             if e.thruster is None and e.group == g:
-                lo = int(np.searchsorted(t, e.detected_at_s if e.onset_s is None else e.onset_s, side="left"))
-                hi = len(t) if e.ended_at_s is None else int(np.searchsorted(t, e.ended_at_s, side="left"))
+                lo, hi = episode_samples(t, e)
                 v[lo:hi] = 0.0 if e.effectiveness is None else e.effectiveness
         who = " or ".join(names[i] for i in members)
         lines.append((v, f"{who} (the failed one; undecided which)", j))
