@@ -1,6 +1,6 @@
 """Sealed reporting sets (benchmarks/sealed.py): every recorded run of one is still the file it was."""
 
-from benchmarks.fdi.matrix import OUTSIDE_TUNING_SEEDS
+from benchmarks.fdi.matrix import FRESH_SEEDS, OUTSIDE_TUNING_SEEDS, REPORTING_SEEDS, TUNING_SEEDS, UNSEEN_SEEDS
 from benchmarks.sealed import ROOT, load, sha256
 
 
@@ -17,3 +17,6 @@ def test_sealed_seeds_are_not_tuning_seeds():
     for name, s in load()["sets"].items():
         if name.startswith("outside"):
             assert not set(s["seeds"]) & set(OUTSIDE_TUNING_SEEDS)
+        else:  # the project simulator's: no seed any other subset uses
+            used = {*TUNING_SEEDS, *REPORTING_SEEDS, *FRESH_SEEDS, *(x for v in UNSEEN_SEEDS.values() for x in v)}
+            assert not set(s["seeds"]) & used, name

@@ -347,6 +347,10 @@ def matrix(subset: str) -> list[Case]:
         from benchmarks.sealed import seeds  # set per round, so a round's choices never saw its seeds
 
         return outside(seeds(subset))
+    if subset in CALM_REPORTING:  # `report`'s matrix on seeds drawn once after a round's choices, sealed likewise
+        from benchmarks.sealed import seeds
+
+        return anywhere(seeds(subset), 12.0)
     raise ValueError(f"unknown subset {subset!r}: {', '.join(SUBSETS)}")
 
 
@@ -360,5 +364,7 @@ def matrix_case(subset: str, name: str) -> Case:
 
 # sealed sets of outside physics, a round each
 OUTSIDE_REPORTING = ("outside-report", "outside-report2", "outside-report3")
+# sealed sets of the project simulator's calm-water matrix (`report`'s), a round each
+CALM_REPORTING = ("calm-report",)
 SUBSETS = ("ci", "full", "holdout", "long", "tune", "tune-nodrift", "shapes", "report", "fresh", "trips", *UNSEEN_SEEDS,
-           "tune-seas", "outside-tune", *OUTSIDE_REPORTING)
+           "tune-seas", "outside-tune", *OUTSIDE_REPORTING, *CALM_REPORTING)
