@@ -17,7 +17,7 @@ from dpfdi_batch.fdi.methods import METHODS, check_config, method_from_parameter
 from dpfdi_batch.report.contract import summary_problems
 from dpfdi_batch.resources import scenario_path
 from dpfdi_batch.runner import analyze_file, load_voyage
-from dpfdi_batch.simulator import load_scenario
+from dpfdi_batch.simulator import load_scenario, resolve_vessel
 from dpfdi_batch.simulator.samples import SAMPLES
 
 from .conftest import ROOT, SHARED, sample_path, scenario_truth
@@ -46,11 +46,13 @@ KNOWN_MISSES = {
 
 
 @pytest.mark.parametrize("sample", SAMPLES, ids=lambda s: s.stem)
-def test_default_method_finds_the_true_episodes(sample, outdir, vessel):
+def test_default_method_finds_the_true_episodes(sample, outdir):
     summary = _summary(sample.stem, "default", outdir)
+    truth = scenario_truth(sample.stem)
+    vessel, _ = resolve_vessel(truth["scenario"].get("vessel", "osv83"))
     groups = dict(zip(vessel.names, vessel.groups, strict=True))
     failures = [TrueFailure(f["thruster"], groups[f["thruster"]], f["onset_s"], f.get("end_s"),
-                            f.get("effectiveness", 0.0)) for f in scenario_truth(sample.stem).get("failures", [])]
+                            f.get("effectiveness", 0.0)) for f in truth.get("failures", [])]
     episodes = summary["episodes"]
     matched, false_alarms, _repeats = match(episodes, failures)
     assert false_alarms == 0, episodes
@@ -63,6 +65,8 @@ def test_default_method_finds_the_true_episodes(sample, outdir, vessel):
         assert ep["onset_s"] <= ep["detected_at_s"] and ep["onset_interval_s"][0] <= ep["onset_s"]
         assert ep["group"] == f.group
         assert ep["thruster"] in (f.thruster, None)  # named only when the data support it
+        if vessel.groups.count(f.group) == 1:  # alone in its group (the PSV-5's stern): the verdict names it
+            assert ep["thruster"] == f.thruster and ep["probabilities"][f.thruster] >= 0.6
         if ep["thruster"] is None:
             assert ep["group_probability"] > 0.9
         assert sum(ep["probabilities"].values()) == pytest.approx(1.0, abs=1e-5)

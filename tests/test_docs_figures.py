@@ -38,3 +38,29 @@ def test_scorecard_says_which_targets_are_met():
     assert rows["named thruster right"][3] == "not met"
     assert rows["wrong thruster stated at p >= 0.8"][3] == "not met"
     assert rows["50 % loss at >= 15 % load: detected"][2:4] == ["-", "-"]
+
+
+def test_intervals_are_wilsons_and_exact_poissons():
+    from benchmarks.fdi.targets import poisson_rate, wilson
+
+    assert wilson(44, 44)[0] == pytest.approx(0.9197, abs=1e-4)  # 44 of 44 found: at least 0.92
+    assert wilson(0, 10) == pytest.approx((0.0, 0.2775), abs=1e-4)
+    assert poisson_rate(4, 201.0) == pytest.approx((0.00542, 0.0510), abs=1e-4)  # the issue: 0.005-0.051
+    assert poisson_rate(0, 100.0)[0] == 0.0
+
+
+def test_the_targets_counts_are_the_results_files_own_rates():
+    """targets.py counts from the stored cases what the file's tables state as rates: one scoring, two views."""
+    import json
+
+    from benchmarks.fdi.targets import method_metrics
+
+    doc = json.loads((RESULTS / "fdi-report-only.json").read_text())
+    for row in doc["tables"]["targets"]:
+        m = method_metrics(doc["cases"], row["method"], row["severity"])
+        assert (m.n_failures, m.detected / m.n_failures) == pytest.approx((row["failures"], row["detection_rate"]))
+    for row in doc["tables"]["overall"]:
+        m = method_metrics(doc["cases"], row["method"])
+        assert m.fault_free_alarms / m.fault_free_hours == pytest.approx(row["false_alarms_per_hour"])
+        if m.detected:
+            assert m.group_right / m.detected == pytest.approx(row["group_accuracy"])

@@ -22,6 +22,7 @@ from pathlib import Path
 
 from .matrix import FRESH_SEEDS
 from .run import PAIR_MEAN, ROOT, SEVENTH_DEFAULT, _fmt, md_table
+from .targets import headline_lines, onset_text, poisson_rate, share_text, target_lines, wilson
 
 RESULTS = ROOT / "benchmarks" / "results"
 COLUMNS = ("method", "failures", "detection_rate", "false_alarms_per_hour", "fault_free_hours", "repeats_per_failure",
@@ -51,6 +52,24 @@ def fresh_lines(fresh: dict) -> list[str]:
             f"`{fresh['meta']['command']}`): no parameter was chosen on them and no false alarm of theirs was read "
             "before the choice (the `tune` and `report` subsets had fault-free logs of the OSV-83 only then).", "",
             *md_table(rows, cols)]
+
+
+def trips_text(trips: dict | None, name: str = "fdi-trips-only.json") -> str:
+    """The README's sentence on thrusters back within four minutes, from the trips subset's table."""
+    if trips is None:
+        return f"(`{name}` not made yet)"
+    rows = {(r["method"], r["load"]): r for r in trips["tables"]["trips"] if r["down"] == "all"}
+    night, night15 = rows[("default", "any")], rows[("default", "15 % or more")]
+    incident = rows.get(("default, episodes of 60 s", "any"))
+    said = (f"of {night['trips']} total losses of 60 to 240 s on fresh seeds (`{name}`, {trips['meta']['date']}, the "
+            f"default of that day), the nightly run reported {night['episode']:.0%} as episodes and listed "
+            f"{night['shorter_alarm_only']:.0%} more only as shorter alarms ({night['either']:.0%} in all; "
+            f"{night15['either']:.0%} of the {night15['trips']} at 15 % load or more), the group right in "
+            f"{night['group_right']:.0%} of them, with {night['unexplained_shorter_alarms_per_hour']:g} shorter "
+            "alarms per hour that no failure explains")
+    if incident is not None:
+        said += f"; the incident pipeline's 60 s reported {incident['episode']:.0%} as episodes"
+    return said
 
 
 def trips_lines(trips: dict) -> list[str]:
@@ -346,36 +365,6 @@ def section(report: dict, tune: dict | None, ident: dict | None = None, true_win
     return "\n".join(lines)
 
 
-HEADLINE_METHODS = ("default", "paper", "dp warning 3 m/3 deg")  # the README's rows; every variant is in BENCHMARKS
-
-
-def headline(report: dict, fresh: dict | None = None) -> str:
-    rows = {(r["method"], r["severity"]): r for r in report["tables"]["targets"]}
-    overall = {r["method"]: r for r in report["tables"]["overall"] if r["method"] in HEADLINE_METHODS}
-    out = [f"Measured in calm water on the project simulator's reporting seeds 3 and 4 ({report['meta']['cases']} "
-           "simulated logs, onsets anywhere, hull and controller off the vessel file; `docs/BENCHMARKS.md`, "
-           f"{report['meta']['date']}), with the methods as they were then (`default` is the default until "
-           "2026-12-21). These seeds are not sealed: they were run again after changes, and the sequential test's "
-           "limit was raised after reading their false alarms (issue 35):", "",
-           "| method | total loss, load >= 15 %: detected | its median delay | 50 % loss, load >= 15 %: detected | "
-           "false alarms per fault-free hour | group right (all detections) |", "|---|---|---|---|---|---|"]
-    for m in overall:
-        tot, half = rows.get((m, "total"), {}), rows.get((m, "loss50"), {})
-        o = overall[m]
-        out.append(f"| {m} | {_fmt(tot.get('detection_rate'))} | {_fmt(tot.get('delay_median_s'))} s | "
-                   f"{_fmt(half.get('detection_rate'))} | {_fmt(o['false_alarms_per_hour'])} | "
-                   f"{_fmt(o['group_accuracy'])} |")
-    if fresh is not None:
-        ff = {r["method"]: r for r in fresh["tables"]["overall"]}
-        said = "; ".join(f"{m} {_fmt(ff[m]['false_alarms_per_hour'])}" for m in overall if m in ff)
-        hours = next(iter(ff.values()))["fault_free_hours"] if ff else 0
-        out += ["", f"False alarms per hour on {hours:.0f} h of fault-free logs of two further seeds, both vessels "
-                f"(`fdi-fresh-only.json`, {fresh['meta']['date']}): {said}."]
-    out += ["", "The variants of the default measured on the same seeds are in `docs/BENCHMARKS.md` (\"Onsets "
-            "anywhere\")."]
-    return "\n".join(out)
-
-
 # Issue 11's targets: (what, the target, where the figure is, its test). `where` is (table, severity or None, key):
 # the reporting seeds' targets table (thrusters at 15 % load or more) by severity, or the overall table.
 TARGETS = (
@@ -464,7 +453,8 @@ SEAS_RUNS = (("fdi-tune-seas-excursion.json", "tuning seeds, 2026-12-21"),
 CALM_RUNS = (("fdi-tune-learnt.json", "tuning seeds, 2026-12-21"),
              ("fdi-tune-glr-drift.json", "tuning seeds, every second log, 2026-12-22"),
              ("fdi-tune-glr-slow.json", "tuning seeds, every second log, 2026-12-22"),
-             ("fdi-tune-evidence-group.json", "tuning seeds, every second log, 2026-12-25"))
+             ("fdi-tune-evidence-group.json", "tuning seeds, every second log, 2026-12-25"),
+             ("fdi-calm-report-sealed.json", "sealed reporting seeds, run once, 2026-12-25"))
 # the README's outside targets: the sealed reporting runs, (file, method, what it is)
 OUTSIDE_HEADLINE = (
     ("fdi-outside-report3-sealed.json", "default", "the default since 2026-12-25, evidence needing a group"),
@@ -475,35 +465,10 @@ OUTSIDE_COLUMNS = ("run", "method", "vessel", "failures", "detected", "total >= 
 EXCURSION_WITHIN_S = 300.0  # an excursion this soon after an onset is the failure's (the scoring's detection span)
 
 
-def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    """Wilson's 95 % interval of a proportion k / n."""
-    if n == 0:
-        return (float("nan"), float("nan"))
-    p = k / n
-    c = (p + z * z / (2 * n)) / (1 + z * z / n)
-    h = z * ((p * (1 - p) + z * z / (4 * n)) / n) ** 0.5 / (1 + z * z / n)
-    return (max(0.0, c - h), min(1.0, c + h))
-
-
-def poisson_rate(k: int, hours: float) -> tuple[float, float]:
-    """The exact (Garwood) 95 % interval of a rate of k events in `hours`."""
-    from scipy.stats import chi2
-
-    lo = 0.0 if k == 0 else chi2.ppf(0.025, 2 * k) / 2
-    return (lo / hours, chi2.ppf(0.975, 2 * k + 2) / 2 / hours)
-
-
 def _severity(f: dict) -> str:
     """A failure's severity from the effectiveness of its command (the hull's thrust factor, 0.95 to 1.05, in it)."""
     e = f["effectiveness"]
     return "total" if e < 0.25 else "loss50" if 0.35 <= e < 0.65 else "loss30" if 0.65 <= e < 0.8 else "other"
-
-
-def _share(k: int, n: int) -> str:
-    if not n:
-        return "-"
-    lo, hi = wilson(k, n)
-    return f"{k} of {n} ({k / n:.2f}, {lo:.2f}-{hi:.2f})"
 
 
 def _failures(cases: list[dict]) -> list[tuple[dict, dict | None, float | None]]:
@@ -522,7 +487,7 @@ def _matched(fails, severity: str | None = None, off_station: bool = False) -> l
 
 
 def _found(matches: list) -> str:
-    return _share(sum(1 for m in matches if m), len(matches))
+    return share_text(sum(1 for m in matches if m), len(matches))
 
 
 def _median_delay(fails, severity: str | None = None) -> float | None:
@@ -614,7 +579,7 @@ def outside_target_lines(results: Path, name: str, method: str = "default", labe
     def share(label: str, sel: list, target: float):
         k, n = sum(1 for m in sel if m), len(sel)
         lo = wilson(k, n)[0]
-        rows.append({"target": label, "required": f">= {target:g}", "measured": _share(k, n),
+        rows.append({"target": label, "required": f">= {target:g}", "measured": share_text(k, n),
                      "met": "-" if not n else f"{_met(k / n >= target)} (interval: {_met(lo >= target)})"})
 
     rows.append({"target": "false alarms per fault-free hour, Hs up to 4 m, all fault-free time",
@@ -629,7 +594,7 @@ def outside_target_lines(results: Path, name: str, method: str = "default", labe
     off = _matched(fails, off_station=True)
     k = sum(1 for m in off if m)
     rows.append({"target": "a failure with a >= 3 m or 3 deg excursion within 300 s: an episode",
-                 "required": "every one", "measured": _share(k, len(off)), "met": _met(k == len(off))})
+                 "required": "every one", "measured": share_text(k, len(off)), "met": _met(k == len(off))})
     back = [(f, m) for f, m, _ in fails if m and f.get("end_s") is not None]
     share("recoveries: episode ended within 120 s of the thruster's return",
           [m["ended_at_s"] is not None and abs(m["ended_at_s"] - f["end_s"]) <= 120.0 for f, m in back], 0.90)
@@ -675,7 +640,15 @@ def sealed_lines() -> list[str]:
 
 
 def _markers(name: str) -> tuple[str, str]:
+    """A block's markers, or an inline figure's (a name `fig:...`: a figure inside a sentence of prose)."""
+    if name.startswith("fig:"):
+        return f"<!-- {name} -->", f"<!-- /{name} -->"
     return f"<!-- {name}:begin -->", f"<!-- {name}:end -->"
+
+
+def _inner(name: str) -> str:
+    """What stands between a block's markers (on lines of its own) or an inline figure's (in its sentence)."""
+    return "(.*?)" if name.startswith("fig:") else "\n(.*?)\n"
 
 
 def replace_block(path: Path, name: str, text: str) -> None:
@@ -684,7 +657,8 @@ def replace_block(path: Path, name: str, text: str) -> None:
     begin, end = _markers(name)
     if begin not in doc:
         raise SystemExit(f"{path}: no {begin} marker")
-    new = re.sub(re.escape(begin) + ".*?" + re.escape(end), lambda _: f"{begin}\n{text}\n{end}", doc, flags=re.S)
+    inner = text if name.startswith("fig:") else f"\n{text}\n"
+    new = re.sub(re.escape(begin) + ".*?" + re.escape(end), lambda _: f"{begin}{inner}{end}", doc, flags=re.S)
     path.write_text(new)
 
 
@@ -698,7 +672,7 @@ def write_blocks(made: list[tuple[Path, str, str]]) -> int:
 def current_block(path: Path, name: str) -> str | None:
     """What stands between the `name` markers of the file at `path` (None without them)."""
     begin, end = _markers(name)
-    m = re.search(re.escape(begin) + "\n(.*?)\n" + re.escape(end), path.read_text(), flags=re.S)
+    m = re.search(re.escape(begin) + _inner(name) + re.escape(end), path.read_text(), flags=re.S)
     return None if m is None else m.group(1)
 
 
@@ -714,6 +688,28 @@ def optional_json(path: Path):
     return json.loads(path.read_text()) if path.exists() else None
 
 
+# the README's calm-water headline and targets: a sealed reporting run of the project simulator, (file, set,
+# (method, what it is) of each targets table)
+CALM_HEADLINE = ("fdi-calm-report-sealed.json", "calm-report",
+                 (("default", "the default since 2026-12-25, evidence needing a group"),
+                  ("paper", "the paper's method")))
+
+
+def calm_blocks(results: Path, headline=CALM_HEADLINE) -> tuple[str, list[str], str]:
+    """The README's calm headline, the targets table of each method and the onset figure, from the sealed run of
+    `headline` (the README shows the first method's table, docs/BENCHMARKS.md every one)."""
+    from benchmarks.sealed import load
+
+    name, set_name, methods = headline
+    doc = optional_json(results / name)
+    if doc is None:
+        return (f"(no run of the sealed set `{set_name}` yet)", ["(no run of a sealed calm set yet)"],
+                f"(`{name}` not made yet)")
+    lines = headline_lines(doc, name, load()["sets"][set_name], set_name)
+    tables = ["\n".join(target_lines(doc, name, m, label)) for m, label in methods]
+    return "\n".join(lines), tables, onset_text(doc, name)
+
+
 def blocks(results: Path) -> list[tuple[Path, str, str]]:
     """Every block this generator writes, as (file, marker name, text), from the results files in `results`."""
     report = json.loads((results / "fdi-report-only.json").read_text())
@@ -727,6 +723,7 @@ def blocks(results: Path) -> list[tuple[Path, str, str]]:
                        optional_json(results / "fdi-loss-statistic.json"),
                        optional_json(results / "health-detectable.json"))
     targets = "\n".join(scorecard_lines(report, results))
+    calm_headline, calm_targets, calm_onset = calm_blocks(results)
     outside = "\n".join(outside_hull_lines(results)) + "\n" + "\n\n".join(
         "\n".join(outside_target_lines(results, name, m, label)) for name, m, label in OUTSIDE_HEADLINE)
     return [(benchmarks_md, "fdi-anywhere", anywhere),
@@ -739,8 +736,12 @@ def blocks(results: Path) -> list[tuple[Path, str, str]]:
             (benchmarks_md, "fdi-calm-check", "\n".join(outside_lines(results, CALM_RUNS))),
             (benchmarks_md, "fdi-episode-kinds", "\n".join(episode_kind_lines(results))),
             (readme, "fdi-outside-targets", outside),
-            (readme, "fdi-headline", headline(report, optional_json(results / "fdi-fresh-only.json"))),
-            (readme, "fdi-targets", targets)]
+            (readme, "fdi-headline", calm_headline),
+            (benchmarks_md, "fdi-calm-sealed-targets", "\n\n".join(calm_targets)),
+            (readme, "fdi-targets", calm_targets[0] + "\n\nThe paper's method on the same logs: "
+             "`docs/BENCHMARKS.md`, \"Onsets anywhere\"."),
+            (readme, "fig:calm-onset", calm_onset),
+            (readme, "fig:trips", trips_text(optional_json(results / "fdi-trips-only.json")))]
 
 
 def main(argv=None) -> int:

@@ -162,11 +162,20 @@ def _episode_cases(analysis: Analysis, episodes: tuple[EpisodeReserve, ...],
             continue
         eff = max(0.0, e.effectiveness or 0.0)
         share = np.array([eff if t.name == er.lost else 1.0 for t in vessel.thrusters])
+        label = episode_case_label(k, e.thruster, e.group, er.lost, eff)
         try:
-            out[f"episode {k}: {er.lost} at {eff:.0%}"] = capability(vessel, share, turning=turning)
+            out[label] = capability(vessel, share, turning=turning)
         except CapabilityError:
-            out[f"episode {k}: {er.lost} at {eff:.0%}"] = None
+            out[label] = None
     return out
+
+
+def episode_case_label(k: int, thruster: str | None, group: str | None, lost: str, eff: float) -> str:
+    """An episode's capability case: its thruster at its effectiveness, or, where isolation named only the group,
+    the group with the member whose loss leaves the less (the one the case takes)."""
+    if thruster is None:
+        return f"episode {k}: {group} group at {eff:.0%} (as {lost}, the worse case)"
+    return f"episode {k}: {lost} at {eff:.0%}"
 
 
 def with_reserve(analysis: Analysis) -> tuple[Analysis, list[str]]:

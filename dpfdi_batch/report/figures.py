@@ -106,7 +106,7 @@ def residual_figure(analysis: Analysis, ev: Evidence) -> bytes:
     top = axes[0, 0]
     _window_peaks(top, analysis)
     _shade_episodes(top, analysis, end)
-    top.set_title(f"Detection over the whole log (method {analysis.method.name}): a window above 1 alarms"
+    top.set_title(f"Detection over the whole log (method {analysis.method.name}): a line above 1 is over its limit"
                   + ("" if detail else "; the zoom figure shows the residual itself"))
     top.grid(alpha=0.3, which="both")
     overview_legend(top)

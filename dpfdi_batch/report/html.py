@@ -20,7 +20,7 @@ FIGURE_CAPTIONS = {
     "health": "Thruster health: each thruster's share of its command delivered, relative to the log's calibration "
               "(mean over the log with one standard error; grey: losses detection could have missed at the load "
               "it carried), and its expected value through the log.",
-    "thrust": "Commanded thrust of every thruster; isolated thrusters thick.",
+    "thrust": "Commanded thrust of every thruster; those an episode found (a thruster, or a group) thick.",
     "capability": "DP capability from the voyage itself: for each direction the wind comes from, the highest wind "
                   "speed the thrusters could hold against with the voyage's current and drift (its median load), "
                   "intact, with the worst single thruster lost and with each episode's failure; beside it the "
@@ -242,7 +242,9 @@ def _reserve_table(summary: dict) -> list[str]:
             rows.append(f"<tr><td>{_e(label)}</td><td>{r['min']:.2f}x</td><td>{r['median']:.2f}x</td></tr>")
     for k, e in enumerate(summary["episodes"], 1):
         if e.get("reserve_after") is not None:
-            rows.append(f"<tr><td>episode {k}: just before the onset, intact / with {_e(e['reserve_after_lost'])} "
+            lost = (e["reserve_after_lost"] if e.get("thruster") else
+                    f"{e['group']} group (as {e['reserve_after_lost']}, the worse case)")
+            rows.append(f"<tr><td>episode {k}: just before the onset, intact / with {_e(lost)} "
                         f"as estimated</td><td colspan='2'>{e['reserve_before']:.2f}x / {e['reserve_after']:.2f}x"
                         f"{' (could not hold)' if e['reserve_after'] < 1 else ''}</td></tr>")
     rows.append("</table>")

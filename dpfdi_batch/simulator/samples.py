@@ -32,4 +32,6 @@ SAMPLES = (
               "bow1 at 50 % from the first sample; hull and controller off the vessel file"),
     SampleLog("fault_free_wind_shift", "fault_free_wind_shift", "osc",
               "no failure; strong gusts and a wind direction wandering by 35 deg; hull off the vessel file"),
+    SampleLog("psv5_stern_total", "psv5_stern_total", "osc",
+              "PSV-5 (its stern tunnel alone in its group, 51 m from the bow tunnel); stern dead from 2000 s"),
 )

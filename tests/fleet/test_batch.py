@@ -254,3 +254,24 @@ def test_a_batch_uses_every_core_unless_a_wind_store_needs_name_order(tmp_path):
     assert default_workers(100, None) == cores
     assert default_workers(1, None) == 1  # no more processes than logs
     assert default_workers(100, tmp_path / "winds") == 1
+
+
+def test_the_batch_index_reads_whole_in_a_browser(tmp_path):
+    """batch.html as a reader sees it at 1200 px: nothing wider than the window, no block on another, and each log's
+    line saying what its summary says (the group found, the input's quality in words)."""
+    from ..browser.chromium import chromium, layout
+
+    browser = chromium()
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    for name in ("bow1_total", "fault_free"):
+        shutil.copy(sample_path(name), logs / f"{name}.mcap")
+    out = tmp_path / "out"
+    result = CliRunner().invoke(app, ["batch", str(logs), "--out", str(out), "--no-report", "--jobs", "2"])
+    assert result.exit_code == 1, result.output
+    seen = layout(browser, out / "batch.html", tmp_path)
+    assert seen["scroll_width"] <= seen["width"] and not seen["overlaps"]
+    summary = json.loads((out / "bow1_total.summary.json").read_text())
+    [episode] = summary["episodes"]
+    assert episode["thruster"] is None and f"bow group from {episode['detected_at_s']:.0f} s" in seen["text"]
+    assert "2 logs: 1 with a thruster failure, 0 could not be analysed" in seen["text"]

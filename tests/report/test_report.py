@@ -3,15 +3,13 @@ figures and the self-contained HTML report (escaped, rendered in headless Chromi
 
 import datetime as dt
 import json
-import os
-import shutil
-import subprocess
 
 import pytest
 from mcap.reader import make_reader
 
 from dpfdi_batch.runner import analyze_file
 
+from ..browser.chromium import chromium, layout, run
 from ..conftest import ROOT, node_read, sample_path
 
 NEW_TOPICS = {"/dpfdi/residual", "/dpfdi/prediction", "/dpfdi/window", "/dpfdi/mode_residual", "/dpfdi/episodes"}
@@ -113,8 +111,17 @@ def test_the_report_says_what_was_left_after_each_loss(two):
     page = (out / "bow_two_episodes.report.html").read_text()
     assert "<h2>Station-keeping reserve</h2>" in page and "id='fig-capability'" in page
     for k, e in enumerate(summary["episodes"], 1):
-        assert f"episode {k}: just before the onset, intact / with {e['reserve_after_lost']} as estimated" in page
+        assert e["thruster"] is None  # the bow pair: only the group named, and the reserve row says so
+        said = f"{e['group']} group (as {e['reserve_after_lost']}, the worse case)"
+        assert f"episode {k}: just before the onset, intact / with {said} as estimated" in page
         assert f"{e['reserve_before']:.2f}x / {e['reserve_after']:.2f}x" in page
+
+
+def test_a_capability_case_names_the_group_where_isolation_named_no_thruster():
+    from dpfdi_batch.fdi.reserve import episode_case_label
+
+    assert episode_case_label(1, None, "bow", "bow1", 0.0) == "episode 1: bow group at 0% (as bow1, the worse case)"
+    assert episode_case_label(2, "azi_port", "azi_port", "azi_port", 0.06) == "episode 2: azi_port at 6%"
 
 
 def test_the_health_table_says_the_loss_each_thruster_could_hide_in_words(two):
@@ -161,37 +168,37 @@ def test_text_from_the_log_is_escaped(tmp_path):
     assert json.loads((tmp_path / "bow1_total.summary.json").read_text())["vessel"] == evil
 
 
-def _chromium():
-    for name in ("chromium", "chromium-browser", "google-chrome"):
-        if shutil.which(name):
-            return shutil.which(name), ""
-    script = ROOT / "tests" / "browser" / "install_chromium.sh"
-    done = subprocess.run(["bash", str(script)], capture_output=True, text=True)
-    return shutil.which("chromium"), (done.stdout + done.stderr).strip()[-400:]
-
-
 def test_report_renders_in_headless_chromium(two, tmp_path):
-    browser, why = _chromium()
-    if browser is None:
-        message = f"Chromium could not be installed here (tests/browser/install_chromium.sh said: {why!r})"
-        if os.environ.get("DPFDI_REQUIRE_BROWSER"):  # CI sets it: there a missing browser fails the run
-            pytest.fail(message)
-        pytest.skip(message)
-    out, _summary = two
-    page = (out / "bow_two_episodes.report.html").resolve()
-    flags = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-             "--disable-background-networking", "--disable-component-update", "--disable-sync",
-             f"--user-data-dir={tmp_path / 'profile'}"]
-    dom = subprocess.run([browser, *flags, "--dump-dom", page.as_uri()], capture_output=True, text=True, timeout=120)
-    assert "id=\"verdict\"" in dom.stdout and "2 episode(s)" in dom.stdout
-    assert dom.stdout.count("<img ") == len(list(out.glob("*.png")))
+    """As a reader sees it at 1200 px: every figure loaded and inside the window, nothing wider than it, no two
+    blocks on top of each other, the verdict's words those of the summary; a screenshot that is not blank."""
+    browser = chromium()
+    out, summary = two
+    page = out / "bow_two_episodes.report.html"
+    seen = layout(browser, page, tmp_path)
+    assert len(seen["images"]) == len(list(out.glob("*.png")))
+    assert all(i["complete"] and i["natural"] > 0 and i["shown"] <= seen["width"] for i in seen["images"])
+    assert seen["scroll_width"] <= seen["width"] and not seen["overlaps"]
+    assert "2 episode(s)" in seen["text"]
+    for e in summary["episodes"]:
+        assert e["thruster"] is None and f"{e['group']} group (thruster undecided) from {e['detected_at_s']:.1f} s" \
+            in seen["text"]
     shot = tmp_path / "shot.png"
-    subprocess.run([browser, *flags, f"--screenshot={shot}", "--window-size=1200,3000", page.as_uri()],
-                   capture_output=True, timeout=120)
+    run(browser, tmp_path / "profile", f"--screenshot={shot}", "--window-size=1200,3000", page.resolve().as_uri())
     import matplotlib.image as mpimg
 
     img = mpimg.imread(shot)
     assert img.shape[0] >= 2000 and img[..., :3].std() > 0.1  # a rendered page, not a blank one
+
+
+def test_the_layout_probe_sees_overlaps_and_overflow(tmp_path):
+    """The browser checks above can fail: a page with a block over another and a table too wide for the window."""
+    browser = chromium()
+    page = tmp_path / "bad.html"
+    page.write_text("<!doctype html><body><h2>one</h2><p style='margin-top:-30px'>over the heading</p>"
+                    "<table style='width:3000px'><tr><td>wide</td></tr></table></body>")
+    seen = layout(browser, page, tmp_path)
+    assert seen["scroll_width"] > seen["width"]
+    assert [(a["tag"], b["tag"]) for a, b in seen["overlaps"]] == [("H2", "P")]
 
 
 def test_an_error_while_writing_leaves_nothing_of_the_set(tmp_path, monkeypatch):

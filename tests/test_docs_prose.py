@@ -1,0 +1,69 @@
+"""Every number in the README's prose is either a generated figure (inside a generator's block or inline figure
+markers, which tests/test_docs_figures.py rebuilds from the committed results files and compares) or a number the
+README states rather than measures (a setting, a target, a vessel's size), listed with its words in
+tests/readme_stated_numbers.txt. A measured figure typed into the prose, or a stated number whose words changed,
+fails here: generate it (benchmarks/fdi/docs.py) or list it there."""
+
+import re
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+STATED = ROOT / "tests" / "readme_stated_numbers.txt"
+NUMBER = re.compile(r"(?<![\w.])\d+(?:\.\d+)?")
+CONTEXT_WORDS = 2  # a stated number is listed with this many words either side (fewer at a sentence's edge)
+
+
+def prose(text: str) -> str:
+    """The text without generated blocks and inline figures, code blocks and code spans, whitespace made single."""
+    text = re.sub(r"<!-- ([\w-]+):begin -->.*?<!-- \1:end -->", " ", text, flags=re.S)
+    text = re.sub(r"<!-- (fig:[\w-]+) -->.*?<!-- /\1 -->", " ", text, flags=re.S)
+    text = re.sub(r"```.*?```", " ", text, flags=re.S)
+    text = re.sub(r"^(    |\t).*$", " ", text, flags=re.M)  # indented code
+    text = re.sub(r"`[^`]*`", " ", text)
+    return re.sub(r"\s+", " ", text)
+
+
+def phrase_at(text: str, start: int, end: int) -> str:
+    """The number at text[start:end] with CONTEXT_WORDS words either side."""
+    before = text[:start].split(" ")
+    after = text[end:].split(" ")
+    head = " ".join(before[-(CONTEXT_WORDS + 1):])
+    tail = " ".join(after[: CONTEXT_WORDS + 1])
+    return (head + text[start:end] + tail).strip()
+
+
+def stated_phrases() -> list[str]:
+    return [line.strip() for line in STATED.read_text().splitlines() if line.strip() and not line.startswith("#")]
+
+
+def uncovered(text: str, phrases: list[str]) -> list[str]:
+    """The numbers of `text` that no listed phrase covers, each with its words."""
+    covered = []
+    for p in phrases:
+        covered += [(m.start(), m.end()) for m in re.finditer(re.escape(p), text)]
+    return [phrase_at(text, m.start(), m.end()) for m in NUMBER.finditer(text)
+            if not any(a <= m.start() and m.end() <= b for a, b in covered)]
+
+
+def test_every_number_of_the_readme_prose_is_generated_or_stated():
+    text = prose((ROOT / "README.md").read_text())
+    missing = uncovered(text, stated_phrases())
+    assert not missing, ("numbers in README.md's prose neither generated nor listed in "
+                         f"tests/readme_stated_numbers.txt: {missing[:12]}")
+
+
+def test_every_listed_stated_number_is_still_in_the_readme():
+    text = prose((ROOT / "README.md").read_text())
+    gone = [p for p in stated_phrases() if p not in text]
+    assert not gone, f"tests/readme_stated_numbers.txt lists words no longer in README.md's prose: {gone[:12]}"
+
+
+def test_a_measured_figure_typed_into_the_prose_is_caught():
+    text = prose("The tool found <!-- fig:x -->12 of 13<!-- /fig:x --> losses; `--jobs 4`; it is 21 s late.")
+    assert uncovered(text, []) == ["it is 21 s late."]
+    assert uncovered(text, ["is 21 s"]) == []
+
+
+if __name__ == "__main__":  # python -m tests.test_docs_prose: the README's numbers neither generated nor listed
+    for said in dict.fromkeys(uncovered(prose((ROOT / "README.md").read_text()), stated_phrases())):
+        print(said)
