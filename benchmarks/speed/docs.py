@@ -16,8 +16,16 @@ from ..fdi.docs import optional_json, results_folder, write_blocks
 
 ROOT = Path(__file__).resolve().parents[2]
 STAGES = ("ingest", "analyze_summary_only", "analyze_with_report", "analyze_full")
-INDEXED_READ = ("speed-2026-12-25.json", "2026-12-25",  # the run after the indexed read (issue 39), its command
-                "python -m benchmarks.speed.run --hours 1 6 --results benchmarks/results/speed-2026-12-25.json")
+# later runs of issue 39, each shown with its read alone: (file, date, after what, command)
+LATER_RUNS = (("speed-2026-12-25.json", "2026-12-25", "issue 39's first step (the read at the message indexes' "
+               "offsets)", "python -m benchmarks.speed.run --hours 1 6 --results "
+               "benchmarks/results/speed-2026-12-25.json"),
+              ("speed-2026-12-25-steps.json", "2026-12-25", "issue 39's second step (the sequential test over "
+               "every thruster at once on contiguous slices, the wind fit's bias columns counted once, no "
+               "scipy.signal at start-up)", "python -m benchmarks.speed.run --hours 1 6 24 --results "
+               "benchmarks/results/speed-2026-12-25-steps.json"))
+TARGETS_24H = (("read_log alone", "read", 0.10), ("analyze, summary only", "analyze_summary_only", 0.25),
+               ("analyze, every output", "analyze_full", 0.35))  # issue 39's targets, ratios to the bare read
 
 
 def _row(r: dict) -> str:
@@ -75,9 +83,30 @@ def ceiling_lines(c: dict | None) -> list[str]:
             "| work | alone [s] | two at once [s] | speed-up |", "|---|---|---|---|", *rows, ""]
 
 
+def later_lines(run: dict) -> list[str]:
+    """A later run's rows, each with its read alone, and issue 39's 24 h targets where the run has a 24 h row."""
+    lines = [f"A later run, on {run['date']}, after {run['after']} (`{run['command']}`, "
+             f"`benchmarks/results/{run['file']}`), with each row's read alone:", "",
+             "| log | messages | bare read + decode | read_log alone | ingest (read, resample) | analyze, summary only "
+             "| + PNG/HTML report | + annotated MCAP | annotated copy alone (plain file copy) | episodes |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in run["rows"]:
+        read = f"{r['stages']['read']:.2f} s ({r['stages']['read'] / r['bare']['wall_s']:.2f}x)"
+        cells = _row(r).split(" | ")
+        lines.append(" | ".join([*cells[:3], read, *cells[3:]]))
+    day = next((r for r in run["rows"] if r["hours"] == 24), None)
+    if day is not None:
+        b = day["bare"]["wall_s"]
+        ratio = {key: (day["stages"]["read"] if key == "read" else day[key]["wall_s"]) / b for _, key, _ in TARGETS_24H}
+        said = [f"{what} {ratio[key]:.2f}x against <= {target:.2f}x: {'met' if ratio[key] <= target else 'not met'}"
+                for what, key, target in TARGETS_24H]
+        lines += ["", "Issue 39's targets on the 24 h row: " + "; ".join(said) + "."]
+    return [*lines, ""]
+
+
 def section(rows: list[dict], writers: dict | None, encodings: list[dict] | None = None,
             fleet: dict | None = None, night: dict | None = None, ceiling: dict | None = None,
-            later: dict | None = None) -> str:
+            later: list[dict] | None = None) -> str:
     lines = ["| log | messages | bare read + decode | ingest (read, resample) | analyze, summary only | "
              "+ PNG/HTML report | + annotated MCAP | annotated copy alone (plain file copy) | episodes |",
              "|---|---|---|---|---|---|---|---|---|", *(_row(r) for r in rows), ""]
@@ -85,17 +114,8 @@ def section(rows: list[dict], writers: dict | None, encodings: list[dict] | None
         per_h = [f"{r['hours']:g} h: {r['analyze_full']['wall_s'] / r['hours']:.1f} s per hour of log" for r in rows]
         lines += ["Cost per hour of log, `analyze` with every output (wall time of a fresh process, imports "
                   "included): " + "; ".join(per_h) + ".", ""]
-    if later:
-        lines += [f"A later run, on {later['date']}, after issue 39's first step (the read at the message indexes' "
-                  f"offsets; `{later['command']}`, `benchmarks/results/{later['file']}`), with each row's read "
-                  "alone:", "", "| log | messages | bare read + decode | read_log alone | ingest (read, resample) | "
-                  "analyze, summary only | + PNG/HTML report | + annotated MCAP | annotated copy alone (plain file "
-                  "copy) | episodes |", "|---|---|---|---|---|---|---|---|---|---|"]
-        for r in later["rows"]:
-            read = f"{r['stages']['read']:.2f} s ({r['stages']['read'] / r['bare']['wall_s']:.2f}x)"
-            cells = _row(r).split(" | ")
-            lines.append(" | ".join([*cells[:3], read, *cells[3:]]))
-        lines.append("")
+    for run in later or ():
+        lines += later_lines(run)
     if writers:
         n = writers["messages"]
         fox = writers.get("foxglove_sdk_s")
@@ -124,9 +144,8 @@ def blocks(results: Path) -> list[tuple[Path, str, str]]:
     def optional(name: str):
         return optional_json(results / name)
 
-    indexed = optional(INDEXED_READ[0])
-    file, day, command = INDEXED_READ
-    later = None if indexed is None else {"rows": indexed, "file": file, "date": day, "command": command}
+    later = [{"rows": doc, "file": file, "date": day, "after": after, "command": command}
+             for file, day, after, command in LATER_RUNS if (doc := optional(file)) is not None]
     return [(ROOT / "docs" / "BENCHMARKS.md", "speed",
              section(sorted(rows, key=lambda r: r["hours"]), optional("writers.json"), optional("encodings.json"),
                      optional("fleet.json"), optional("fleet-night.json"), optional("fleet-ceiling.json"), later))]

@@ -14,7 +14,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import lfilter
+
+from ..model.signals import exponential_mean
 
 MAX_LOSS = 1.2  # the largest share of its command a thruster is taken to lose (its rating may be off by some %)
 
@@ -67,7 +68,7 @@ def prediction(x: np.ndarray, factor: float) -> np.ndarray:
     the mean of the first memory's worth of samples (not the first sample, which may be far from it)."""
     m = max(1, min(len(x), int(round(1.0 / max(1.0 - factor, 1e-9)))))
     x0 = x[:m].mean(axis=0, keepdims=True)
-    y = lfilter([1.0 - factor], [1.0, -factor], x, axis=0, zi=factor * x0)[0]  # y_t = c y_{t-1} + (1 - c) x_t
+    y = exponential_mean(x, factor, x0)  # y_t = c y_{t-1} + (1 - c) x_t
     return np.concatenate([x0, y[:-1]])
 
 
@@ -85,7 +86,8 @@ def loss_evidence(err: np.ndarray, forces: np.ndarray, usable: np.ndarray, dt: f
     body force `forces` (N, n, 3); unusable samples add no evidence. Each axis is weighted by the inverse robust
     variance of its innovations, so the statistic is in units of a white-noise chi-square (the innovations are not
     white: its scale is set per voyage from its own median, see `loss_limit`). Onsets lie on a `grid_s` grid; the loop
-    runs over the offsets into the horizon, each step vectorised over every onset of the log and over the axes."""
+    runs over the offsets into the horizon, each step vectorised over every thruster, every onset of the log and the
+    axes."""
     n = len(err)
     c = float(np.exp(-dt / memory_s))
     nu = innovations(err, usable, c)[0]
@@ -94,32 +96,44 @@ def loss_evidence(err: np.ndarray, forces: np.ndarray, usable: np.ndarray, dt: f
     grid = max(1, int(round(grid_s / dt)))
     H = max(1, int(round(horizon_s / dt)))
     ks = np.arange(0, n, grid)
-    wnu = nu * w
-    best = np.zeros(n)
-    thruster = np.full(n, -1)
-    onset = np.zeros(n, dtype=int)
-    energy = np.zeros((len(forces), len(ks)))
-    for j in range(len(forces)):
-        nf, pf = innovations(forces[j], usable, c)
-        x = np.zeros(len(ks))  # -sum rho . W nu, so that a loss is positive
-        y = np.zeros(len(ks))  # sum rho . W rho
-        carry = pf[ks]  # c^h p_f(k): what the exponential mean had learnt of f before k, fading
-        for h in range(min(H, n)):
-            at = slice(h, None, grid)  # samples k + h of every onset k (the onsets lie on the same grid)
-            m = len(range(h, n, grid))
-            rho = nf[at] + carry[:m] * usable[at, None]
-            x[:m] -= np.einsum("ij,ij->i", rho, wnu[at])
-            y[:m] += (rho * rho) @ w
-            a = np.clip(x[:m] / np.maximum(y[:m], 1e-300), 0.0, max_loss)
-            stat = 2.0 * a * x[:m] - a * a * y[:m]
-            b, who, when = best[at], thruster[at], onset[at]  # views: writing them writes the arrays
-            better = stat > b
-            b[better] = stat[better]
-            who[better] = j
-            when[better] = ks[:m][better]
-            carry[:m] *= c
-        energy[j] = y
-    return LossEvidence(best, thruster, onset, ks, energy, H)
+    K = len(ks)
+    if not len(forces):
+        return LossEvidence(np.zeros(n), np.full(n, -1), np.zeros(n, dtype=int), ks, np.zeros((0, K)), H)
+    each = [innovations(f, usable, c) for f in forces]
+    nf = _by_offset(np.stack([e[0] for e in each]), grid)  # (N, grid, K, 3)
+    wnu = _by_offset(nu * w, grid)
+    use = _by_offset(usable[:, None].astype(float), grid)
+    carry = np.stack([e[1][ks] for e in each])  # c^h p_f(k): what the exponential mean had learnt of f before k
+    x = np.zeros((len(forces), K))  # -sum rho . W nu, so that a loss is positive
+    y = np.zeros((len(forces), K))  # sum rho . W rho
+    best, thruster, onset = np.zeros((grid, K)), np.full((grid, K), -1), np.zeros((grid, K), dtype=int)
+    for h in range(min(H, n)):  # every thruster and onset at once
+        q, r = divmod(h, grid)  # sample k + h of onset k = i grid lies at [r, i + q] of the arrays by offset
+        m = K - q
+        rho = nf[:, r, q:] + carry[:, :m] * use[r, q:]
+        x[:, :m] -= np.einsum("tij,ij->ti", rho, wnu[r, q:])
+        y[:, :m] += (rho * rho) @ w
+        a = np.clip(x[:, :m] / np.maximum(y[:, :m], 1e-300), 0.0, max_loss)
+        stat = 2.0 * a * x[:, :m] - a * a * y[:, :m]
+        top = np.argmax(stat, axis=0)  # the first thruster of the largest: the order the loop over them had
+        stat = np.take_along_axis(stat, top[None], 0)[0]
+        b, who, when = best[r, q:], thruster[r, q:], onset[r, q:]  # views: writing them writes the arrays
+        better = stat > b
+        np.copyto(b, stat, where=better)
+        np.copyto(who, top, where=better)
+        np.copyto(when, ks[:m], where=better)
+        carry[:, :m] *= c
+    back = lambda a: a.T.reshape(-1)[:n]  # noqa: E731  (from [r, row] to sample row grid + r)
+    return LossEvidence(back(best), back(thruster), back(onset), ks, y, H)
+
+
+def _by_offset(a: np.ndarray, grid: int) -> np.ndarray:
+    """(..., n, d) as (..., grid, K, d), sample i grid + r at [r, i], zero past n: each offset into a `grid`-sample
+    step contiguous, so that the samples k + h of every onset k on the grid are one slice."""
+    n = a.shape[-2]
+    K = -(-n // grid)
+    padded = np.concatenate([a, np.zeros((*a.shape[:-2], K * grid - n, a.shape[-1]))], axis=-2)
+    return np.ascontiguousarray(np.swapaxes(padded.reshape(*a.shape[:-2], K, grid, a.shape[-1]), -2, -3))
 
 
 def loss_limit(evidence: LossEvidence, usable: np.ndarray, ratio: float) -> float:

@@ -9,11 +9,11 @@ from pathlib import Path
 
 import numpy as np
 import polars as pl
-from scipy.signal import savgol_filter
 
 from ..errors import LogReadError
 from ..logio.reader import RawLog, TopicData
 from ..model.dynamics import wrap
+from ..model.signals import savgol_filter
 from ..model.vessel import Vessel
 from ..units import command_to_newton, deg_to_rad_wrapped, geodetic_to_ned, knots_to_mps
 from .conventions import apply_conventions

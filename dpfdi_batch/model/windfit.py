@@ -157,21 +157,31 @@ def _blendermann_jacobian(vessel: Vessel, p: np.ndarray, gamma: np.ndarray) -> n
     return np.stack(out, axis=-1)
 
 
-def _averaged_rows(per_dof: list[np.ndarray], offset: np.ndarray, tau_w: np.ndarray, seg: np.ndarray, n_seg: int,
-                   n_avg: int, keep: np.ndarray):
+def _averaged_rows(per_dof: list[np.ndarray], offset: np.ndarray, tau_w: np.ndarray, shares: np.ndarray, n_avg: int,
+                   keep: np.ndarray):
     """The regression rows of all three DOFs, averaged over `n_avg` samples: y = tau_w - offset on the per-DOF
-    design columns plus one bias column per DOF and segment."""
-    n, m = per_dof[0].shape
+    design columns plus one bias column per DOF and segment (`shares`, from `segment_shares`)."""
+    m, n_seg = per_dof[0].shape[1], shares.shape[1]
     rows, ys, dofs = [], [], []
     for j in range(3):
-        X = np.zeros((n, m + 3 * n_seg))
-        X[:, :m] = per_dof[j]
-        if n_seg:
-            X[np.arange(n), m + 3 * seg + j] = 1.0
-        rows.append(moving_average(X, n_avg)[keep])
+        X = np.zeros((len(keep), m + 3 * n_seg))
+        X[:, :m] = moving_average(per_dof[j], n_avg)[keep]
+        X[:, m + 3 * np.arange(n_seg) + j] = shares
+        rows.append(X)
         ys.append(moving_average(tau_w[:, j] - offset[:, j], n_avg)[keep])
         dofs.append(np.full(len(keep), j))
     return np.concatenate(rows), np.concatenate(ys), np.concatenate(dofs)
+
+
+def segment_shares(seg: np.ndarray, n_seg: int, n_avg: int, keep: np.ndarray) -> np.ndarray:
+    """(len(keep), n_seg): the share of each kept row's averaging window in each bias segment (`seg` ascending), as
+    `moving_average` of the segment's indicator gives it (counts of samples, so exactly), without the indicator
+    columns of the whole span."""
+    n = len(seg)
+    lo, hi = np.clip(keep - n_avg // 2, 0, n), np.clip(keep + n_avg - n_avg // 2, 0, n)
+    first, end = (np.searchsorted(seg, np.arange(n_seg), side=side) for side in ("left", "right"))
+    count = np.clip(np.minimum(hi[:, None], end) - np.maximum(lo[:, None], first), 0, None)
+    return count / (hi - lo)[:, None]
 
 
 def _dof_sigma(x: np.ndarray, dof: np.ndarray, centred: bool = False) -> np.ndarray:
@@ -243,12 +253,13 @@ def _fit_fourier(q, gamma, use, tau_w, seg, n_seg, n_avg, keep, prior, bias_var,
     """The Fourier form: linear in its coefficients, each DOF its own, with the prior curve as their mean."""
     k = FourierWind.n_params(config.order)
     slices = FourierWind(config.order, (0.0,) * k).slices
+    shares = segment_shares(seg, n_seg, n_avg, keep)
     per_dof = []
     for j, b in enumerate(fourier_basis(gamma, config.order)):
         cols = np.zeros((len(gamma), k))
         cols[:, slices[j]] = np.where(use[:, None], q[:, j:j + 1] * b, 0.0)
         per_dof.append(cols)
-    X, y, dof = _averaged_rows(per_dof, np.zeros_like(tau_w), tau_w, seg, n_seg, n_avg, keep)
+    X, y, dof = _averaged_rows(per_dof, np.zeros_like(tau_w), tau_w, shares, n_avg, keep)
     prior_theta = prior.theta if isinstance(prior, FourierWind) and prior.order == config.order else \
         FourierWind.project(prior, config.order).theta
     mean0 = np.concatenate([np.asarray(prior_theta), np.zeros(3 * n_seg)])
@@ -270,12 +281,13 @@ def _fit_blendermann(vessel, q, gamma, use, tau_w, seg, n_seg, n_avg, keep, bias
     prior_var = np.concatenate([np.asarray(BLENDERMANN_PRIOR_STD) ** 2, bias_var])
     mean0 = np.concatenate([p0, np.zeros(3 * n_seg)])
     p, sigma = p0.copy(), None
+    shares = segment_shares(seg, n_seg, n_avg, keep)
     for _ in range(8):
         C = _blendermann(vessel, p)(gamma)
         J = _blendermann_jacobian(vessel, p, gamma)  # (n, 3, 5)
         per_dof = [np.where(use[:, None], q[:, j:j + 1] * J[:, j, :], 0.0) for j in range(3)]
         offset = np.where(use[:, None], q * C, 0.0) - np.stack([per_dof[j] @ p for j in range(3)], axis=1)
-        X, y, dof = _averaged_rows(per_dof, offset, tau_w, seg, n_seg, n_avg, keep)
+        X, y, dof = _averaged_rows(per_dof, offset, tau_w, shares, n_avg, keep)
         if sigma is None:
             sigma = _dof_sigma(y, dof, centred=True)
         theta, A, res = _ridge(X, y, dof, mean0, prior_var, sigma)
