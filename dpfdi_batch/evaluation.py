@@ -66,6 +66,8 @@ class CaseResult:
     health: dict | None = None  # per thruster: {"estimate", "truth", "load"} of its mean effectiveness over the log
     transients: tuple[dict | None, ...] = ()  # per true failure: the shorter alarm (summary `transients`) matching it
     transient_alarms: int = 0  # shorter alarms no failure explains
+    held_s: tuple[float | None, ...] = ()  # per failure: how long before onset the pose had been within 3 m / 3 deg
+    # without a break (up to HELD_SPAN_S): an excursion after a long hold is the failure's, not the sea's
 
 
 def during_failure(detected_at_s: float, failures: Sequence[TrueFailure]) -> bool:
@@ -237,10 +239,28 @@ def reliability(pairs: Sequence[tuple[float, bool]], bins: int = 5) -> list[dict
     return out
 
 
+HELD_SPAN_S = 600.0  # how far back `held_within` looks
+
+
+def off_setpoint(eta: np.ndarray, setpoint: np.ndarray) -> np.ndarray:
+    """Whether each pose is 3 m or 3 deg off its setpoint: what a DP position/heading warning would see."""
+    dpos = np.hypot(eta[:, 0] - setpoint[:, 0], eta[:, 1] - setpoint[:, 1])
+    dpsi = np.rad2deg(np.abs(np.angle(np.exp(1j * (eta[:, 2] - setpoint[:, 2])))))
+    return (dpos > DP_WARNING_M) | (dpsi > DP_WARNING_DEG)
+
+
+def held_within(t: np.ndarray, eta: np.ndarray, setpoint: np.ndarray, before_s: float,
+                span_s: float = HELD_SPAN_S) -> float:
+    """Seconds before `before_s` (up to `span_s`) that the pose had stayed within 3 m / 3 deg of its setpoint."""
+    back = (t >= before_s - span_s) & (t < before_s)
+    off = np.flatnonzero(back & off_setpoint(eta, setpoint))
+    if not len(off):
+        return float(min(span_s, before_s - t[0])) if back.any() else 0.0
+    return float(before_s - t[off[-1]])
+
+
 def first_excursion(t: np.ndarray, eta: np.ndarray, setpoint: np.ndarray, after_s: float) -> float | None:
     """First time after `after_s` that the measured pose is 3 m or 3 deg off its setpoint: what a DP
     position/heading warning would see."""
-    dpos = np.hypot(eta[:, 0] - setpoint[:, 0], eta[:, 1] - setpoint[:, 1])
-    dpsi = np.rad2deg(np.abs(np.angle(np.exp(1j * (eta[:, 2] - setpoint[:, 2])))))
-    hit = np.flatnonzero((t >= after_s) & ((dpos > DP_WARNING_M) | (dpsi > DP_WARNING_DEG)))
+    hit = np.flatnonzero((t >= after_s) & off_setpoint(eta, setpoint))
     return float(t[hit[0]]) if len(hit) else None

@@ -74,3 +74,20 @@ def test_the_no_drift_ablation_changes_the_wave_drift_alone():
     np.testing.assert_array_equal(runs[0].wind_speed, runs[1].wind_speed)
     np.testing.assert_array_equal(runs[0].wind_from, runs[1].wind_from)
     assert np.abs(runs[0].eta[:, :2] - runs[1].eta[:, :2]).max() > 0.1  # metres: the drift moved the vessel
+
+
+def test_how_long_the_vessel_held_station_before_an_onset():
+    """held_within: the seconds before an onset the pose stayed within 3 m / 3 deg without a break, up to 600 s:
+    what tells an excursion the failure caused from one the sea makes anyway."""
+    from dpfdi_batch.evaluation import first_excursion, held_within
+
+    t = np.arange(0.0, 2000.0, 0.5)
+    eta = np.zeros((len(t), 3))
+    eta[(t >= 700.0) & (t < 710.0), 0] = 4.0  # 4 m off from 700 to 710 s
+    eta[t >= 1500.0, 2] = np.deg2rad(5.0)  # 5 deg off from 1500 s
+    sp = np.zeros_like(eta)
+    assert held_within(t, eta, sp, 1000.0) == 290.5  # since the last sample off, at 709.5 s
+    assert held_within(t, eta, sp, 1400.0) == 600.0  # the whole span looked back over
+    assert held_within(t, eta, sp, 200.0) == 200.0  # the log's start bounds it
+    assert held_within(t, eta, sp, 1600.0) == 0.5
+    assert first_excursion(t, eta, sp, 1000.0) == 1500.0

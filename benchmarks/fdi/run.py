@@ -30,7 +30,9 @@ from dpfdi_batch.evaluation import (
     TrueFailure,
     fault_free_seconds,
     first_excursion,
+    held_within,
     match,
+    off_setpoint,
     reliability,
 )
 from dpfdi_batch.fdi.analysis import analyze_voyage
@@ -214,6 +216,10 @@ CANDIDATES = {
     # issue 34: an alarm of the windows' accumulated evidence alone stands only where its isolation decides a group
     "default, evidence needs a group": replace(METHODS["default"], evidence_needs_group=True,
                                                name="default, evidence needs a group"),
+    # issue 34: the model's thrust through a thruster's first-order response to its command (the sea's commands
+    # move at wave-group periods, where a lag of seconds is a force the model would otherwise lack)
+    **{(nm := f"default, thrust lag {lag:g} s"): replace(METHODS["default"], thrust_lag_s=lag, name=nm)
+       for lag in (1.0, 2.0, 4.0)},
     "leading, 30 s windows, 10 s step": replace(_D, step_s=10.0, window_s=30.0,
                                                 name="leading, 30 s windows, 10 s step"),
     "leading, 60 s windows, 10 s step": replace(_D, step_s=10.0, window_s=60.0,
@@ -223,9 +229,7 @@ CANDIDATES = {
 
 def excursion_episodes(t, eta, setpoint) -> list[dict]:
     """The DP position/heading warning as a detector: an episode each time 3 m or 3 deg is crossed."""
-    dpos = np.hypot(eta[:, 0] - setpoint[:, 0], eta[:, 1] - setpoint[:, 1])
-    dpsi = np.rad2deg(np.abs(np.angle(np.exp(1j * (eta[:, 2] - setpoint[:, 2])))))
-    over = (dpos > 3.0) | (dpsi > 3.0)
+    over = off_setpoint(eta, setpoint)
     starts = np.flatnonzero(np.diff(np.concatenate([[0], over.astype(int)])) == 1)
     return [{"detected_at_s": float(t[i]), "thruster": None, "group": None, "probabilities": {},
              "effectiveness": None} for i in starts]
@@ -399,6 +403,7 @@ def run_case(case: Case, data_dir: Path, methods: dict) -> list[dict]:
                                        LOST_FORCE_BINS_KN, " kN")
     setpoint = _setpoint_on_grid(raw, voyage)
     exc = tuple(first_excursion(voyage.t_s, voyage.eta, setpoint, f.onset_s) for f in failures)
+    held = tuple(held_within(voyage.t_s, voyage.eta, setpoint, f.onset_s) for f in failures)
     hours = voyage.duration_s / 3600.0
     ff_hours = fault_free_seconds(failures, voyage.duration_s) / 3600.0
     out = []
@@ -418,10 +423,10 @@ def run_case(case: Case, data_dir: Path, methods: dict) -> list[dict]:
         matched, false, repeats = match(episodes, failures)
         short, short_false, _ = match(transients, failures)
         out.append(asdict(CaseResult(case.name, name, condition, hours, failures, tuple(matched), false, exc,
-                                     repeats, ff_hours, error, health, tuple(short), short_false)))
+                                     repeats, ff_hours, error, health, tuple(short), short_false, held)))
     matched, false, repeats = match(excursion_episodes(voyage.t_s, voyage.eta, setpoint), failures)
     out.append(asdict(CaseResult(case.name, "dp warning 3 m/3 deg", condition, hours, failures,
-                                 tuple(matched), false, exc, repeats, ff_hours)))
+                                 tuple(matched), false, exc, repeats, ff_hours, held_s=held)))
     return out
 
 
@@ -429,7 +434,8 @@ def _result(d: dict) -> CaseResult:
     return CaseResult(d["case"], d["method"], d["condition"], d["hours"],
                       tuple(TrueFailure(**f) for f in d["failures"]), tuple(d["matched"]), d["false_alarms"],
                       tuple(d["excursion_s"]), d["repeats"], d.get("fault_free_hours"), d.get("error"),
-                      d.get("health"), tuple(d.get("transients", ())), d.get("transient_alarms", 0))
+                      d.get("health"), tuple(d.get("transients", ())), d.get("transient_alarms", 0),
+                      tuple(d.get("held_s", ())))
 
 
 def replace_failures(r: CaseResult, keep: list[int]) -> CaseResult:
