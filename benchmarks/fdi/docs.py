@@ -20,6 +20,8 @@ import json
 import re
 from pathlib import Path
 
+from dpfdi_batch.evaluation import HELD_SPAN_S
+
 from .matrix import FRESH_SEEDS
 from .run import PAIR_MEAN, ROOT, SEVENTH_DEFAULT, _fmt, md_table
 from .targets import headline_lines, onset_text, poisson_rate, share_text, target_lines, wilson
@@ -443,7 +445,9 @@ OUTSIDE_RUNS = (("fdi-outside-tune-baseline.json", "tuning seeds, the default of
                 ("fdi-outside-tune-glr-slow.json", "tuning seeds, 2026-12-22"),
                 ("fdi-outside-report2-sealed.json", "sealed reporting seeds, run once, 2026-12-22"),
                 ("fdi-outside-tune-evidence-group.json", "tuning seeds, 2026-12-25"),
-                ("fdi-outside-report3-sealed.json", "sealed reporting seeds, run once, 2026-12-25"))
+                ("fdi-outside-report3-sealed.json", "sealed reporting seeds, run once, 2026-12-25"),
+                ("fdi-outside-tune-thrust-lag.json", "tuning seeds, 2026-12-25: a first-order thrust lag in the model, "
+                 "tried and not kept (its code at commit 0e2a61b)"))
 SEAS_RUNS = (("fdi-tune-seas-excursion.json", "tuning seeds, 2026-12-21"),
              ("fdi-tune-seas-learnt.json", "tuning seeds, 2026-12-21"),
              ("fdi-tune-seas-confirm.json", "tuning seeds, 2026-12-21"),
@@ -484,6 +488,16 @@ def _matched(fails, severity: str | None = None, off_station: bool = False) -> l
     if severity is None:
         return [m for _, m, _ in fails]
     return [m for f, m, _ in fails if (f["load"] or 0) >= 0.15 and _severity(f) == severity]
+
+
+def held_off_station(cases: list[dict]) -> list[dict | None] | None:
+    """The matches of the failures that went off station within EXCURSION_WITHIN_S of their onset after the vessel
+    had held within 3 m / 3 deg for HELD_SPAN_S before it; None where the file does not record the hold."""
+    if not cases or any("held_s" not in c for c in cases):
+        return None
+    return [m for c in cases for f, m, x, h in zip(c["failures"], c["matched"], c["excursion_s"], c["held_s"],
+                                                    strict=True)
+            if x is not None and x - f["onset_s"] <= EXCURSION_WITHIN_S and h >= HELD_SPAN_S]
 
 
 def _found(matches: list) -> str:
@@ -595,6 +609,12 @@ def outside_target_lines(results: Path, name: str, method: str = "default", labe
     k = sum(1 for m in off if m)
     rows.append({"target": "a failure with a >= 3 m or 3 deg excursion within 300 s: an episode",
                  "required": "every one", "measured": share_text(k, len(off)), "met": _met(k == len(off))})
+    held = held_off_station(cases)
+    if held is not None:  # files made since the benchmark records the hold before each onset
+        k = sum(1 for m in held if m)
+        rows.append({"target": f"...of those, after {HELD_SPAN_S:.0f} s within 3 m / 3 deg before the onset (the "
+                     "excursion the failure's, not the sea's)", "required": "every one",
+                     "measured": share_text(k, len(held)), "met": _met(k == len(held))})
     back = [(f, m) for f, m, _ in fails if m and f.get("end_s") is not None]
     share("recoveries: episode ended within 120 s of the thruster's return",
           [m["ended_at_s"] is not None and abs(m["ended_at_s"] - f["end_s"]) <= 120.0 for f, m in back], 0.90)

@@ -216,10 +216,6 @@ CANDIDATES = {
     # issue 34: an alarm of the windows' accumulated evidence alone stands only where its isolation decides a group
     "default, evidence needs a group": replace(METHODS["default"], evidence_needs_group=True,
                                                name="default, evidence needs a group"),
-    # issue 34: the model's thrust through a thruster's first-order response to its command (the sea's commands
-    # move at wave-group periods, where a lag of seconds is a force the model would otherwise lack)
-    **{(nm := f"default, thrust lag {lag:g} s"): replace(METHODS["default"], thrust_lag_s=lag, name=nm)
-       for lag in (1.0, 2.0, 4.0)},
     "leading, 30 s windows, 10 s step": replace(_D, step_s=10.0, window_s=30.0,
                                                 name="leading, 30 s windows, 10 s step"),
     "leading, 60 s windows, 10 s step": replace(_D, step_s=10.0, window_s=60.0,

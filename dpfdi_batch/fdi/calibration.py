@@ -14,7 +14,7 @@ import numpy as np
 from ..errors import AnalysisError
 from ..ingest.voyage import Voyage
 from ..model.dynamics import Model, relative_wind, wrap
-from ..model.signals import exponential_mean, smooth
+from ..model.signals import smooth
 from ..model.windcoef import NoWind
 from ..model.windfit import WindFit, WindPrior, fit_wind
 from ..model.windows import Drive, predict, valid_starts
@@ -114,8 +114,7 @@ def calibrate_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind
     fit_end = int(round(cal_end * config.fit_fraction))
     valid = voyage.valid
     usable = valid & ~excluded
-    t, eta, nu, wind = voyage.t_s, voyage.eta, voyage.nu, voyage.wind_ne
-    thrust = delivered_thrust(voyage.thrust, dt, config.thrust_lag_s)
+    t, eta, nu, thrust, wind = voyage.t_s, voyage.eta, voyage.nu, voyage.thrust, voyage.wind_ne
     columns = voyage.thrust_columns  # per-sample configuration where azimuth angles were logged, else None
     if whole and (n < 3 * S or valid.mean() < MIN_USABLE_SHARE):
         raise AnalysisError(f"{voyage.path}: needs at least {3 * config.window_s:.0f} s of log, at least "
@@ -179,16 +178,6 @@ def calibrate_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind
     return Calibration(fit, curve_source, model, drive, err, validation, threshold, misfit0, float(t[cal_end - 1]),
                        int(keep.sum()), int((~keep).sum()), float(excluded.sum() * dt), loss, limit, slow, slow_limit,
                        unvalidated)
-
-
-def delivered_thrust(command: np.ndarray, dt: float, lag_s: float) -> np.ndarray:
-    """The thrust the model is driven by: the logged command (n, N), or, with a lag, the command through a
-    first-order lag of `lag_s` from the first command (NaN samples of the command stay NaN)."""
-    if lag_s <= 0.0:
-        return command
-    filled = np.nan_to_num(command)
-    lagged = exponential_mean(filled, float(np.exp(-dt / lag_s)), filled[:1])
-    return np.where(np.isnan(command), np.nan, lagged)
 
 
 def _unvalidated(t: np.ndarray, dt: float, valid: np.ndarray, excluded: np.ndarray, fit_end: int, cal_end: int,

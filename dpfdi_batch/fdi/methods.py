@@ -24,8 +24,6 @@ class MethodConfig:
     envelope_margin: float = 1.5  # envelope: multiple of that quantile that raises an alarm
     envelope_floor_m: float = 0.5
     init: str = "measured"  # measured (paper: r(t0) = 0) | smoothed (Savitzky-Golay state, as a DP observer)
-    thrust_lag_s: float = 0.0  # > 0: the model's thrust follows the logged command through a first-order lag of
-    # this time constant (a thruster's response), in the wind fit, the windows and the sequential tests alike
     bias: bool = False  # estimate a slowly varying body-frame force (current, wave drift) from past windows
     bias_memory_s: float = 900.0
     bias_memories: tuple[float, ...] = ()  # candidates for bias_memory_s: the one whose calibration windows the

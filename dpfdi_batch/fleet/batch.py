@@ -486,14 +486,22 @@ def index_html(items: list[BatchItem], command: str, started: str, trends: list 
             "<th>warnings / error</th></tr>" + "".join(rows) + "</table></body></html>\n")
 
 
-FLEET_COLUMNS = ("log", "vessel", "start_utc", "duration_h", "status", "episodes", "thrusters", "probabilities",
-                 "effectiveness", "shorter_alarms", "health", "baseline_health", "reserve_intact_min",
+FLEET_COLUMNS = ("log", "vessel", "start_utc", "duration_h", "input", "verdict", "episodes", "thrusters",
+                 "probabilities", "effectiveness", "shorter_alarms", "health", "baseline_health", "reserve_intact_min",
                  "reserve_worst_single_min", "reserve_worst_single_thruster", "warnings", "error", "runtime_s",
                  "tool_version", "skipped")
 
 
+def fleet_verdict(it: BatchItem) -> str:
+    """The fleet table's verdict, a column apart from the input's quality (`input`: ok, degraded, error)."""
+    if it.status == "error":
+        return "not analysed"
+    return "failure found" if it.episodes else "no failure"
+
+
 def fleet_table(items: list[BatchItem]):
-    """One row per log, for polars or a spreadsheet: the episodes' thrusters (the group where undecided), the
+    """One row per log, for polars or a spreadsheet: the input's quality (`input`) and the verdict apart; the
+    episodes' thrusters (the group where undecided), the
     probability of what each names ("bow1 0.91", "bow group 1.00") and effectiveness, each joined by "; " in
     episode order; the shorter alarms ("group from-to s");
     each thruster's health over the log ("name effectiveness+-stderr", "; " between thrusters) and each group's
@@ -513,7 +521,7 @@ def fleet_table(items: list[BatchItem]):
             "start_utc": None if it.start_ns is None else time.strftime("%Y-%m-%dT%H:%M:%SZ",
                                                                          time.gmtime(it.start_ns / 1e9)),
             "duration_h": None if it.duration_s is None else round(it.duration_s / 3600.0, 4),
-            "status": it.status, "episodes": len(eps),
+            "input": it.status, "verdict": fleet_verdict(it), "episodes": len(eps),
             "thrusters": joined(short_culprit(e["thruster"], e["group"]) for e in eps),
             "probabilities": joined(_probability_text(e) for e in eps),
             "effectiveness": joined("" if e.get("effectiveness") is None else f"{e['effectiveness']:.2f}" for e in eps),

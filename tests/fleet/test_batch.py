@@ -92,6 +92,11 @@ def test_fifos_and_looping_links_are_passed_over_and_the_good_log_is_analysed(tm
     assert "warning:" in result.output and "pipe.mcap" in result.output
 
 
+def by_item(index: dict, name: str) -> str:
+    """The input status batch.json gives the log of that file name."""
+    return next(it["status"] for it in index["items"] if it["log"].endswith(name))
+
+
 def test_a_second_run_skips_what_is_up_to_date_and_force_redoes_it(tmp_path):
     import polars as pl
 
@@ -119,6 +124,9 @@ def test_a_second_run_skips_what_is_up_to_date_and_force_redoes_it(tmp_path):
     assert [it["episodes"] for it in second["items"]] == [it["episodes"] for it in first["items"]]
     table = pl.read_csv(out / "fleet.csv")
     assert table.columns == list(FLEET_COLUMNS) and table.height == 2
+    by_log = {row["log"].rsplit("/", 1)[-1]: row for row in table.iter_rows(named=True)}
+    assert (by_log["a.mcap"]["input"], by_log["a.mcap"]["verdict"]) == (by_item(first, "a.mcap"), "failure found")
+    assert by_log["b.mcap"]["verdict"] == "no failure" and "status" not in table.columns  # no bare "ok" to misread
     assert table.filter(pl.col("log").str.ends_with("a.mcap"))["thrusters"].to_list() == ["bow group"]
     a_episode = json.loads((out / "a.summary.json").read_text())["episodes"][0]  # what the probability is of
     assert table.filter(pl.col("log").str.ends_with("a.mcap"))["probabilities"].to_list() == [
