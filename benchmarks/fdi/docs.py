@@ -759,7 +759,7 @@ def blocks(results: Path) -> list[tuple[Path, str, str]]:
             (readme, "fdi-headline", calm_headline),
             (benchmarks_md, "fdi-calm-sealed-targets", "\n\n".join(calm_targets)),
             (readme, "fdi-targets", calm_targets[0] + "\n\nThe paper's method on the same logs: "
-             "`docs/BENCHMARKS.md`, \"Onsets anywhere\"."),
+             "`docs/BENCHMARKS.md`, \"The `tune` and `report` subsets\"."),
             (readme, "fig:calm-onset", calm_onset),
             (readme, "fig:trips", trips_text(optional_json(results / "fdi-trips-only.json")))]
 

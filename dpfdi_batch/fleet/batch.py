@@ -501,9 +501,8 @@ def fleet_verdict(it: BatchItem) -> str:
 
 def fleet_table(items: list[BatchItem]):
     """One row per log, for polars or a spreadsheet: the input's quality (`input`) and the verdict apart; the
-    episodes' thrusters (the group where undecided), the
-    probability of what each names ("bow1 0.91", "bow group 1.00") and effectiveness, each joined by "; " in
-    episode order; the shorter alarms ("group from-to s");
+    episodes' thrusters (the group where undecided), the probability of what each names ("bow1 0.91", "bow group
+    1.00") and effectiveness, each joined by "; " in episode order; the shorter alarms ("group from-to s");
     each thruster's health over the log ("name effectiveness+-stderr", "; " between thrusters) and each group's
     against the vessel's baseline ("group effectiveness+-stderr", empty where the log was not measured against one);
     the lowest station-keeping reserve over the log, intact and with the worst single failure, and its thruster."""

@@ -37,7 +37,7 @@ def exponential_mean(x: np.ndarray, factor: float, start: np.ndarray) -> np.ndar
     c = float(factor)
     if c <= 0.0:
         return (1.0 - c) * x
-    block = max(1, int(np.log(EXP_BLOCK_GAIN) / -np.log(c))) if c < 1.0 else len(x)
+    block = max(1, int(np.log(EXP_BLOCK_GAIN) / -np.log(c)) if c < 1.0 else len(x))
     out = np.empty_like(x)
     prev = np.asarray(start, dtype=float).reshape(x.shape[1:])
     shape = (-1,) + (1,) * (x.ndim - 1)

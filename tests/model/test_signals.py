@@ -32,3 +32,9 @@ def test_the_exponential_mean_is_the_first_order_recursion(factor):
     start = x[:40].mean(axis=0, keepdims=True)
     theirs = lfilter([1.0 - factor], [1.0, -factor], x, axis=0, zi=factor * start)[0]
     assert exponential_mean(x, factor, start) == pytest.approx(theirs, rel=1e-10, abs=1e-10 * np.abs(theirs).max())
+
+
+def test_the_exponential_mean_of_nothing_and_of_a_memory_without_end():
+    assert exponential_mean(np.zeros((0, 3)), 1.0, np.ones((1, 3))).shape == (0, 3)
+    held = exponential_mean(np.arange(6.0)[:, None], 1.0, np.array([[2.0]]))  # c = 1: the start, held
+    assert held[:, 0].tolist() == [2.0] * 6
