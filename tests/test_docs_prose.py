@@ -5,6 +5,7 @@ tests/readme_stated_numbers.txt. A measured figure typed into the prose, or a st
 fails here: generate it (benchmarks/fdi/docs.py) or list it there."""
 
 import re
+import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -64,6 +65,51 @@ def test_a_measured_figure_typed_into_the_prose_is_caught():
     assert uncovered(text, ["is 21 s"]) == []
 
 
+def _numbers_in(doc, out: set[float]) -> set[float]:
+    if isinstance(doc, dict):
+        for v in doc.values():
+            _numbers_in(v, out)
+    elif isinstance(doc, list):
+        for v in doc:
+            _numbers_in(v, out)
+    elif isinstance(doc, (int, float)) and not isinstance(doc, bool):
+        out.add(float(doc))
+    return out
+
+
+def benchmarks_unbacked(path: Path = ROOT / "docs" / "BENCHMARKS.md") -> tuple[int, list[str]]:
+    """docs/BENCHMARKS.md is not yet held to the README's rule (issue 35): the decimal figures of its paragraphs
+    that cite a results file, and those of them that no number of the cited files' tables gives at their printed
+    precision (as such or as a percentage), each with its words. Not a test: `python -m tests.test_docs_prose
+    --benchmarks` lists what is left to generate or correct."""
+    import json
+
+    text = re.sub(r"<!-- ([\w-]+):begin -->.*?<!-- \1:end -->", " ", path.read_text(), flags=re.S)
+    text = re.sub(r"```.*?```", " ", text, flags=re.S)
+    total, missing = 0, []
+    for para in re.split(r"\n\s*\n", text):
+        files = [ROOT / "benchmarks" / "results" / f for f in sorted(set(re.findall(r"([\w.-]+\.json)", para)))]
+        files = [f for f in files if f.exists()]
+        if not files:
+            continue
+        values: set[float] = set()
+        for f in files:
+            doc = json.loads(f.read_text())
+            _numbers_in({k: v for k, v in doc.items() if k != "cases"} if isinstance(doc, dict) else doc, values)
+        body = re.sub(r"`[^`]*`", " ", para)
+        for m in re.finditer(r"(?<![\w.])(\d+\.\d+)(?![\w.])", body):
+            total += 1
+            digits, x = len(m.group(1).split(".")[1]), float(m.group(1))
+            if not any(abs(round(v, digits) - x) < 1e-9 or abs(round(100 * v, digits) - x) < 1e-9 for v in values):
+                missing.append(re.sub(r"\s+", " ", body[max(0, m.start() - 60): m.end() + 20]))
+    return total, missing
+
+
 if __name__ == "__main__":  # python -m tests.test_docs_prose: the README's numbers neither generated nor listed
-    for said in dict.fromkeys(uncovered(prose((ROOT / "README.md").read_text()), stated_phrases())):
-        print(said)
+    if "--benchmarks" in sys.argv:
+        total, missing = benchmarks_unbacked()
+        print(f"{len(missing)} of {total} decimal figures in file-citing paragraphs not in the files they cite:")
+        print("\n".join(missing))
+    else:
+        for said in dict.fromkeys(uncovered(prose((ROOT / "README.md").read_text()), stated_phrases())):
+            print(said)
