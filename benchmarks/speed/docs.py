@@ -23,7 +23,10 @@ LATER_RUNS = (("speed-2026-12-25.json", "2026-12-25", "issue 39's first step (th
               ("speed-2026-12-25-steps.json", "2026-12-25", "issue 39's second step (the sequential test over "
                "every thruster at once on contiguous slices, the wind fit's bias columns counted once, no "
                "scipy.signal at start-up)", "python -m benchmarks.speed.run --hours 1 6 24 --results "
-               "benchmarks/results/speed-2026-12-25-steps.json"))
+               "benchmarks/results/speed-2026-12-25-steps.json"),
+              ("speed-2026-12-25-long.json", "2026-12-25", "the same step, on logs of two days and a week",
+               "python -m benchmarks.speed.run --hours 48 168 --results benchmarks/results/speed-2026-12-25-long.json"))
+WEEK_RSS_TARGET_MB = 1000.0  # issue 39: peak RSS of `analyze` on a 168 h log
 TARGETS_24H = (("read_log alone", "read", 0.10), ("analyze, summary only", "analyze_summary_only", 0.25),
                ("analyze, every output", "analyze_full", 0.35))  # issue 39's targets, ratios to the bare read
 
@@ -101,6 +104,14 @@ def later_lines(run: dict) -> list[str]:
         said = [f"{what} {ratio[key]:.2f}x against <= {target:.2f}x: {'met' if ratio[key] <= target else 'not met'}"
                 for what, key, target in TARGETS_24H]
         lines += ["", "Issue 39's targets on the 24 h row: " + "; ".join(said) + "."]
+    week = next((r for r in run["rows"] if r["hours"] == 168), None)
+    if week is not None:
+        rss = max(week[k]["peak_rss_mb"] for k in ("analyze_summary_only", "analyze_with_report", "analyze_full"))
+        per_h = "; ".join(f"{r['hours']:g} h: {r['analyze_summary_only']['wall_s'] / r['hours']:.2f} s"
+                          for r in run["rows"])
+        lines += ["", f"Issue 39's week target: peak RSS of `analyze` on the 168 h log {rss:.0f} MB against <= "
+                  f"{WEEK_RSS_TARGET_MB:.0f} MB: {'met' if rss <= WEEK_RSS_TARGET_MB else 'not met'}. `analyze`, "
+                  f"summary only, per hour of log in this run: {per_h} (the 24 h row is of another run)."]
     return [*lines, ""]
 
 
