@@ -25,7 +25,10 @@ LATER_RUNS = (("speed-2026-12-25.json", "2026-12-25", "issue 39's first step (th
                "scipy.signal at start-up)", "python -m benchmarks.speed.run --hours 1 6 24 --results "
                "benchmarks/results/speed-2026-12-25-steps.json"),
               ("speed-2026-12-25-long.json", "2026-12-25", "the same step, on logs of two days and a week",
-               "python -m benchmarks.speed.run --hours 48 168 --results benchmarks/results/speed-2026-12-25-long.json"))
+               "python -m benchmarks.speed.run --hours 48 168 --results benchmarks/results/speed-2026-12-25-long.json"),
+              ("speed-2026-12-25-lazy.json", "2026-12-25", "a rejected alarm judged only over its own span (it "
+               "judged the rest of the log again each time)", "python -m benchmarks.speed.run --hours 24 168 "
+               "--results benchmarks/results/speed-2026-12-25-lazy.json"))
 WEEK_RSS_TARGET_MB = 1000.0  # issue 39: peak RSS of `analyze` on a 168 h log
 TARGETS_24H = (("read_log alone", "read", 0.10), ("analyze, summary only", "analyze_summary_only", 0.25),
                ("analyze, every output", "analyze_full", 0.35))  # issue 39's targets, ratios to the bare read
@@ -86,6 +89,12 @@ def ceiling_lines(c: dict | None) -> list[str]:
             "| work | alone [s] | two at once [s] | speed-up |", "|---|---|---|---|", *rows, ""]
 
 
+def week_vs_day(day: dict, week: dict) -> float:
+    """`analyze` (summary only) per hour of log on the 168 h log against the 24 h log, as a relative change."""
+    return (week["analyze_summary_only"]["wall_s"] / week["hours"]) / (
+        day["analyze_summary_only"]["wall_s"] / day["hours"]) - 1.0
+
+
 def later_lines(run: dict) -> list[str]:
     """A later run's rows, each with its read alone, and issue 39's 24 h targets where the run has a 24 h row."""
     lines = [f"A later run, on {run['date']}, after {run['after']} (`{run['command']}`, "
@@ -111,7 +120,9 @@ def later_lines(run: dict) -> list[str]:
                           for r in run["rows"])
         lines += ["", f"Issue 39's week target: peak RSS of `analyze` on the 168 h log {rss:.0f} MB against <= "
                   f"{WEEK_RSS_TARGET_MB:.0f} MB: {'met' if rss <= WEEK_RSS_TARGET_MB else 'not met'}. `analyze`, "
-                  f"summary only, per hour of log in this run: {per_h} (the 24 h row is of another run)."]
+                  f"summary only, per hour of log in this run: {per_h}"
+                  + (" (the 24 h row is of another run)." if day is None else
+                     f"; the week's against the day's: {week_vs_day(day, week):+.0%} (target: within 10 %).")]
     return [*lines, ""]
 
 

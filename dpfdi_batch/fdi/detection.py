@@ -312,8 +312,10 @@ def detect_episodes(residual_fn, starts: np.ndarray, threshold: Threshold, step:
         earliest = _earliest(starts, rise, pos, length)
         before = scan.saved(a) if confirm or final else None
         if bias_fn:  # from the episode's first window on, the bias frozen where the failure may have begun
-            scan.judge(a, np.broadcast_to(scan.bias[earliest], (B - a, 3)).copy(), residual_fn, threshold)
-        e, busy_idx = _healthy_again(scan, a, slot, rule)
+            frozen = np.broadcast_to(scan.bias[earliest], (B - a, 3)).copy()
+            e, busy_idx, judged = _healthy_again_judged(scan, a, frozen, slot, rule, residual_fn, threshold)
+        else:
+            (e, busy_idx), judged = _healthy_again(scan, a, slot, rule), B
         span = EpisodeSpan(a, int(busy_idx[-1]), detected, _end_sample(starts, e, detected), rise, earliest, alarm)
         if confirm is not None and not confirm(span, scan.verdicts()):
             scan.restore(a, before)
@@ -321,6 +323,8 @@ def detect_episodes(residual_fn, starts: np.ndarray, threshold: Threshold, step:
             continue
         if e is not None and lasting is not None:
             e, span = _lasting_end(scan, span, e, lasting)
+        if judged < (B if e is None else e):  # the episode's windows all judged with its frozen bias
+            scan.judge(judged, frozen[judged - a:], residual_fn, threshold, B if e is None else e)
         restart = False
         if e is None and unsettled is not None:
             e, span = _unsettled_end(scan, span, busy_idx, unsettled)
@@ -373,10 +377,14 @@ class _Scan:
     def restore(self, a: int, saved: tuple[np.ndarray, ...]) -> None:
         self.ratio[a:], self.first[a:], self.r[a:], self.bias[a:] = saved
 
-    def judge(self, at: int, bias: np.ndarray, residual_fn, threshold: Threshold) -> None:
-        """The windows from `at` on judged again with `bias` (B - at, 3)."""
-        v = verdicts(residual_fn(self.starts[at:], bias), threshold, self.starts[at:], bias, self.scale[at:])
-        self.ratio[at:], self.first[at:], self.r[at:], self.bias[at:] = v.ratio_max, v.first_exceed, v.residual, bias
+    def judge(self, at: int, bias: np.ndarray, residual_fn, threshold: Threshold, upto: int | None = None) -> None:
+        """The windows from `at` (to `upto`, else the last) judged again with `bias` (one row per window from `at`;
+        rows past `upto` unused)."""
+        w = slice(at, upto)
+        starts = self.starts[w]
+        bias = bias[: len(starts)]
+        v = verdicts(residual_fn(starts, bias), threshold, starts, bias, self.scale[w])
+        self.ratio[w], self.first[w], self.r[w], self.bias[w] = v.ratio_max, v.first_exceed, v.residual, bias
 
 
 def _window_alarm(scan: _Scan, pos: int, rule: AlarmRule, threshold: Threshold, length: int,
@@ -419,14 +427,38 @@ def _next_alarm(scan: _Scan, pos: int, rule: AlarmRule, threshold: Threshold, le
     return found
 
 
-def _healthy_again(scan: _Scan, a: int, slot: np.ndarray, rule: AlarmRule) -> tuple[int | None, np.ndarray]:
-    """The window from which `rule.end_after` windows in a row fit the healthy model again (None: never), and the
-    windows from `a` before it that are above the reference (`a` always among them)."""
-    busy = scan.ratio[a:] > rule.reference
+def _healthy_again(scan: _Scan, a: int, slot: np.ndarray, rule: AlarmRule,
+                   upto: int | None = None) -> tuple[int | None, np.ndarray]:
+    """The window from which `rule.end_after` windows in a row fit the healthy model again (None: never, or not
+    before window `upto`), and the windows from `a` before it that are above the reference (`a` always among
+    them)."""
+    busy = scan.ratio[a:upto] > rule.reference
     busy[0] = True
-    rel = _first_clean_run(busy, slot[a:], rule.end_after)
+    rel = _first_clean_run(busy, slot[a:upto], rule.end_after)
     e = None if rel is None else a + rel
     return e, np.flatnonzero(busy[: len(busy) if e is None else e - a]) + a
+
+
+FIRST_JUDGED = 64  # windows a candidate's frozen bias is first judged over; doubled until its end is among them
+
+
+def _healthy_again_judged(scan: _Scan, a: int, frozen: np.ndarray, slot: np.ndarray, rule: AlarmRule, residual_fn,
+                          threshold: Threshold) -> tuple[int | None, np.ndarray, int]:
+    """`_healthy_again` for a candidate whose windows from `a` are judged with its `frozen` bias (B - a, 3): every
+    one of them takes the bias at once, but their residuals only as far as the search for the end reaches, so a
+    rejected candidate (most of them, in rough seas) costs its own span and not the rest of the log. Returns the
+    end, the busy windows, and the window up to which the frozen bias's verdicts stand."""
+    B = len(scan.starts)
+    scan.bias[a:] = frozen
+    judged, k = a, FIRST_JUDGED
+    while True:
+        hi = min(B, a + k)
+        scan.judge(judged, frozen[judged - a: hi - a], residual_fn, threshold, hi)
+        judged = hi
+        e, busy_idx = _healthy_again(scan, a, slot, rule, hi)
+        if e is not None or hi == B:
+            return e, busy_idx, judged
+        k *= 2
 
 
 def _end_sample(starts: np.ndarray, e: int | None, detected: int) -> int | None:

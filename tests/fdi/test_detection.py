@@ -253,3 +253,42 @@ def test_an_alarm_of_accumulated_evidence_alone_stands_only_where_its_isolation_
     assert judge(rule, decided).confirmed(evidence, verdicts)
     assert judge(rule, spread).confirmed(limit, verdicts)
     assert judge(replace(rule, evidence_needs_group=False), spread).confirmed(evidence, verdicts)
+
+
+def test_a_rejected_candidate_costs_its_own_span_not_the_rest_of_the_log(monkeypatch):
+    """Each candidate alarm is judged with its frozen bias only as far as its end needs: forty rejected blips in a
+    long log judge about the log's windows once more in all, not forty times; what the scan finds is what judging
+    every later window at once finds (FIRST_JUDGED as large as the log)."""
+    import dpfdi_batch.fdi.detection as det
+    from dpfdi_batch.fdi.detection import AlarmRule, Threshold, detect_episodes
+
+    S, step = 5, 5
+    starts = np.arange(0, 20000, step)
+    B = len(starts)
+    level = np.zeros(B)
+    blips = np.arange(50, 3500, 85)
+    level[blips] = 2.0  # one window over the limit each: disturbances that confirm rejects
+    level[3600:3700] = 2.0  # a failure that lasts 100 windows and is kept
+    threshold = Threshold(0.0, 1.0, 1.0, 1.0, np.ones(S))
+    judged = []
+
+    def residual_fn(st, bias):
+        judged.append(len(st))
+        return np.repeat((level[np.searchsorted(starts, st)] + 0.01 * bias[:, 0])[:, None], S, axis=1)
+
+    def bias_fn(st, excluded, restarted=False):
+        return np.tile([[1.0, 0.0, 0.0]], (len(st), 1)) * (1.0 + excluded[:1].sum())
+
+    def confirm(span, verdicts):
+        return span.last - span.first > 5
+
+    rule = AlarmRule(reference=0.7, cusum_limit=0.0, end_after=3)
+    lazy_v, lazy = detect_episodes(residual_fn, starts, threshold, step, S, rule, bias_fn, confirm)
+    lazy_cost = sum(judged)
+    monkeypatch.setattr(det, "FIRST_JUDGED", B)
+    judged.clear()
+    full_v, full = detect_episodes(residual_fn, starts, threshold, step, S, rule, bias_fn, confirm)
+    assert [(sp.first, sp.last, sp.end_sample) for sp in lazy] == [(sp.first, sp.last, sp.end_sample)
+                                                                   for sp in full] == [(3600, 3699, 18500)]
+    assert np.array_equal(lazy_v.ratio_max, full_v.ratio_max) and np.array_equal(lazy_v.bias, full_v.bias)
+    assert lazy_cost < 3 * B and 5 * lazy_cost < sum(judged)  # before: the rest of the log again per blip
