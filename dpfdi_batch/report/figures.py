@@ -474,6 +474,19 @@ def through_log_lines(timeline: np.ndarray, names, groups, episodes,
 CAPABILITY_MAX_MPS = 50.0  # the plot's outer ring: a curve beyond it is drawn on it
 
 
+def capability_curves(polar: dict[str, np.ndarray]) -> list[tuple[str, np.ndarray]]:
+    """The capability plot's curves: cases whose curves are the same (an episode's failure that is the worst single
+    one) drawn once, their labels joined with " = ", so that no line hides under another."""
+    out: list[tuple[str, np.ndarray]] = []
+    for label, speeds in polar.items():
+        same = next((i for i, (_, v) in enumerate(out) if np.array_equal(v, speeds)), None)
+        if same is None:
+            out.append((label, speeds))
+        else:
+            out[same] = (f"{out[same][0]} = {label}", out[same][1])
+    return out
+
+
 def capability_figure(analysis: Analysis) -> bytes:
     """The DP capability plot (the highest wind speed held for each relative wind direction, at the voyage's current
     and drift, one curve per case) beside the reserve through the log, intact and with the worst single failure."""
@@ -484,7 +497,7 @@ def capability_figure(analysis: Analysis) -> bytes:
     theta = np.deg2rad(np.append(r.polar_deg, r.polar_deg[0]))
     styles = ("-", "--", "-.", ":")
     top = min(CAPABILITY_MAX_MPS, max(5.0, 1.1 * max(float(v.max()) for v in r.polar.values())))
-    for k, (label, speeds) in enumerate(r.polar.items()):
+    for k, (label, speeds) in enumerate(capability_curves(r.polar)):
         ax.plot(theta, np.minimum(np.append(speeds, speeds[0]), top), ls=styles[k % len(styles)], lw=1.6,
                 label=f"{label} (lowest {speeds.min():.0f} m/s)")
     ax.set_theta_zero_location("N")

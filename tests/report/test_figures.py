@@ -148,3 +148,17 @@ def test_the_replay_s_track_panel_is_scaled_to_the_measured_track_not_to_a_repla
     assert replay_track_half_width(small) == REPLAY_TRACK_MIN_M
     drift = np.column_stack([np.linspace(0.0, 10.0, 600), np.zeros(600)])
     assert 10.0 < replay_track_half_width(drift) < 15.0
+
+
+def test_capability_cases_with_one_curve_are_one_line():
+    """The worst single failure and an episode's failure of the same thruster give the same curve: drawn once, its
+    label naming both, so that no line hides under another (as seen in the report of bow_two_episodes)."""
+    from dpfdi_batch.report.figures import capability_curves
+
+    intact, worst = np.array([30.0, 29.0, 31.0]), np.array([22.0, 23.0, 24.0])
+    curves = capability_curves({"intact": intact, "worst single failure (bow1 lost)": worst,
+                                "episode 1: bow group at 0% (as bow1, the worse case)": worst.copy(),
+                                "episode 2: stern1 at 40%": np.array([25.0, 26.0, 27.0])})
+    assert [label for label, _ in curves] == [
+        "intact", "worst single failure (bow1 lost) = episode 1: bow group at 0% (as bow1, the worse case)",
+        "episode 2: stern1 at 40%"]
