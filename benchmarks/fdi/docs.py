@@ -24,7 +24,7 @@ from dpfdi_batch.evaluation import HELD_SPAN_S
 
 from .matrix import FRESH_SEEDS
 from .run import PAIR_MEAN, ROOT, SEVENTH_DEFAULT, _fmt, md_table
-from .targets import headline_lines, onset_text, poisson_rate, share_text, target_lines, wilson
+from .targets import headline_lines, met_text, onset_text, poisson_rate, share_row, share_text, target_lines
 
 RESULTS = ROOT / "benchmarks" / "results"
 COLUMNS = ("method", "failures", "detection_rate", "false_alarms_per_hour", "fault_free_hours", "repeats_per_failure",
@@ -575,8 +575,11 @@ def outside_hull_lines(results: Path, headline=None) -> list[str]:
 OUTSIDE_CALM_ENOUGH = ("Hs 1-2 m", "Hs 2-3 m", "Hs 3-4 m")  # issue 34's false-alarm target: seas up to Hs 4 m
 
 
-def _met(ok: bool) -> str:
-    return "met" if ok else "not met"
+def _every(what: str, matches: list) -> dict:
+    """A target that every failure of `matches` be found."""
+    k = sum(1 for m in matches if m)
+    return {"target": what, "required": "every one", "measured": share_text(k, len(matches)),
+            "met": met_text(k == len(matches))}
 
 
 def outside_target_lines(results: Path, name: str, method: str = "default", label: str = "") -> list[str]:
@@ -588,36 +591,28 @@ def outside_target_lines(results: Path, name: str, method: str = "default", labe
     cases = [c for c in doc["cases"] if c["method"] == method]
     fails = _failures(cases)
     alarms, hours, lo, hi = _alarm_rate([c for c in cases if c["condition"]["sea"] in OUTSIDE_CALM_ENOUGH])
-    rows = []
 
-    def share(label: str, sel: list, target: float):
-        k, n = sum(1 for m in sel if m), len(sel)
-        lo = wilson(k, n)[0]
-        rows.append({"target": label, "required": f">= {target:g}", "measured": share_text(k, n),
-                     "met": "-" if not n else f"{_met(k / n >= target)} (interval: {_met(lo >= target)})"})
+    def share(label: str, sel: list, target: float) -> dict:
+        return share_row(label, sum(1 for m in sel if m), len(sel), target)
 
-    rows.append({"target": "false alarms per fault-free hour, Hs up to 4 m, all fault-free time",
-                 "required": "<= 0.02", "measured": f"{alarms} in {hours:.1f} h: {alarms / hours:.3f} "
-                 f"({lo:.3f}-{hi:.3f})" if hours else "-",
-                 "met": f"{_met(alarms / hours <= 0.02)} (interval: {_met(hi <= 0.02)})" if hours else "-"})
-    share("total loss at >= 15 % load: detected", _matched(fails, "total"), 0.98)
     med = _median_delay(fails, "total")
-    rows.append({"target": "...its median delay (s)", "required": "<= 30", "measured": "-" if med is None else
-                 f"{med:.0f}", "met": "-" if med is None else _met(med <= 30.0)})
-    share("50 % loss at >= 15 % load: detected", _matched(fails, "loss50"), 0.90)
-    off = _matched(fails, off_station=True)
-    k = sum(1 for m in off if m)
-    rows.append({"target": "a failure with a >= 3 m or 3 deg excursion within 300 s: an episode",
-                 "required": "every one", "measured": share_text(k, len(off)), "met": _met(k == len(off))})
-    held = held_off_station(cases)
-    if held is not None:  # files made since the benchmark records the hold before each onset
-        k = sum(1 for m in held if m)
-        rows.append({"target": f"...of those, after {HELD_SPAN_S:.0f} s within 3 m / 3 deg before the onset (the "
-                     "excursion the failure's, not the sea's)", "required": "every one",
-                     "measured": share_text(k, len(held)), "met": _met(k == len(held))})
+    held = held_off_station(cases)  # None for files made before the benchmark recorded the hold before each onset
     back = [(f, m) for f, m, _ in fails if m and f.get("end_s") is not None]
-    share("recoveries: episode ended within 120 s of the thruster's return",
-          [m["ended_at_s"] is not None and abs(m["ended_at_s"] - f["end_s"]) <= 120.0 for f, m in back], 0.90)
+    rows = [{"target": "false alarms per fault-free hour, Hs up to 4 m, all fault-free time",
+             "required": "<= 0.02", "measured": f"{alarms} in {hours:.1f} h: {alarms / hours:.3f} "
+             f"({lo:.3f}-{hi:.3f})" if hours else "-",
+             "met": met_text(alarms / hours <= 0.02, hi <= 0.02) if hours else "-"},
+            share("total loss at >= 15 % load: detected", _matched(fails, "total"), 0.98),
+            {"target": "...its median delay (s)", "required": "<= 30", "measured": "-" if med is None else
+             f"{med:.0f}", "met": "-" if med is None else met_text(med <= 30.0)},
+            share("50 % loss at >= 15 % load: detected", _matched(fails, "loss50"), 0.90),
+            _every("a failure with a >= 3 m or 3 deg excursion within 300 s: an episode",
+                   _matched(fails, off_station=True)),
+            *([] if held is None else [_every(f"...of those, after {HELD_SPAN_S:.0f} s within 3 m / 3 deg before "
+                                              "the onset (the excursion the failure's, not the sea's)", held)]),
+            share("recoveries: episode ended within 120 s of the thruster's return",
+                  [m["ended_at_s"] is not None and abs(m["ended_at_s"] - f["end_s"]) <= 120.0 for f, m in back],
+                  0.90)]
     head = [f"Issue 34's targets for {label + ' (' if label else ''}`{method}`{' in that file)' if label else ''} "
             f"on `{name}` ({doc['meta']['date']}, {doc['meta']['cases']} logs, "
             "both hulls; 95 % intervals, Wilson and exact Poisson; \"interval: met\" where the whole interval meets "

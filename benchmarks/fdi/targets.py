@@ -60,35 +60,35 @@ def method_metrics(cases: list[dict], method: str, severity: str | None = None) 
     return agg
 
 
-def _met(point_ok: bool, interval_ok: bool | None = None) -> str:
+def met_text(point_ok: bool, interval_ok: bool | None = None) -> str:
     said = "met" if point_ok else "not met"
     return said if interval_ok is None else f"{said} (interval: {'met' if interval_ok else 'not met'})"
 
 
-def _share_row(what: str, k: int, n: int, target: float | None) -> dict:
+def share_row(what: str, k: int, n: int, target: float | None) -> dict:
     """A share's row: at least `target` (None: reported only)."""
     if not n:
         return {"target": what, "required": "-" if target is None else f">= {target:g}", "measured": "-", "met": "-"}
     if target is None:
         return {"target": what, "required": "reported", "measured": share_text(k, n), "met": "reported"}
     return {"target": what, "required": f">= {target:g}", "measured": share_text(k, n),
-            "met": _met(k / n >= target, wilson(k, n)[0] >= target)}
+            "met": met_text(k / n >= target, wilson(k, n)[0] >= target)}
 
 
 def _value_row(what: str, required: str, value: float | None, ok: Callable[[float], bool], note: str = "") -> dict:
     if value is None:
         return {"target": what, "required": required, "measured": "-", "met": "-"}
-    return {"target": what, "required": required, "measured": _fmt(value) + note, "met": _met(ok(value))}
+    return {"target": what, "required": required, "measured": _fmt(value) + note, "met": met_text(ok(value))}
 
 
 def detection_rows(cases: list[dict], method: str) -> list[dict]:
     """Detection by severity at TARGET_LOAD or more, with the total loss's delays."""
     tot = method_metrics(cases, method, "total")
     row = tot.row()
-    return [_share_row("total loss at >= 15 % load: detected", tot.detected, tot.n_failures, 0.98),
+    return [share_row("total loss at >= 15 % load: detected", tot.detected, tot.n_failures, 0.98),
             _value_row("...its median delay (s)", "<= 30", row["delay_median_s"], lambda v: v <= 30.0),
             _value_row("...its 95th percentile delay (s)", "<= 90", row["delay_p95_s"], lambda v: v <= 90.0),
-            *(_share_row(f"{pct} % loss at >= 15 % load: detected", (m := method_metrics(cases, method, sev)).detected,
+            *(share_row(f"{pct} % loss at >= 15 % load: detected", (m := method_metrics(cases, method, sev)).detected,
                          m.n_failures, target)
               for pct, sev, target in ((50, "loss50", 0.90), (30, "loss30", None)))]
 
@@ -101,11 +101,11 @@ def verdict_rows(cases: list[dict], method: str) -> list[dict]:
     mae = m.row()["effectiveness_mae"]
     return [{"target": "false alarms per fault-free hour, all fault-free time", "required": "<= 0.02",
              "measured": f"{alarms} in {hours:.1f} h: {alarms / hours:.4f} ({lo:.4f}-{hi:.4f})" if hours else "-",
-             "met": _met(alarms / hours <= 0.02, hi <= 0.02) if hours else "-"},
-            _share_row("group right, all detections", m.group_right, m.detected, 0.99),
-            _share_row("a thruster named, all detections", m.thruster_named, m.detected, None),
-            _share_row("named thruster right, where one is named", m.thruster_right, m.thruster_named, 0.90),
-            _share_row("named thruster right, all detections", m.thruster_right, m.detected, None),
+             "met": met_text(alarms / hours <= 0.02, hi <= 0.02) if hours else "-"},
+            share_row("group right, all detections", m.group_right, m.detected, 0.99),
+            share_row("a thruster named, all detections", m.thruster_named, m.detected, None),
+            share_row("named thruster right, where one is named", m.thruster_right, m.thruster_named, 0.90),
+            share_row("named thruster right, all detections", m.thruster_right, m.detected, None),
             _value_row("wrong thruster stated at p >= 0.8", "0", float(m.confident_wrong), lambda v: v == 0),
             _value_row("effectiveness error (MAE)", "<= 0.10", mae, lambda v: v <= 0.1,
                        f" ({len(m.eff_errors)} estimates)")]
@@ -119,7 +119,7 @@ def health_rows(cases: list[dict], method: str) -> list[dict]:
         lo, hi = wilson(k, h["n"])
         rows.append({"target": f"`thruster_health` at >= 15 % load, {h['thrusters']}", "required": "within 0.1",
                      "measured": f"{_fmt(h['mae'])} off; {k} of {h['n']} within 0.1 ({lo:.2f}-{hi:.2f})",
-                     "met": _met(k == h["n"])})
+                     "met": met_text(k == h["n"])})
     return rows
 
 

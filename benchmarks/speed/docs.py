@@ -89,10 +89,9 @@ def ceiling_lines(c: dict | None) -> list[str]:
             "| work | alone [s] | two at once [s] | speed-up |", "|---|---|---|---|", *rows, ""]
 
 
-def week_vs_day(day: dict, week: dict) -> float:
-    """`analyze` (summary only) per hour of log on the 168 h log against the 24 h log, as a relative change."""
-    return (week["analyze_summary_only"]["wall_s"] / week["hours"]) / (
-        day["analyze_summary_only"]["wall_s"] / day["hours"]) - 1.0
+def per_hour(r: dict) -> float:
+    """`analyze` (summary only) seconds per hour of log on a row's log."""
+    return r["analyze_summary_only"]["wall_s"] / r["hours"]
 
 
 def later_lines(run: dict) -> list[str]:
@@ -116,13 +115,13 @@ def later_lines(run: dict) -> list[str]:
     week = next((r for r in run["rows"] if r["hours"] == 168), None)
     if week is not None:
         rss = max(week[k]["peak_rss_mb"] for k in ("analyze_summary_only", "analyze_with_report", "analyze_full"))
-        per_h = "; ".join(f"{r['hours']:g} h: {r['analyze_summary_only']['wall_s'] / r['hours']:.2f} s"
-                          for r in run["rows"])
+        per_h = "; ".join(f"{r['hours']:g} h: {per_hour(r):.2f} s" for r in run["rows"])
         lines += ["", f"Issue 39's week target: peak RSS of `analyze` on the 168 h log {rss:.0f} MB against <= "
                   f"{WEEK_RSS_TARGET_MB:.0f} MB: {'met' if rss <= WEEK_RSS_TARGET_MB else 'not met'}. `analyze`, "
                   f"summary only, per hour of log in this run: {per_h}"
                   + (" (the 24 h row is of another run)." if day is None else
-                     f"; the week's against the day's: {week_vs_day(day, week):+.0%} (target: within 10 %).")]
+                     f"; the week's against the day's: {per_hour(week) / per_hour(day) - 1.0:+.0%} (target: "
+                     "within 10 %).")]
     return [*lines, ""]
 
 
