@@ -22,8 +22,10 @@ DP_WARNING_M, DP_WARNING_DEG = 3.0, 3.0
 @dataclass(frozen=True)
 class TrueFailure:
     """A simulated failure; `effectiveness` is of the command (the failure times the thruster's true thrust
-    factor). `load` is the failed thruster's mean |command| over the 60 s after onset as a share of its rating,
-    `lost_force_n` that command times the share lost, `lost_share` the same as a share of all thrust in use."""
+    factor). `load` is the failed thruster's mean |command| as a share of its rating over the span the benchmark
+    states (its results files' `meta.load`; the 60 s after onset in files without it), `lost_force_n` that command
+    times the share lost, `lost_share` the same as a share of all thrust in use, `load_after` the load over the 60 s
+    after onset (None in files made before it was recorded)."""
 
     thruster: str
     group: str
@@ -34,6 +36,7 @@ class TrueFailure:
     lost_force_n: float | None = None
     lost_share: float | None = None
     from_start: bool = False  # the log begins with it: no onset to detect
+    load_after: float | None = None
 
 
 def fault_free_seconds(failures: Sequence[TrueFailure], duration_s: float, after_end_s: float = 60.0) -> float:

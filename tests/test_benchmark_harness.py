@@ -91,3 +91,25 @@ def test_how_long_the_vessel_held_station_before_an_onset():
     assert held_within(t, eta, sp, 200.0) == 200.0  # the log's start bounds it
     assert held_within(t, eta, sp, 1600.0) == 0.5
     assert first_excursion(t, eta, sp, 1000.0) == 1500.0
+
+
+def test_a_failures_load_is_its_command_before_the_onset_not_the_wound_up_one_after():
+    """The DP winds a failed thruster's command up after the onset: 10 % of its rating before, 40 % after. The load
+    that bins a failure is the 600 s before (10 %), the one after kept beside it; a log that begins with the failure
+    takes its first 600 s."""
+    from types import SimpleNamespace
+
+    from benchmarks.fdi.run import true_failures
+
+    t = np.arange(0.0, 3600.0, 0.5)
+    thrust = np.full((len(t), 2), 50e3)
+    thrust[:, 0] = np.where(t < 1800.0, 10e3, 40e3)
+    vessel = SimpleNamespace(names=("bow", "main"), groups=("bow", "main"), max_thrust_n=np.array([100e3, 200e3]))
+    truth = SimpleNamespace(thrust_factor_array=lambda n: np.ones(n))
+    voyage = SimpleNamespace(t_s=t, thrust=thrust)
+    case = SimpleNamespace(doc={"failures": [{"thruster": "bow", "onset_s": 1800.0, "effectiveness": 0.0},
+                                             {"thruster": "main", "onset_s": 0.0, "effectiveness": 0.5}]})
+    loss, start = true_failures(case, vessel, truth, voyage)
+    assert loss.load == 0.1 and loss.load_after == 0.4
+    assert loss.lost_force_n == 10e3 and loss.lost_share == 10e3 / 60e3
+    assert start.from_start and start.load == 0.25 and start.lost_force_n == 25e3

@@ -24,7 +24,7 @@ from dpfdi_batch.evaluation import HELD_SPAN_S
 
 from .matrix import FRESH_SEEDS
 from .run import PAIR_MEAN, ROOT, SEVENTH_DEFAULT, _fmt, md_table
-from .targets import headline_lines, met_text, onset_text, poisson_rate, share_row, share_text, target_lines
+from .targets import headline_lines, load_words, met_text, onset_text, poisson_rate, share_row, share_text, target_lines
 
 RESULTS = ROOT / "benchmarks" / "results"
 COLUMNS = ("method", "failures", "detection_rate", "false_alarms_per_hour", "fault_free_hours", "repeats_per_failure",
@@ -305,7 +305,7 @@ def section(report: dict, tune: dict | None, ident: dict | None = None, true_win
              f"From `benchmarks/results/fdi-report-only.json` ({report['meta']['date']}, "
              f"{report['meta']['cases']} logs, `{report['meta']['command']}`), written by "
              "`python -m benchmarks.fdi.docs`. Seeds 3 and 4: no parameter was chosen on them.", "",
-             "Thrusters carrying 15 % of their rating or more (mean |command| over the 60 s after onset):", "",
+             f"Thrusters carrying 15 % of their rating or more ({load_words(report)}):", "",
              *md_table(t["targets"], TARGET_COLUMNS), "", "All failures, false alarms over every fault-free hour "
              "(before onsets, after recoveries and on the fault-free logs):", "",
              *md_table(t["overall"], COLUMNS), "",
@@ -614,8 +614,8 @@ def outside_target_lines(results: Path, name: str, method: str = "default", labe
                   [m["ended_at_s"] is not None and abs(m["ended_at_s"] - f["end_s"]) <= 120.0 for f, m in back],
                   0.90)]
     head = [f"Issue 34's targets for {label + ' (' if label else ''}`{method}`{' in that file)' if label else ''} "
-            f"on `{name}` ({doc['meta']['date']}, {doc['meta']['cases']} logs, "
-            "both hulls; 95 % intervals, Wilson and exact Poisson; \"interval: met\" where the whole interval meets "
+            f"on `{name}` ({doc['meta']['date']}, {doc['meta']['cases']} logs, both hulls; load: {load_words(doc)}; "
+            "95 % intervals, Wilson and exact Poisson; \"interval: met\" where the whole interval meets "
             "the target):", ""]
     return head + md_table(rows, ("target", "required", "measured", "met"))
 

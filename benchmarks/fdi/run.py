@@ -346,23 +346,41 @@ def _bin(x: float | None, edges, unit: str) -> str:
     return f">= {lo:g}{unit}" if hi is None else f"{lo:g}-{hi:g}{unit}"
 
 
+LOAD_SPAN_S = 600.0  # a failure's load: its thruster's mean |command| over this span before onset (after it the DP
+# winds a failed thruster's command up, which counted low-load failures as loaded); a log that begins with the
+# failure has no span before it and takes its first LOAD_SPAN_S
+LOAD_DEFINITION = f"mean |command| over the {LOAD_SPAN_S:.0f} s before onset"  # recorded in each results file's meta
+AFTER_SPAN_S = 60.0  # `load_after`: the definition before 2026-12-25 (the 60 s after onset), kept beside it
+
+
+def _mean_command(thrust: np.ndarray, t: np.ndarray, start: float, end: float, j: int) -> tuple[float, float] | None:
+    """Thruster j's mean |command| and all thrusters' summed over [start, end), or None with no sample there."""
+    on = (t >= start) & (t < end)
+    if not on.any():
+        return None
+    return float(np.nanmean(thrust[on, j])), float(np.nanmean(thrust[on].sum(axis=1)))
+
+
 def true_failures(case: Case, vessel, sc, voyage) -> tuple[TrueFailure, ...]:
-    """The case's failures with what they took away: load and lost force over the 60 s after onset, measured on
-    the commands in the log; effectiveness of the command, the thruster's true thrust factor included."""
+    """The case's failures with what they took away: load (over LOAD_SPAN_S before onset) and the force its command
+    there lost, measured on the commands in the log; effectiveness of the command, the true thrust factor included."""
     groups = dict(zip(vessel.names, vessel.groups, strict=True))
     factor = sc.thrust_factor_array(len(vessel.names))
     thrust, t = np.abs(voyage.thrust), voyage.t_s
     out = []
     for f in case.doc["failures"]:
-        j = vessel.names.index(f["thruster"])
-        after = (t >= f["onset_s"]) & (t < f["onset_s"] + 60.0)
-        cmd = float(np.nanmean(thrust[after, j])) if after.any() else None
-        used = float(np.nanmean(thrust[after].sum(axis=1))) if after.any() else None
+        j, onset = vessel.names.index(f["thruster"]), f["onset_s"]
+        from_start = onset <= 0.0
+        span = (t[0], t[0] + LOAD_SPAN_S) if from_start else (onset - LOAD_SPAN_S, onset)
+        cmd, used = _mean_command(thrust, t, *span, j) or (None, None)
+        after = _mean_command(thrust, t, onset, onset + AFTER_SPAN_S, j)
         eff = f.get("effectiveness", 0.0) * factor[j]
         lost = None if cmd is None else cmd * max(0.0, 1.0 - eff)
-        out.append(TrueFailure(f["thruster"], groups[f["thruster"]], f["onset_s"], f.get("end_s"), eff,
-                               None if cmd is None else cmd / vessel.max_thrust_n[j], lost,
-                               None if lost is None or not used else lost / used, f["onset_s"] <= 0.0))
+        rating = vessel.max_thrust_n[j]
+        out.append(TrueFailure(f["thruster"], groups[f["thruster"]], onset, f.get("end_s"), eff,
+                               None if cmd is None else cmd / rating, lost,
+                               None if lost is None or not used else lost / used, from_start,
+                               None if after is None else after[0] / rating))
     return tuple(out)
 
 
@@ -689,6 +707,7 @@ def main(argv=None) -> int:
                + (" --only " + " ".join(f"'{m}'" for m in args.only) if args.only else "")
                + (f" --tag {args.tag}" if args.tag else ""))
     meta = {"date": time.strftime("%Y-%m-%d"), "cases": len(cases), "seconds": round(seconds), "command": command,
+            "load": LOAD_DEFINITION,
             **made_with}
     (args.results / f"fdi-{tag}.json").write_text(json.dumps({"meta": meta, "tables": tables, "cases": results},
                                                              indent=1))

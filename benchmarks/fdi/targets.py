@@ -123,13 +123,19 @@ def health_rows(cases: list[dict], method: str) -> list[dict]:
     return rows
 
 
+def load_words(doc: dict) -> str:
+    """How a results file measured a failure's load (files made before 2026-12-25's change say nothing: 60 s after
+    onset, when the DP had already wound the failed thruster's command up)."""
+    return doc["meta"].get("load", "mean |command| over the 60 s after onset")
+
+
 def target_lines(doc: dict, name: str, method: str, label: str) -> list[str]:
     """Issue 11's targets for one method of a results file, with intervals."""
     cases = doc["cases"]
     rows = detection_rows(cases, method) + verdict_rows(cases, method) + health_rows(cases, method)
     head = [f"Issue 11's targets for {label} (`{method}` in that file) on `{name}` ({doc['meta']['date']}, "
-            f"{doc['meta']['cases']} logs; 95 % intervals, Wilson and exact Poisson; \"interval: met\" where the "
-            "whole interval meets the target):", ""]
+            f"{doc['meta']['cases']} logs; load: {load_words(doc)}; 95 % intervals, Wilson and exact Poisson; "
+            "\"interval: met\" where the whole interval meets the target):", ""]
     return head + md_table(rows, ("target", "required", "measured", "met"))
 
 
@@ -154,7 +160,8 @@ def headline_lines(doc: dict, name: str, sealed_set: dict, set_name: str) -> lis
     return [f"Measured in calm water on the project simulator's sealed reporting set `{set_name}` (seeds {seeds}, "
             f"drawn {sealed_set['drawn']} after the round's choices were made on the tuning seeds, run once: "
             f"`{name}`, {doc['meta']['date']}; {doc['meta']['cases']} simulated logs, onsets anywhere, hull and "
-            "controller off the vessel file; 95 % intervals, Wilson and exact Poisson):", "",
+            f"controller off the vessel file; a failure's load: {load_words(doc)}; 95 % intervals, Wilson and "
+            "exact Poisson):", "",
             "| method | total loss, load >= 15 %: detected | its median delay | 50 % loss, load >= 15 %: detected | "
             "false alarms per fault-free hour | group right (all detections) |", "|---|---|---|---|---|---|",
             *(headline_row(doc["cases"], m) for m in methods), "",
