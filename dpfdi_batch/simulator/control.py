@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model.vessel import Vessel
+from .physics import thrust_columns, vessel_thrust_columns
 
 
 @dataclass(frozen=True)
@@ -36,7 +37,7 @@ def allocation_matrix(vessel: Vessel) -> np.ndarray:
     groups = vessel.groups
     names = list(dict.fromkeys(groups))
     G = np.array([[1.0 if g == n else 0.0 for n in names] for g in groups])  # N x n_groups
-    Bg = vessel.T @ G
+    Bg = vessel_thrust_columns(vessel) @ G
     cap = G.T @ vessel.max_thrust_n
     Winv = np.diag(cap**2)
     return G @ Winv @ Bg.T @ np.linalg.pinv(Bg @ Winv @ Bg.T)
@@ -69,7 +70,7 @@ def turning_allocation(vessel: Vessel) -> TurningAllocation:
             fixed.append(-1)
         else:
             fixed.append(len(cols))
-            cols.append(list(th.column))
+            cols.append(list(thrust_columns(th.x_m, th.y_m, th.angle_rad)))
             groups.append(th.group or th.name)
             caps.append(th.max_thrust_n)
     B = np.array(cols).T

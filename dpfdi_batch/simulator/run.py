@@ -11,11 +11,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.dynamics import wrap
 from ..model.vessel import Vessel
-from ..model.windcoef import Blendermann
 from .control import allocation_matrix, pole_placement, redistributed_allocation, turning_allocation
 from .environment import gauss_markov, wave_drift, wind_series
+from .physics import TABLE_ROW, TrueWind, thrust_columns, vessel_thrust_columns, wind_load_scale
+from .physics import wrap_angle as wrap
 from .scenario import Scenario
 
 THRUSTER_TIME_CONSTANT_S = 1.5
@@ -67,7 +67,7 @@ def _curve_table(curve, n: int = 3601):
     return curve(g), (n - 1) / (2 * np.pi)
 
 
-def simulate_run(scenario: Scenario, vessel: Vessel, curve: Blendermann | None = None) -> SimResult:
+def simulate_run(scenario: Scenario, vessel: Vessel, curve=None) -> SimResult:
     """Run the closed loop for the scenario's duration at its step dt_s."""
     rng = np.random.default_rng(scenario.seed)
     dt = scenario.dt_s
@@ -99,20 +99,20 @@ def simulate_run(scenario: Scenario, vessel: Vessel, curve: Blendermann | None =
     redistribute = scenario.allocation == "redistributed"
     astern = np.array([th.astern_n for th in vessel.thrusters])
     turning = turning_allocation(vessel) if scenario.azimuths == "turning" else None
-    T = vessel.T
+    T = vessel_thrust_columns(vessel)
     umax = vessel.max_thrust_n
     thrust_factor = scenario.thrust_factor_array(len(umax))
     Minv = np.linalg.inv(vessel.M * scenario.mass_factor)
     D = vessel.D * scenario.damping_factor
     Dq = np.diag(np.diag(D))  # quadratic damping, N/(m/s)^2: equal to linear at 1 m/s
-    ws_scale = vessel.wind_scale * scenario.wind_area_factor
+    ws_scale = wind_load_scale(vessel, scenario.wind_area_factor)
     # Wind feed-forward from the measured wind at the setpoint heading, vessel at rest, with the controller's
     # own idea of the wind load: the vessel file's areas and either the true curves or the table row.
-    ff_curve = curve if scenario.feedforward == "truth" else Blendermann(
-        frontal_area_m2=vessel.frontal_area_m2, lateral_area_m2=vessel.lateral_area_m2)
+    ff_curve = curve if scenario.feedforward == "truth" else TrueWind(
+        **TABLE_ROW, frontal_area_m2=vessel.frontal_area_m2, lateral_area_m2=vessel.lateral_area_m2)
     c_sp, s_sp = np.cos(sp[:, 2]), np.sin(sp[:, 2])
     g_ff = -np.arctan2(-(-s_sp * wind_n + c_sp * wind_e), -(c_sp * wind_n + s_sp * wind_e))
-    tau_ff = -(ws[:, None] ** 2) * vessel.wind_scale * ff_curve(g_ff)
+    tau_ff = -(ws[:, None] ** 2) * wind_load_scale(vessel) * ff_curve(g_ff)
 
     eta = np.zeros((n, 3))
     nu = np.zeros((n, 3))
@@ -155,8 +155,7 @@ def simulate_run(scenario: Scenario, vessel: Vessel, curve: Blendermann | None =
             u[turning.azimuths] = np.maximum(fx * np.cos(a) + fy * np.sin(a), 0.0)
             u = np.clip(u, -umax, umax)
             angles[k] = angle
-            xa, ya = azi_x, azi_y
-            Tk[:, turning.azimuths] = np.array([np.cos(a), np.sin(a), xa * np.sin(a) - ya * np.cos(a)])
+            Tk[:, turning.azimuths] = thrust_columns(azi_x, azi_y, a)
         cmd[k] = u
         f = f + np.clip((u - f) * lag, -rate, rate)
         delivered[k] = d_k = eff[k] * thrust_factor * f

@@ -7,8 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import PipelineFileError
-from ..model.windcoef import Blendermann
 from ..tomlfile import read_toml
+from .physics import TrueWind
 
 
 @dataclass(frozen=True)
@@ -105,7 +105,7 @@ class Scenario:
 
     def wind_curve(self, frontal_area_m2: float, lateral_area_m2: float):
         """The true wind coefficient curves of the simulated vessel."""
-        base = Blendermann(self.wind_cdt, self.wind_cdl_af_bow, self.wind_cdl_af_stern, self.wind_delta,
+        base = TrueWind(self.wind_cdt, self.wind_cdl_af_bow, self.wind_cdl_af_stern, self.wind_delta,
                            self.wind_sl_over_loa, frontal_area_m2, lateral_area_m2)
         return DepartedWind(base, self.wind_departure) if any(self.wind_departure) else base
 
@@ -123,7 +123,7 @@ class Scenario:
 class DepartedWind:
     """Blendermann's curves plus a smooth departure from his form (Scenario.wind_departure)."""
 
-    base: Blendermann
+    base: TrueWind
     departure: tuple[float, float, float]
 
     def __call__(self, gamma: np.ndarray) -> np.ndarray:

@@ -12,6 +12,7 @@ from ..model.vessel import Vessel
 from ..resources import schema_text
 from ..units import mps_to_knots, ned_to_geodetic, rad_to_deg_360
 from .environment import gauss_markov, wave_motion
+from .physics import wrap_angle
 from .run import SimResult
 from .scenario import Scenario
 
@@ -33,10 +34,6 @@ def _interp(t, sim: SimResult, values: np.ndarray) -> np.ndarray:
 
 def _ns(scenario: Scenario, t: np.ndarray) -> np.ndarray:
     return scenario.start_ns + np.round(t * 1e9).astype(np.int64)
-
-
-def _wrap(a):
-    return np.pi - np.mod(np.pi - a, 2 * np.pi)
 
 
 class _Truth:
@@ -61,7 +58,7 @@ class _Truth:
         base = np.column_stack([sim.eta[:, :2] + self.gnss_bias, psi_unwrapped]) + self.wave
         p = _interp(t, sim, base)
         p[:, :2] += self.rng.normal(0.0, sc.position_noise_m, (len(t), 2))
-        p[:, 2] = _wrap(p[:, 2] + self.rng.normal(0.0, np.deg2rad(sc.heading_noise_deg), len(t)))
+        p[:, 2] = wrap_angle(p[:, 2] + self.rng.normal(0.0, np.deg2rad(sc.heading_noise_deg), len(t)))
         return p
 
     def velocity(self, t):
@@ -71,7 +68,7 @@ class _Truth:
     def wind(self, t):
         sc, sim = self.sc, self.sim
         speed = np.maximum(np.interp(t, sim.t, sim.wind_speed) + self.rng.normal(0, sc.wind_speed_noise_mps, len(t)), 0)
-        direction = _wrap(np.interp(t, sim.t, sim.wind_from)
+        direction = wrap_angle(np.interp(t, sim.t, sim.wind_from)
                           + self.rng.normal(0, np.deg2rad(sc.wind_direction_noise_deg), len(t)))
         return speed, direction
 
