@@ -458,7 +458,8 @@ CALM_RUNS = (("fdi-tune-learnt.json", "tuning seeds, 2026-12-21"),
              ("fdi-tune-glr-drift.json", "tuning seeds, every second log, 2026-12-22"),
              ("fdi-tune-glr-slow.json", "tuning seeds, every second log, 2026-12-22"),
              ("fdi-tune-evidence-group.json", "tuning seeds, every second log, 2026-12-25"),
-             ("fdi-calm-report-sealed.json", "sealed reporting seeds, run once, 2026-12-25"))
+             ("fdi-calm-report-sealed.json", "sealed reporting seeds, run once, 2026-12-25"),
+             ("fdi-calm-report2-sealed.json", "the next round's sealed reporting seeds, run once, 2026-12-25"))
 # the README's outside targets: the sealed reporting runs, (file, method, what it is)
 OUTSIDE_HEADLINE = (
     ("fdi-outside-report3-sealed.json", "default", "the default since 2026-12-25, evidence needing a group"),
@@ -703,25 +704,34 @@ def optional_json(path: Path):
     return json.loads(path.read_text()) if path.exists() else None
 
 
-# the README's calm-water headline and targets: a sealed reporting run of the project simulator, (file, set,
-# (method, what it is) of each targets table)
-CALM_HEADLINE = ("fdi-calm-report-sealed.json", "calm-report",
-                 (("default", "the default since 2026-12-25, evidence needing a group"),
-                  ("paper", "the paper's method")))
+# the sealed reporting runs of the project simulator in calm water, the latest round first: the README's calm
+# headline and targets come from the first (whatever it shows: the rule is the latest round, fixed before its run),
+# docs/BENCHMARKS.md shows each; (file, set, (method, what it is) of each targets table)
+CALM_SEALED = (
+    ("fdi-calm-report2-sealed.json", "calm-report2",
+     (("default", "the default since 2026-12-25, evidence needing a group"), ("paper", "the paper's method"),
+      ("default until 2026-12-25", "the default before it, on the same seeds"))),
+    ("fdi-calm-report-sealed.json", "calm-report",
+     (("default", "the default since 2026-12-25, evidence needing a group"), ("paper", "the paper's method"),
+      ("default until 2026-12-25", "the default before it, on the same seeds"))))
 
 
-def calm_blocks(results: Path, headline=CALM_HEADLINE) -> tuple[str, list[str], str]:
-    """The README's calm headline, the targets table of each method and the onset figure, from the sealed run of
-    `headline` (the README shows the first method's table, docs/BENCHMARKS.md every one)."""
+def calm_blocks(results: Path, runs=CALM_SEALED) -> tuple[str, list[str], str]:
+    """The README's calm headline, its targets table and onset figure from the first sealed run of `runs`, and every
+    targets table of every run for docs/BENCHMARKS.md (the README's first)."""
     from benchmarks.sealed import load
 
-    name, set_name, methods = headline
+    name, set_name, _ = runs[0]
     doc = optional_json(results / name)
     if doc is None:
         return (f"(no run of the sealed set `{set_name}` yet)", ["(no run of a sealed calm set yet)"],
                 f"(`{name}` not made yet)")
+    tables = []
+    for file, _, methods in runs:
+        run = optional_json(results / file)
+        tables += [] if run is None else ["\n".join(target_lines(run, file, m, label)) for m, label in methods
+                                          if any(c["method"] == m for c in run["cases"])]
     lines = headline_lines(doc, name, load()["sets"][set_name], set_name)
-    tables = ["\n".join(target_lines(doc, name, m, label)) for m, label in methods]
     return "\n".join(lines), tables, onset_text(doc, name)
 
 
@@ -753,8 +763,8 @@ def blocks(results: Path) -> list[tuple[Path, str, str]]:
             (readme, "fdi-outside-targets", outside),
             (readme, "fdi-headline", calm_headline),
             (benchmarks_md, "fdi-calm-sealed-targets", "\n\n".join(calm_targets)),
-            (readme, "fdi-targets", calm_targets[0] + "\n\nThe paper's method on the same logs: "
-             "`docs/BENCHMARKS.md`, \"The `tune` and `report` subsets\"."),
+            (readme, "fdi-targets", calm_targets[0] + "\n\nThe paper's method and the default before 2026-12-25 on "
+             "the same logs, and the earlier sealed calm run: `docs/BENCHMARKS.md`, \"The calm-water headline\"."),
             (readme, "fig:calm-onset", calm_onset),
             (readme, "fig:trips", trips_text(optional_json(results / "fdi-trips-only.json")))]
 
