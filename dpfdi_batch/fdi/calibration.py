@@ -7,6 +7,7 @@ goes on to detection and isolation.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -17,7 +18,7 @@ from ..model.dynamics import Model, relative_wind, wrap
 from ..model.signals import smooth
 from ..model.windcoef import NoWind
 from ..model.windfit import WindFit, WindPrior, fit_wind
-from ..model.windows import Drive, predict, valid_starts
+from ..model.windows import Drive, Mapped, predict, valid_starts
 from .detection import (
     Threshold,
     calibrate,
@@ -172,7 +173,7 @@ def calibrate_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind
             threshold = calibrate(r_cal[keep], config)
     misfit0 = float(np.mean((r_cal[keep] ** 2).mean(axis=1)))
     limit_from = usable & (np.arange(n) < cal_end)
-    forces = drive.forces_each() if config.glr_ratio > 0 or config.slow_glr_ratio > 0 else None  # once, for both
+    forces = drive.thruster_forces()  # each made when a test asks for it: a long log's (N, n, 3) is never held
     loss, limit = sequential_test(err, forces, dt, valid, limit_from, config)
     slow, slow_limit = sequential_test(err, forces, dt, valid, limit_from, slow_test(config))
     return Calibration(fit, curve_source, model, drive, err, validation, threshold, misfit0, float(t[cal_end - 1]),
@@ -199,17 +200,17 @@ def slow_test(config: MethodConfig) -> MethodConfig:
                    glr_smooth_s=config.slow_glr_smooth_s, slow_glr_ratio=0.0)
 
 
-def sequential_test(err: np.ndarray, forces: np.ndarray | None, dt: float, valid: np.ndarray,
+def sequential_test(err: np.ndarray, forces: Sequence[np.ndarray], dt: float, valid: np.ndarray,
                     limit_from: np.ndarray, config: MethodConfig) -> tuple[LossEvidence | None, float]:
     """The sequential test's evidence of a loss per sample and its limit, set on the samples `limit_from`, from the
-    equation error and each thruster's commanded force (`Drive.forces_each`); none without glr_ratio. The test
+    equation error and each thruster's commanded force (`Drive.thruster_forces`); none without glr_ratio. The test
     takes no evidence where the error is held (equation_error) or where its own low-pass (glr_smooth_s)
     extrapolates: an alarm at a log's first or last samples would be a smoothing's edge."""
     if config.glr_ratio <= 0:
         return None, np.inf
     if config.glr_smooth_s > 0:
         err = smooth(err, dt, config.glr_smooth_s)
-        forces = np.stack([smooth(f, dt, config.glr_smooth_s) for f in forces])
+        forces = Mapped(forces, lambda f: smooth(f, dt, config.glr_smooth_s))
     inside = valid & equation_interior(len(err), dt, config.glr_smooth_s)
     loss = loss_evidence(err, forces, inside, dt, config.glr_memory_s, config.glr_horizon_s, config.glr_grid_s)
     return loss, loss_limit(loss, limit_from, config.glr_ratio)

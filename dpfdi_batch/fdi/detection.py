@@ -8,7 +8,7 @@ import numpy as np
 
 from ..model.dynamics import Model, relative_wind, wind_load, wrap
 from ..model.signals import smooth
-from ..model.windows import Drive, mode_residuals
+from ..model.windows import Drive, mode_residuals, window_batches
 from .methods import MethodConfig
 
 SMOOTH_STATE_S = 10.0
@@ -153,9 +153,14 @@ def trailing_bias(err: np.ndarray, usable: np.ndarray, starts: np.ndarray, memor
 
 def window_residuals(model: Model, drive: Drive, starts: np.ndarray, length: int, config: MethodConfig,
                      length_m: float, bias: np.ndarray | None) -> np.ndarray:
-    """Healthy-model residual r (B, S) of every window."""
-    n_thr = drive.thrust.shape[1]
-    return mode_residuals(model, drive, starts, length, np.ones((1, n_thr)), bias, config.residual, length_m)[1][:, 0]
+    """Healthy-model residual r (B, S) of every window, worked out a batch of windows at a time (each window is
+    integrated on its own), so that only (B, S) is kept of a whole log's windows, not their predicted poses."""
+    healthy = np.ones((1, drive.thrust.shape[1]))
+    out = np.empty((len(starts), length))
+    for sl in window_batches(len(starts), length):
+        out[sl] = mode_residuals(model, drive, starts[sl], length, healthy, None if bias is None else bias[sl],
+                                 config.residual, length_m)[1][:, 0]
+    return out
 
 
 def calibrate(r_cal: np.ndarray, config: MethodConfig) -> Threshold:

@@ -11,6 +11,7 @@ evidence as its command grows; a drift whose course has no likeness to a thruste
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -80,14 +81,15 @@ def innovations(x: np.ndarray, usable: np.ndarray, factor: float) -> tuple[np.nd
     return np.where(usable[:, None], filled - p, 0.0), p
 
 
-def loss_evidence(err: np.ndarray, forces: np.ndarray, usable: np.ndarray, dt: float, memory_s: float,
+def loss_evidence(err: np.ndarray, forces: Sequence[np.ndarray], usable: np.ndarray, dt: float, memory_s: float,
                   horizon_s: float, grid_s: float, max_loss: float = MAX_LOSS) -> LossEvidence:
     """The GLR statistic of a loss per sample, from the equation error `err` (n, 3) and each thruster's commanded
-    body force `forces` (N, n, 3); unusable samples add no evidence. Each axis is weighted by the inverse robust
-    variance of its innovations, so the statistic is in units of a white-noise chi-square (the innovations are not
-    white: its scale is set per voyage from its own median, see `loss_limit`). Onsets lie on a `grid_s` grid; the loop
-    runs over the offsets into the horizon, each step vectorised over every thruster, every onset of the log and the
-    axes."""
+    body force `forces[j]` (n, 3): an (N, n, 3) array, or a sequence that makes each when asked
+    (`windows.ThrusterForces`: a long log's forces are never all held). Unusable samples add no evidence. Each axis
+    is weighted by the inverse robust variance of its innovations, so the statistic is in units of a white-noise
+    chi-square (the innovations are not white: its scale is set per voyage from its own median, see `loss_limit`).
+    Onsets lie on a `grid_s` grid; the loop runs over the offsets into the horizon, each step vectorised over every
+    thruster, every onset of the log and the axes."""
     n = len(err)
     c = float(np.exp(-dt / memory_s))
     nu = innovations(err, usable, c)[0]
@@ -99,11 +101,13 @@ def loss_evidence(err: np.ndarray, forces: np.ndarray, usable: np.ndarray, dt: f
     K = len(ks)
     if not len(forces):
         return LossEvidence(np.zeros(n), np.full(n, -1), np.zeros(n, dtype=int), ks, np.zeros((0, K)), H)
-    each = [innovations(f, usable, c) for f in forces]
-    nf = _by_offset(np.stack([e[0] for e in each]), grid)  # (N, grid, K, 3)
+    nf = np.empty((len(forces), grid, K, 3))  # each thruster's innovations by offset, made one thruster at a time
+    carry = np.empty((len(forces), K, 3))  # c^h p_f(k): what the exponential mean had learnt of f before k
+    for j in range(len(forces)):
+        innovation, predicted = innovations(forces[j], usable, c)
+        nf[j], carry[j] = _by_offset(innovation, grid), predicted[ks]
     wnu = _by_offset(nu * w, grid)
     use = _by_offset(usable[:, None].astype(float), grid)
-    carry = np.stack([e[1][ks] for e in each])  # c^h p_f(k): what the exponential mean had learnt of f before k
     x = np.zeros((len(forces), K))  # -sum rho . W nu, so that a loss is positive
     y = np.zeros((len(forces), K))  # sum rho . W rho
     best, thruster, onset = np.zeros((grid, K)), np.full((grid, K), -1), np.zeros((grid, K), dtype=int)
