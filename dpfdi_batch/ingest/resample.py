@@ -28,18 +28,21 @@ class SignalQuality:
 
 def clean(topic: str, log_time_ns: np.ndarray, frame: pl.DataFrame, fields: list[str],
           max_gap_ns: int) -> tuple[pl.DataFrame, SignalQuality]:
-    """Sort by time, drop exact duplicates and rows with non-finite fields; report each."""
+    """Sort by time, drop exact duplicates and rows with non-finite fields; report each. Each step only where it
+    has something to do, so that a long clean topic is not copied or hashed whole."""
     t = np.asarray(log_time_ns, dtype=np.int64)
     steps = np.diff(t)
     back = steps[steps < 0]
-    df = frame.select(fields).with_columns(pl.Series("log_time_ns", t)).with_row_index("_order")
-    df = df.sort("log_time_ns", "_order").drop("_order")
+    df = frame.select(fields).with_columns(pl.Series("log_time_ns", t))
+    if len(back):
+        df = df.with_row_index("_order").sort("log_time_ns", "_order").drop("_order")
     n0 = df.height
-    df = df.unique(maintain_order=True)
+    df = _first_of_each_row(df)
     duplicates = n0 - df.height
     finite = pl.all_horizontal([pl.col(f).is_not_null() & pl.col(f).is_finite() for f in fields])
     n1 = df.height
-    df = df.filter(finite)
+    if not df.select(finite.all()).item():
+        df = df.filter(finite)
     non_finite = n1 - df.height
     ts = df["log_time_ns"].to_numpy()
     d = np.diff(ts)
@@ -52,26 +55,58 @@ def clean(topic: str, log_time_ns: np.ndarray, frame: pl.DataFrame, fields: list
     return df, q
 
 
+def _first_of_each_row(df: pl.DataFrame) -> pl.DataFrame:
+    """`df` (sorted by log_time_ns) without exact repeats of a row, the first of each kept, in order: what
+    `unique(maintain_order=True)` gives, looked for only among the rows that share their time with another (a repeat
+    has its original's time), so that a long topic with a few repeated times is not hashed whole."""
+    ts = df["log_time_ns"].to_numpy()
+    same = ts[1:] == ts[:-1]
+    if not same.any():
+        return df
+    tied = np.zeros(len(ts), dtype=bool)
+    tied[1:] |= same
+    tied[:-1] |= same
+    where = np.flatnonzero(tied)
+    first = df[where].select(pl.struct(pl.all()).is_first_distinct()).to_series().to_numpy()
+    keep = np.ones(len(ts), dtype=bool)
+    keep[where] = first
+    return df.filter(pl.Series(keep))
+
+
+def _neighbours(grid_ns: np.ndarray, ts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For each grid time, the index of the last sample at or before it and of the first at or after it (-1 and
+    len(ts) where there is none): an as-of join both ways on the sorted sample times."""
+    g = np.asarray(grid_ns, dtype=np.int64)
+    return np.searchsorted(ts, g, side="right") - 1, np.searchsorted(ts, g, side="left")
+
+
+def _at(values: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    """values[idx] as floats, NaN where idx lies outside the samples."""
+    inside = (idx >= 0) & (idx < len(values))
+    out = np.full(len(idx), np.nan)
+    out[inside] = values[idx[inside]]
+    return out
+
+
 def interpolate(grid_ns: np.ndarray, df: pl.DataFrame, fields: list[str], max_gap_ns: int,
                 unwrap: tuple[str, ...] = ()) -> tuple[dict[str, np.ndarray], np.ndarray]:
     """Linear interpolation onto the grid; a grid point between samples further apart than `max_gap_ns`,
     or outside the topic's time span, is invalid. Fields in `unwrap` are angles (rad): unwrapped before,
-    wrapped to (-pi, pi] after."""
-    if unwrap:
-        df = df.with_columns([pl.Series(f, np.unwrap(df[f].to_numpy())) for f in unwrap])
-    grid = pl.DataFrame({"log_time_ns": np.asarray(grid_ns, dtype=np.int64)})
-    src = df.select("log_time_ns", *fields).with_columns(pl.col("log_time_ns").alias("_t"))
-    b = grid.join_asof(src, on="log_time_ns", strategy="backward")
-    f = grid.join_asof(src, on="log_time_ns", strategy="forward")
-    tb, tf = b["_t"].to_numpy(allow_copy=True).astype(float), f["_t"].to_numpy(allow_copy=True).astype(float)
-    tg = grid["log_time_ns"].to_numpy().astype(float)
+    wrapped to (-pi, pi] after. `df` is sorted by log_time_ns (as `clean` leaves it)."""
+    ts = df["log_time_ns"].to_numpy()
+    before, after = _neighbours(grid_ns, ts)
+    times = ts.astype(float)
+    tb, tf = _at(times, before), _at(times, after)
+    tg = np.asarray(grid_ns, dtype=np.int64).astype(float)
     valid = np.isfinite(tb) & np.isfinite(tf) & ((tf - tb) <= max_gap_ns)
     span = np.where(tf > tb, tf - tb, 1.0)
     w = np.where(tf > tb, (tg - tb) / span, 0.0)
     out = {}
     for name in fields:
-        vb = b[name].to_numpy(allow_copy=True).astype(float)
-        vf = f[name].to_numpy(allow_copy=True).astype(float)
+        x = df[name].to_numpy().astype(float)
+        if name in unwrap:
+            x = np.unwrap(x)
+        vb, vf = _at(x, before), _at(x, after)
         v = vb + w * (vf - vb)
         if name in unwrap:
             v = np.pi - np.mod(np.pi - v, 2 * np.pi)
@@ -82,13 +117,12 @@ def interpolate(grid_ns: np.ndarray, df: pl.DataFrame, fields: list[str], max_ga
 def hold(grid_ns: np.ndarray, df: pl.DataFrame, fields: list[str], max_age_ns: int) -> tuple[dict[str, np.ndarray],
                                                                                           np.ndarray]:
     """Zero-order hold (commands keep their last value); invalid once the last value is older than
-    `max_age_ns` or before the first sample."""
-    grid = pl.DataFrame({"log_time_ns": np.asarray(grid_ns, dtype=np.int64)})
-    src = df.select("log_time_ns", *fields).with_columns(pl.col("log_time_ns").alias("_t"))
-    b = grid.join_asof(src, on="log_time_ns", strategy="backward")
-    tb = b["_t"].to_numpy(allow_copy=True).astype(float)
-    valid = np.isfinite(tb) & ((grid["log_time_ns"].to_numpy() - tb) <= max_age_ns)
-    out = {name: np.where(valid, b[name].to_numpy(allow_copy=True).astype(float), np.nan) for name in fields}
+    `max_age_ns` or before the first sample. `df` is sorted by log_time_ns."""
+    ts = df["log_time_ns"].to_numpy()
+    before = np.searchsorted(ts, np.asarray(grid_ns, dtype=np.int64), side="right") - 1
+    tb = _at(ts.astype(float), before)
+    valid = np.isfinite(tb) & ((np.asarray(grid_ns, dtype=np.int64) - tb) <= max_age_ns)
+    out = {name: np.where(valid, _at(df[name].to_numpy().astype(float), before), np.nan) for name in fields}
     return out, valid
 
 

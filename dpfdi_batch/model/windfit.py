@@ -157,20 +157,54 @@ def _blendermann_jacobian(vessel: Vessel, p: np.ndarray, gamma: np.ndarray) -> n
     return np.stack(out, axis=-1)
 
 
+@dataclass(frozen=True)
+class _Rows:
+    """The regression rows of the three DOFs, averaged over `n_avg` samples, kept by parts: each DOF's design columns
+    (r, m) and targets (r,), and the rows' shares of each bias segment (r, n_seg), which are DOF j's bias columns
+    (zero in the other DOFs' rows). A long log's dense (3 r, m + 3 n_seg) matrix is never formed: the normal
+    equations are summed from the parts."""
+
+    design: tuple[np.ndarray, np.ndarray, np.ndarray]
+    y_dof: tuple[np.ndarray, np.ndarray, np.ndarray]
+    shares: np.ndarray
+
+    @property
+    def y(self) -> np.ndarray:
+        return np.concatenate(self.y_dof)
+
+    @property
+    def dof(self) -> np.ndarray:
+        return np.repeat(np.arange(3), [len(y) for y in self.y_dof])
+
+    def normal(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """X' W X and X' W y, W = diag(w[dof]) (one weight per DOF)."""
+        m, n_seg = self.design[0].shape[1], self.shares.shape[1]
+        A, b = np.zeros((m + 3 * n_seg,) * 2), np.zeros(m + 3 * n_seg)
+        for j, (X, y) in enumerate(zip(self.design, self.y_dof, strict=True)):
+            cols = m + 3 * np.arange(n_seg) + j
+            A[:m, :m] += w[j] * (X.T @ X)
+            cross = w[j] * (X.T @ self.shares)
+            A[:m, cols] += cross
+            A[cols, :m] += cross.T
+            A[np.ix_(cols, cols)] += w[j] * (self.shares.T @ self.shares)
+            b[:m] += w[j] * (X.T @ y)
+            b[cols] += w[j] * (self.shares.T @ y)
+        return A, b
+
+    def fitted(self, theta: np.ndarray) -> np.ndarray:
+        """X theta, the DOFs' rows one after the other."""
+        m, n_seg = self.design[0].shape[1], self.shares.shape[1]
+        bias = theta[m:].reshape(n_seg, 3) if n_seg else np.zeros((0, 3))
+        return np.concatenate([X @ theta[:m] + self.shares @ bias[:, j] for j, X in enumerate(self.design)])
+
+
 def _averaged_rows(per_dof: list[np.ndarray], offset: np.ndarray, tau_w: np.ndarray, shares: np.ndarray, n_avg: int,
-                   keep: np.ndarray):
+                   keep: np.ndarray) -> _Rows:
     """The regression rows of all three DOFs, averaged over `n_avg` samples: y = tau_w - offset on the per-DOF
     design columns plus one bias column per DOF and segment (`shares`, from `segment_shares`)."""
-    m, n_seg = per_dof[0].shape[1], shares.shape[1]
-    rows, ys, dofs = [], [], []
-    for j in range(3):
-        X = np.zeros((len(keep), m + 3 * n_seg))
-        X[:, :m] = moving_average(per_dof[j], n_avg)[keep]
-        X[:, m + 3 * np.arange(n_seg) + j] = shares
-        rows.append(X)
-        ys.append(moving_average(tau_w[:, j] - offset[:, j], n_avg)[keep])
-        dofs.append(np.full(len(keep), j))
-    return np.concatenate(rows), np.concatenate(ys), np.concatenate(dofs)
+    design = tuple(moving_average(per_dof[j], n_avg)[keep] for j in range(3))
+    ys = tuple(moving_average(tau_w[:, j] - offset[:, j], n_avg)[keep] for j in range(3))
+    return _Rows(design, ys, shares)
 
 
 def segment_shares(seg: np.ndarray, n_seg: int, n_avg: int, keep: np.ndarray) -> np.ndarray:
@@ -190,12 +224,12 @@ def _dof_sigma(x: np.ndarray, dof: np.ndarray, centred: bool = False) -> np.ndar
                      for j in range(3)])
 
 
-def _ridge(X, y, dof, mean0, prior_var, sigma):
+def _ridge(rows: _Rows, mean0, prior_var, sigma):
     """Weighted least squares with a Gaussian prior; returns the estimate, its information matrix and residuals."""
-    w = 1.0 / sigma[dof] ** 2
-    A = (X.T * w) @ X + np.diag(1.0 / prior_var)
-    theta = np.linalg.solve(A, (X.T * w) @ y + mean0 / prior_var)
-    return theta, A, y - X @ theta
+    XtWX, XtWy = rows.normal(1.0 / sigma**2)
+    A = XtWX + np.diag(1.0 / prior_var)
+    theta = np.linalg.solve(A, XtWy + mean0 / prior_var)
+    return theta, A, rows.y - rows.fitted(theta)
 
 
 def fit_wind(vessel: Vessel, t: np.ndarray, eta: np.ndarray, nu: np.ndarray, thrust: np.ndarray,
@@ -259,14 +293,15 @@ def _fit_fourier(q, gamma, use, tau_w, seg, n_seg, n_avg, keep, prior, bias_var,
         cols = np.zeros((len(gamma), k))
         cols[:, slices[j]] = np.where(use[:, None], q[:, j:j + 1] * b, 0.0)
         per_dof.append(cols)
-    X, y, dof = _averaged_rows(per_dof, np.zeros_like(tau_w), tau_w, shares, n_avg, keep)
+    rows = _averaged_rows(per_dof, np.zeros_like(tau_w), tau_w, shares, n_avg, keep)
+    y, dof = rows.y, rows.dof
     prior_theta = prior.theta if isinstance(prior, FourierWind) and prior.order == config.order else \
         FourierWind.project(prior, config.order).theta
     mean0 = np.concatenate([np.asarray(prior_theta), np.zeros(3 * n_seg)])
     prior_var = np.concatenate([np.full(k, config.prior_std**2), bias_var])
     sigma = _dof_sigma(y, dof, centred=True)
     for _ in range(2):  # estimate the noise level of each DOF, then refit with it
-        theta, A, res = _ridge(X, y, dof, mean0, prior_var, sigma)
+        theta, A, res = _ridge(rows, mean0, prior_var, sigma)
         sigma = _dof_sigma(res, dof)
     fitted = FourierWind(config.order, tuple(float(v) for v in theta[:k]))
     return fitted, np.linalg.inv(A), res, dof, sigma, theta[k:].reshape(-1, 3)
@@ -287,10 +322,11 @@ def _fit_blendermann(vessel, q, gamma, use, tau_w, seg, n_seg, n_avg, keep, bias
         J = _blendermann_jacobian(vessel, p, gamma)  # (n, 3, 5)
         per_dof = [np.where(use[:, None], q[:, j:j + 1] * J[:, j, :], 0.0) for j in range(3)]
         offset = np.where(use[:, None], q * C, 0.0) - np.stack([per_dof[j] @ p for j in range(3)], axis=1)
-        X, y, dof = _averaged_rows(per_dof, offset, tau_w, shares, n_avg, keep)
+        rows = _averaged_rows(per_dof, offset, tau_w, shares, n_avg, keep)
+        dof = rows.dof
         if sigma is None:
-            sigma = _dof_sigma(y, dof, centred=True)
-        theta, A, res = _ridge(X, y, dof, mean0, prior_var, sigma)
+            sigma = _dof_sigma(rows.y, dof, centred=True)
+        theta, A, res = _ridge(rows, mean0, prior_var, sigma)
         sigma = _dof_sigma(res, dof)
         step = np.clip(theta[:5], lo, hi) - p
         p = p + step
