@@ -469,7 +469,8 @@ def mode_biases(run: _Run, starts: np.ndarray, modes: np.ndarray) -> np.ndarray:
     memory, least = bias_samples(run.config, run.voyage.dt)
     valid = run.voyage.valid
     b0 = trailing_bias(run.err, valid, starts, memory, least)  # (B, 3)
-    per = np.stack([trailing_bias(f, valid, starts, memory, least) for f in run.drive.forces_each()],
+    forces = run.drive.thruster_forces()  # one thruster's (n, 3) at a time
+    per = np.stack([trailing_bias(forces[j], valid, starts, memory, least) for j in range(len(forces))],
                    axis=1)  # (B, N, 3)
     return b0[:, None] + np.einsum("mj,bjk->bmk", 1.0 - modes, per)
 

@@ -68,6 +68,8 @@ def _first_of_each_row(df: pl.DataFrame) -> pl.DataFrame:
     tied[:-1] |= same
     where = np.flatnonzero(tied)
     first = df[where].select(pl.struct(pl.all()).is_first_distinct()).to_series().to_numpy()
+    if first.all():  # the rows that share a time differ: nothing to drop, nothing to copy
+        return df
     keep = np.ones(len(ts), dtype=bool)
     keep[where] = first
     return df.filter(pl.Series(keep))

@@ -3,6 +3,7 @@ import pytest
 
 from dpfdi_batch.errors import VesselFileError
 from dpfdi_batch.model.vessel import thrust_force, thrust_forces_each, vessel_from_text
+from dpfdi_batch.model.windows import ThrusterForces
 from dpfdi_batch.resources import data_dir
 
 FIVE = (data_dir("pipelines") / "vessels" / "psv5.toml").read_text()
@@ -83,6 +84,10 @@ def test_each_thrusters_force_alone_is_its_share_of_the_total(vessel):
         for j in range(6):
             np.testing.assert_array_equal(each[j], thrust_force(thrust, vessel.T, cols, np.eye(6)[j]))
         np.testing.assert_allclose(each.sum(axis=0), thrust_force(thrust, vessel.T, cols), rtol=1e-12, atol=1e-6)
+        lazy = ThrusterForces(thrust, vessel.T, cols)  # the sequential test's: one thruster made when asked
+        assert len(lazy) == 6 and all(np.array_equal(lazy[j], each[j]) for j in range(6))
+        with pytest.raises(IndexError):
+            lazy[6]
 
 
 OSV83 = (data_dir("pipelines") / "vessels" / "osv83.toml").read_text()
