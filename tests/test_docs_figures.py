@@ -64,3 +64,17 @@ def test_the_targets_counts_are_the_results_files_own_rates():
         assert m.fault_free_alarms / m.fault_free_hours == pytest.approx(row["false_alarms_per_hour"])
         if m.detected:
             assert m.group_right / m.detected == pytest.approx(row["group_accuracy"])
+
+
+def test_a_stored_table_row_gets_intervals_from_its_own_denominators():
+    """40 failures, 20 found, 18 of them in the right group, 5 naming a thruster, 4 rightly; 2 false alarms in
+    100 fault-free hours: each share with the Wilson interval of its own count, the rate with the exact Poisson one."""
+    row = {"failures": 40, "detection_rate": 0.5, "group_accuracy": 0.9, "thruster_named": 0.25, "named_right": 0.8,
+           "false_alarms_per_hour": 0.02, "fault_free_hours": 100.0, "delay_median_s": 14.0}
+    got = fdi_docs.with_intervals(row)
+    assert got["detection_rate"] == "0.5 (0.35-0.65)"
+    assert got["group_accuracy"] == "0.9 (0.70-0.97)"
+    assert got["named_right"] == "0.8 (0.38-0.96)"
+    assert got["false_alarms_per_hour"] == "0.02 (0.00242-0.0722)"
+    assert got["delay_median_s"] == 14.0
+    assert fdi_docs.with_intervals({"failures": 10, "detection_rate": 0.3, "named_right": 1.0})["named_right"] == 1.0

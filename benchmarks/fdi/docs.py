@@ -24,7 +24,17 @@ from dpfdi_batch.evaluation import HELD_SPAN_S
 
 from .matrix import FRESH_SEEDS
 from .run import PAIR_MEAN, ROOT, SEVENTH_DEFAULT, _fmt, md_table
-from .targets import headline_lines, load_words, met_text, onset_text, poisson_rate, share_row, share_text, target_lines
+from .targets import (
+    headline_lines,
+    load_words,
+    met_text,
+    onset_text,
+    poisson_rate,
+    share_row,
+    share_text,
+    target_lines,
+    wilson,
+)
 
 RESULTS = ROOT / "benchmarks" / "results"
 COLUMNS = ("method", "failures", "detection_rate", "false_alarms_per_hour", "fault_free_hours", "repeats_per_failure",
@@ -34,6 +44,40 @@ COLUMNS = ("method", "failures", "detection_rate", "false_alarms_per_hour", "fau
            "permanent_one_episode", "errors")
 TARGET_COLUMNS = ("method", "severity", "failures", "detection_rate", "delay_median_s", "delay_p95_s",
                   "group_accuracy", "named_right", "effectiveness_mae")
+
+
+def _share_interval(share: float, n: int) -> str:
+    k = round(share * n)
+    lo, hi = wilson(k, n)
+    return f"{share:.3g} ({lo:.2f}-{hi:.2f})"
+
+
+def with_intervals(row: dict) -> dict:
+    """A stored table row with its shares and false-alarm rate as "point (low-high)", 95 % Wilson and exact Poisson
+    intervals; each count is recovered from the row (a share times its denominator: failures, detections, those
+    that named a thruster; a rate times the fault-free hours). A share whose denominator the row lacks stays a
+    point."""
+    out = dict(row)
+    n, rate = row.get("failures"), row.get("detection_rate")
+    detected = round(rate * n) if n and rate is not None else 0
+    if n and rate is not None:
+        out["detection_rate"] = _share_interval(rate, n)
+    for col in ("group_accuracy", "before_dp_warning", "thruster_accuracy", "thruster_named"):
+        if detected and row.get(col) is not None:
+            out[col] = _share_interval(row[col], detected)
+    named = round(row["thruster_named"] * detected) if detected and row.get("thruster_named") is not None else 0
+    if named and row.get("named_right") is not None:
+        out["named_right"] = _share_interval(row["named_right"], named)
+    hours, fa = row.get("fault_free_hours"), row.get("false_alarms_per_hour")
+    if hours and fa is not None:
+        lo, hi = poisson_rate(round(fa * hours), hours)
+        out["false_alarms_per_hour"] = f"{fa:.3g} ({lo:.3g}-{hi:.3g})"
+    return out
+
+
+def interval_table(rows: list[dict], cols) -> list[str]:
+    """md_table with the rows' rates given their 95 % intervals (`with_intervals`)."""
+    return md_table([with_intervals(r) for r in rows], cols)
 
 
 def _reliability(tables: dict, key: str) -> list[str]:
@@ -306,9 +350,9 @@ def section(report: dict, tune: dict | None, ident: dict | None = None, true_win
              f"{report['meta']['cases']} logs, `{report['meta']['command']}`), written by "
              "`python -m benchmarks.fdi.docs`. Seeds 3 and 4: no parameter was chosen on them.", "",
              f"Thrusters carrying 15 % of their rating or more ({load_words(report)}):", "",
-             *md_table(t["targets"], TARGET_COLUMNS), "", "All failures, false alarms over every fault-free hour "
+             *interval_table(t["targets"], TARGET_COLUMNS), "", "All failures, false alarms over every fault-free hour "
              "(before onsets, after recoveries and on the fault-free logs):", "",
-             *md_table(t["overall"], COLUMNS), "",
+             *interval_table(t["overall"], COLUMNS), "",
              "A method with many false alarms also \"detects\" failures it cannot see: at 5 false alarms an hour,"
              " one falls inside the 300 s after a given onset a third of the time, which is most of the paper's"
              " detections of thrusters at under 5 % load below."]
@@ -325,7 +369,7 @@ def section(report: dict, tune: dict | None, ident: dict | None = None, true_win
                        ("kind", "kind of log")):
         rows = t["by_condition"].get(key, [])
         if rows:
-            lines += ["", f"By {title}:", "", *md_table(rows, (key, *COLUMNS[:8]))]
+            lines += ["", f"By {title}:", "", *interval_table(rows, (key, *COLUMNS[:8]))]
     if t.get("health"):
         lines += ["", "Thruster health (`thruster_health`, mean effectiveness over the log, relative to the healthy "
                   "thrust) against the truth, thrusters carrying 15 % of their rating or more; `within_0.1`: share "
@@ -362,8 +406,8 @@ def section(report: dict, tune: dict | None, ident: dict | None = None, true_win
         lines += ["", f"The same matrix on the tuning seeds 1 and 2 (`benchmarks/results/fdi-tune-only.json`, "
                   f"{tune['meta']['date']}), where the window length, step and robust envelope were chosen "
                   "(the sequential test's limit on the same seeds: `fdi-tune-glr.json`):", "",
-                  *md_table(tune["tables"]["targets"], TARGET_COLUMNS), "",
-                  *md_table(tune["tables"]["overall"], COLUMNS)]
+                  *interval_table(tune["tables"]["targets"], TARGET_COLUMNS), "",
+                  *interval_table(tune["tables"]["overall"], COLUMNS)]
     return "\n".join(lines)
 
 
