@@ -75,6 +75,12 @@ def with_intervals(row: dict) -> dict:
     return out
 
 
+def _rate(row: dict, key: str) -> str:
+    """row[key] as printed, with its interval where `with_intervals` gives it one."""
+    v = with_intervals(row)[key]
+    return v if isinstance(v, str) else _fmt(v)
+
+
 def interval_table(rows: list[dict], cols) -> list[str]:
     """md_table with the rows' rates given their 95 % intervals (`with_intervals`)."""
     return md_table([with_intervals(r) for r in rows], cols)
@@ -278,10 +284,10 @@ def _glr_memory_row(seeds: str, name: str, doc: dict, before: str, since: str) -
         if sev not in sa or sa[sev]["failures"] == 0:
             return "-"
         count = f" ({sa[sev]['failures']})" if key == "detection_rate" else ""
-        return f"{_fmt(sb[sev][key])} -> {_fmt(sa[sev][key])}{count}"
+        return f"{_rate(sb[sev], key)} -> {_rate(sa[sev], key)}{count}"
 
     def overall_pair(key: str) -> str:
-        return f"{_fmt(b[key])} -> {_fmt(a[key])}" if a["failures"] else "-"
+        return f"{_rate(b, key)} -> {_rate(a, key)}" if a["failures"] else "-"
 
     return {"seeds": seeds, "total losses found": pair("total", "detection_rate"),
             "their median delay (s)": pair("total", "delay_median_s"),
@@ -303,12 +309,12 @@ def glr_memory_lines(results: Path) -> list[str]:
                 continue
             sev = _severity_rows(doc, r["method"])
             choice.append({"method": r["method"], "false alarms": f"{_alarms(r)} in {r['fault_free_hours']:.0f} h",
-                           "all failures found": _fmt(r["detection_rate"]),
-                           "total losses >= 15 % load": _fmt(sev["total"]["detection_rate"]),
+                           "all failures found": _rate(r, "detection_rate"),
+                           "total losses >= 15 % load": _rate(sev["total"], "detection_rate"),
                            "median delay (s)": _fmt(sev["total"]["delay_median_s"]),
                            "p95 delay (s)": _fmt(sev["total"]["delay_p95_s"]),
-                           "50 % losses": _fmt(sev["loss50"]["detection_rate"]),
-                           "30 % losses": _fmt(sev["loss30"]["detection_rate"]),
+                           "50 % losses": _rate(sev["loss50"], "detection_rate"),
+                           "30 % losses": _rate(sev["loss30"], "detection_rate"),
                            "repeats per failure": _fmt(r["repeats_per_failure"])})
     rows = [_glr_memory_row(seeds, name, doc, before, "default") for seeds, name in GLR_MEMORY_RUNS
             if (doc := optional_json(results / name)) is not None
