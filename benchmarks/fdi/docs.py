@@ -20,6 +20,8 @@ import json
 import re
 from pathlib import Path
 
+import numpy as np
+
 from dpfdi_batch.evaluation import HELD_SPAN_S
 
 from .matrix import FRESH_SEEDS
@@ -342,6 +344,26 @@ def episode_end_lines(results: Path) -> list[str]:
             "when that was `default`; the other sets' since the eighth change, the rule since being the default of "
             "then, `default, sequential test memory 60 s, ratio 6`, with alarms dated as since that change):", "",
             *md_table(rows, tuple(rows[0]))]
+
+
+def drift_envelope_lines(probe: dict | None) -> list[str]:
+    """The probe of a slow-drift regressor from the wave-frequency motion's envelope: per vessel, the median over its
+    fault-free logs of the held-out R^2 per axis and of the slow equation error's standard deviation."""
+    if probe is None:
+        return ["(`fdi-drift-envelope.json` not made yet)"]
+    rows = []
+    for vessel in dict.fromkeys(r["vessel"] for r in probe["rows"]):
+        mine = [r for r in probe["rows"] if r["vessel"] == vessel]
+        row = {"vessel": vessel, "fault-free logs": len(mine)}
+        for axis, unit, scale in (("surge", "kN", 1e3), ("sway", "kN", 1e3), ("yaw", "kN m", 1e3)):
+            row[f"slow drift {axis} ({unit}, median std)"] = _fmt(float(np.median([r[f"drift_std_{axis}"]
+                                                                                     for r in mine])) / scale)
+            r2 = [r[f"r2_{axis}"] for r in mine]
+            row[f"R^2 {axis}: median (lowest-highest)"] = f"{np.median(r2):.2f} ({min(r2):.2f} to {max(r2):.2f})"
+        rows.append(row)
+    return [f"From `benchmarks/results/fdi-drift-envelope.json` ({probe['meta']['date']}, "
+            f"`{probe['meta']['command']}`; slow: {probe['meta']['slow_s']:g} s, wave frequency: periods under "
+            f"{probe['meta']['wave_s']:g} s):", "", *md_table(rows, tuple(rows[0]))]
 
 
 def section(report: dict, tune: dict | None, ident: dict | None = None, true_wind: dict | None = None,
@@ -810,6 +832,8 @@ def blocks(results: Path) -> list[tuple[Path, str, str]]:
             (benchmarks_md, "fdi-seas", "\n".join(outside_lines(results, SEAS_RUNS))),
             (benchmarks_md, "fdi-calm-check", "\n".join(outside_lines(results, CALM_RUNS))),
             (benchmarks_md, "fdi-episode-kinds", "\n".join(episode_kind_lines(results))),
+            (benchmarks_md, "fdi-drift-envelope",
+             "\n".join(drift_envelope_lines(optional_json(results / "fdi-drift-envelope.json")))),
             (readme, "fdi-outside-targets", outside),
             (readme, "fdi-headline", calm_headline),
             (benchmarks_md, "fdi-calm-sealed-targets", "\n\n".join(calm_targets)),
