@@ -71,6 +71,10 @@ class Payloads:
     def __len__(self) -> int:
         return len(self.starts)
 
+    def take(self, idx: np.ndarray) -> Payloads:
+        """The payloads `idx`, in that order (the buffer shared)."""
+        return Payloads(self.blob, self.starts[idx], self.lengths[idx])
+
 
 def concat_payloads(parts: list[Payloads]) -> Payloads:
     shift = np.cumsum([0] + [len(p.blob) for p in parts[:-1]])

@@ -5,6 +5,7 @@ episodes as foxglove.Log) and the report and summary as attachments."""
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -26,18 +27,27 @@ def _finite(x) -> float:
     return round(float(x), 6) if np.isfinite(x) else 0.0
 
 
+MESSAGES_PER_CALL = 500_000  # /dpfdi/ messages formatted and packed at a time: a week's are never all held
+
+
 @dataclass(frozen=True)
 class NewTopic:
-    """The messages of one /dpfdi/ topic: log times (ns) and payloads in time order."""
+    """The messages of one /dpfdi/ topic: log times (ns) in time order, and `payloads_of(idx)` the payloads of
+    messages `idx` (formatted when asked, so that a long log's are made a block at a time)."""
 
     topic: str
     log_time_ns: np.ndarray
-    payloads: Payloads
+    payloads_of: Callable[[np.ndarray], Payloads]
 
 
 def _ndjson(columns: dict[str, np.ndarray]) -> Payloads:
     """One JSON object per row, formatted by polars in one call (a million rows in about a second)."""
     return Payloads.from_lines(pl.DataFrame(columns).write_ndjson().encode())
+
+
+def _rows(columns: dict[str, np.ndarray]) -> Callable[[np.ndarray], Payloads]:
+    """The payloads of rows `idx` of `columns`, each row a JSON object (`_ndjson`), made when asked."""
+    return lambda idx: _ndjson({name: values[idx] for name, values in columns.items()})
 
 
 def analysis_topics(analysis: Analysis, ev: Evidence) -> list[NewTopic]:
@@ -47,16 +57,16 @@ def analysis_topics(analysis: Analysis, ev: Evidence) -> list[NewTopic]:
     ns = voy.start_ns + np.round(voy.t_s * 1e9).astype(np.int64)
     ok = np.flatnonzero(np.isfinite(ev.residual) & np.isfinite(ev.limit) & (ev.limit > 0))
     r, lim, p = ev.residual[ok], ev.limit[ok], ev.predicted[ok]
-    out = [NewTopic("/dpfdi/residual", ns[ok], _ndjson({
+    out = [NewTopic("/dpfdi/residual", ns[ok], _rows({
         "r_m": np.round(r, 4), "limit_m": np.round(lim, 4), "ratio": np.round(r / lim, 4),
         "window_start_s": np.round(ev.window_start_s[ok], 1)})),
-        NewTopic("/dpfdi/prediction", ns[ok], _ndjson({
+        NewTopic("/dpfdi/prediction", ns[ok], _rows({
             "x": np.round(p[:, 0], 4), "y": np.round(p[:, 1], 4), "psi": np.round(p[:, 2], 6)}))]
     v = analysis.verdicts
     out.append(NewTopic("/dpfdi/window", ns[v.starts], Payloads.of([json.dumps({
         "start_s": round(float(voy.t_s[s]), 3), "ratio_max": _finite(v.ratio_max[k]),
         "alarm": bool(v.ratio_max[k] > 1.0), "bias_x_n": _finite(v.bias[k][0]), "bias_y_n": _finite(v.bias[k][1]),
-        "bias_n_nm": _finite(v.bias[k][2])}).encode() for k, s in enumerate(v.starts.tolist())])))
+        "bias_n_nm": _finite(v.bias[k][2])}).encode() for k, s in enumerate(v.starts.tolist())]).take))
     names = voy.vessel.names
     modes: list[tuple[int, bytes]] = []
     logs: list[tuple[int, bytes]] = []
@@ -78,8 +88,19 @@ def analysis_topics(analysis: Analysis, ev: Evidence) -> list[NewTopic]:
     for topic, items in (("/dpfdi/mode_residual", modes), ("/dpfdi/episodes", logs)):
         items.sort(key=lambda m: m[0])
         out.append(NewTopic(topic, np.array([t for t, _ in items], dtype=np.int64),
-                            Payloads.of([d for _, d in items])))
+                            Payloads.of([d for _, d in items]).take))
     return out
+
+
+def _block_payloads(topics: list[NewTopic], which: np.ndarray, index: np.ndarray) -> Payloads:
+    """The payloads of messages (topic `which`, its message `index`), in that order: each topic's made at once."""
+    parts, pos, made = [], np.empty(len(which), dtype=np.int64), 0
+    for i, topic in enumerate(topics):
+        mine = np.flatnonzero(which == i)
+        parts.append(topic.payloads_of(index[mine]))
+        pos[mine] = made + np.arange(len(mine))
+        made += len(mine)
+    return concat_payloads(parts).take(pos)
 
 
 def _log(t_ns: int, level: str, message: str) -> bytes:
@@ -107,9 +128,10 @@ def write_annotated(source: Path, out: Path, plan: CopyPlan, analysis: Analysis,
         index = np.concatenate([np.arange(len(t.log_time_ns)) for t in topics])
         times = np.concatenate([t.log_time_ns for t in topics])
         order = np.lexsort((index, which, times))
-        pay = concat_payloads([t.payloads for t in topics])
-        w.add_messages(channel[which[order]], index[order], times[order], times[order],
-                       Payloads(pay.blob, pay.starts[order], pay.lengths[order]))
+        for lo in range(0, len(order), MESSAGES_PER_CALL):  # in time order, a block of messages at a time
+            sel = order[lo: lo + MESSAGES_PER_CALL]
+            w.add_messages(channel[which[sel]], index[sel], times[sel], times[sel],
+                           _block_payloads(topics, which[sel], index[sel]))
         t_att = analysis.voyage.start_ns
         for name, (media, data) in attachments.items():
             w.add_attachment(name, media, data, t_att, t_att)

@@ -105,6 +105,23 @@ def test_every_input_message_is_kept_and_the_analysis_is_found_by_topic(intact, 
     assert _input_sha(out) == hashlib.sha256(src.read_bytes()).hexdigest()  # hashed while it was read
 
 
+def test_the_analysis_written_a_block_at_a_time_is_the_same_messages(intact, tmp_path, monkeypatch, node_reader):
+    """A long log's /dpfdi/ messages are formatted and packed a block at a time (MESSAGES_PER_CALL); in blocks of
+    997 the sample's 12 000 come out as in one: the same topics, times, sequence numbers and bytes, in order, and
+    every reader agrees with the indexes."""
+    from dpfdi_batch.report import annotated
+
+    monkeypatch.setattr(annotated, "MESSAGES_PER_CALL", 997)
+    src, whole, _ = intact
+    analyze_file(src, tmp_path, report=False)
+    blocks = tmp_path / "bow_two_episodes.annotated.mcap"
+    msgs, _ = _check_readers_agree(blocks, node_reader)
+    new = [m for m in msgs if m[0].startswith("/dpfdi/")]
+    assert len(new) > 10 * 997 and new == [m for m in _indexed(whole) if m[0].startswith("/dpfdi/")]
+    with open(blocks, "rb") as fh:
+        assert len(make_reader(fh).get_summary().chunk_indexes) > len(new) // 997
+
+
 def test_a_damaged_input_is_repacked_from_its_readable_chunks(tmp_path, node_reader):
     many = rewrite_log(sample_path("bow1_total"), tmp_path / "many.mcap", chunk_size=64 * 1024)
     bad = tmp_path / "damaged.mcap"
