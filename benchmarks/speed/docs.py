@@ -37,7 +37,10 @@ LATER_RUNS = (("speed-2026-12-25.json", "2026-12-25", "issue 39's first step (th
               ("speed-2026-12-25-memory24.json", "2026-12-25", "the same steps, the 24 h log again on a quiet "
                "machine (its bare read took 49 s here against 33 s in the run before: the anchor moves between "
                "runs more than the tool does)", "python -m benchmarks.speed.run --hours 24 "
-               "--results benchmarks/results/speed-2026-12-25-memory24.json"))
+               "--results benchmarks/results/speed-2026-12-25-memory24.json"),
+              ("speed-2026-12-25-annotated.json", "2026-12-25", "the annotated MCAP's messages written a block at "
+               "a time", "python -m benchmarks.speed.run --hours 168 "
+               "--results benchmarks/results/speed-2026-12-25-annotated.json"))
 WEEK_RSS_TARGET_MB = 1000.0  # issue 39: peak RSS of `analyze` on a 168 h log
 TARGETS_24H = (("read_log alone", "read", 0.10), ("analyze, summary only", "analyze_summary_only", 0.25),
                ("analyze, every output", "analyze_full", 0.35))  # issue 39's targets, ratios to the bare read
