@@ -72,7 +72,7 @@ def with_intervals(row: dict) -> dict:
         out["named_right"] = _share_interval(row["named_right"], named)
     hours, fa = row.get("fault_free_hours"), row.get("false_alarms_per_hour")
     if hours and fa is not None:
-        lo, hi = poisson_rate(round(fa * hours), hours)
+        lo, hi = poisson_rate(_alarm_count(row), hours)
         out["false_alarms_per_hour"] = f"{fa:.3g} ({lo:.3g}-{hi:.3g})"
     return out
 
@@ -779,13 +779,10 @@ def optional_json(path: Path):
 # the sealed reporting runs of the project simulator in calm water, the latest round first: the README's calm
 # headline and targets come from the first (whatever it shows: the rule is the latest round, fixed before its run),
 # docs/BENCHMARKS.md shows each; (file, set, (method, what it is) of each targets table)
-CALM_SEALED = (
-    ("fdi-calm-report2-sealed.json", "calm-report2",
-     (("default", "the default since 2026-12-25, evidence needing a group"), ("paper", "the paper's method"),
-      ("default until 2026-12-25", "the default before it, on the same seeds"))),
-    ("fdi-calm-report-sealed.json", "calm-report",
-     (("default", "the default since 2026-12-25, evidence needing a group"), ("paper", "the paper's method"),
-      ("default until 2026-12-25", "the default before it, on the same seeds"))))
+CALM_METHODS = (("default", "the default since 2026-12-25, evidence needing a group"), ("paper", "the paper's method"),
+                ("default until 2026-12-25", "the default before it, on the same seeds"))
+CALM_SEALED = (("fdi-calm-report2-sealed.json", "calm-report2", CALM_METHODS),
+               ("fdi-calm-report-sealed.json", "calm-report", CALM_METHODS))
 
 
 def calm_blocks(results: Path, runs=CALM_SEALED) -> tuple[str, list[str], str]:
@@ -793,14 +790,15 @@ def calm_blocks(results: Path, runs=CALM_SEALED) -> tuple[str, list[str], str]:
     targets table of every run for docs/BENCHMARKS.md (the README's first)."""
     from benchmarks.sealed import load
 
+    docs = {file: optional_json(results / file) for file, _, _ in runs}
     name, set_name, _ = runs[0]
-    doc = optional_json(results / name)
+    doc = docs[name]
     if doc is None:
         return (f"(no run of the sealed set `{set_name}` yet)", ["(no run of a sealed calm set yet)"],
                 f"(`{name}` not made yet)")
     tables = []
     for file, _, methods in runs:
-        run = optional_json(results / file)
+        run = docs[file]
         tables += [] if run is None else ["\n".join(target_lines(run, file, m, label)) for m, label in methods
                                           if any(c["method"] == m for c in run["cases"])]
     lines = headline_lines(doc, name, load()["sets"][set_name], set_name)

@@ -75,11 +75,10 @@ def _first_of_each_row(df: pl.DataFrame) -> pl.DataFrame:
     return df.filter(pl.Series(keep))
 
 
-def _neighbours(grid_ns: np.ndarray, ts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """For each grid time, the index of the last sample at or before it and of the first at or after it (-1 and
-    len(ts) where there is none): an as-of join both ways on the sorted sample times."""
-    g = np.asarray(grid_ns, dtype=np.int64)
-    return np.searchsorted(ts, g, side="right") - 1, np.searchsorted(ts, g, side="left")
+def _last_at_or_before(ts: np.ndarray, grid_ns: np.ndarray) -> np.ndarray:
+    """For each grid time, the index of the last sample at or before it (-1 where there is none): an as-of join
+    backward on the sorted sample times."""
+    return np.searchsorted(ts, grid_ns, side="right") - 1
 
 
 def _at(values: np.ndarray, idx: np.ndarray) -> np.ndarray:
@@ -95,11 +94,11 @@ def interpolate(grid_ns: np.ndarray, df: pl.DataFrame, fields: list[str], max_ga
     """Linear interpolation onto the grid; a grid point between samples further apart than `max_gap_ns`,
     or outside the topic's time span, is invalid. Fields in `unwrap` are angles (rad): unwrapped before,
     wrapped to (-pi, pi] after. `df` is sorted by log_time_ns (as `clean` leaves it)."""
-    ts = df["log_time_ns"].to_numpy()
-    before, after = _neighbours(grid_ns, ts)
+    ts, grid = df["log_time_ns"].to_numpy(), np.asarray(grid_ns, dtype=np.int64)
+    before, after = _last_at_or_before(ts, grid), np.searchsorted(ts, grid, side="left")  # after: first at or after
     times = ts.astype(float)
     tb, tf = _at(times, before), _at(times, after)
-    tg = np.asarray(grid_ns, dtype=np.int64).astype(float)
+    tg = grid.astype(float)
     valid = np.isfinite(tb) & np.isfinite(tf) & ((tf - tb) <= max_gap_ns)
     span = np.where(tf > tb, tf - tb, 1.0)
     w = np.where(tf > tb, (tg - tb) / span, 0.0)
@@ -120,10 +119,10 @@ def hold(grid_ns: np.ndarray, df: pl.DataFrame, fields: list[str], max_age_ns: i
                                                                                           np.ndarray]:
     """Zero-order hold (commands keep their last value); invalid once the last value is older than
     `max_age_ns` or before the first sample. `df` is sorted by log_time_ns."""
-    ts = df["log_time_ns"].to_numpy()
-    before = np.searchsorted(ts, np.asarray(grid_ns, dtype=np.int64), side="right") - 1
+    ts, grid = df["log_time_ns"].to_numpy(), np.asarray(grid_ns, dtype=np.int64)
+    before = _last_at_or_before(ts, grid)
     tb = _at(ts.astype(float), before)
-    valid = np.isfinite(tb) & ((np.asarray(grid_ns, dtype=np.int64) - tb) <= max_age_ns)
+    valid = np.isfinite(tb) & ((grid - tb) <= max_age_ns)
     out = {name: np.where(valid, _at(df[name].to_numpy().astype(float), before), np.nan) for name in fields}
     return out, valid
 

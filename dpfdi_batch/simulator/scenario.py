@@ -8,7 +8,7 @@ import numpy as np
 
 from ..errors import PipelineFileError
 from ..tomlfile import read_toml
-from .physics import TrueWind
+from .physics import TABLE_ROW, TrueWind
 
 
 @dataclass(frozen=True)
@@ -50,11 +50,11 @@ class Scenario:
     wind_wander_time_constant_s: float = 600.0
     # the vessel's true wind coefficients (Blendermann's parameters; default: his offshore-supply-vessel row,
     # which is also the fit's prior, so a scenario that should test the fit sets other values)
-    wind_cdt: float = 0.90
-    wind_cdl_af_bow: float = 0.55
-    wind_cdl_af_stern: float = 0.80
-    wind_delta: float = 0.55
-    wind_sl_over_loa: float = 0.05
+    wind_cdt: float = TABLE_ROW["cdt"]
+    wind_cdl_af_bow: float = TABLE_ROW["cdl_af_bow"]
+    wind_cdl_af_stern: float = TABLE_ROW["cdl_af_stern"]
+    wind_delta: float = TABLE_ROW["delta"]
+    wind_sl_over_loa: float = TABLE_ROW["sl_over_loa"]
     # a departure from Blendermann's form, so that a fit of his five parameters is not handed the truth's shape:
     # C_X += a cos 2g, C_Y += b sin 2g, C_N += c sin g (a real vessel's curves follow no one formula)
     wind_departure: tuple[float, float, float] = (0.0, 0.0, 0.0)
@@ -106,7 +106,7 @@ class Scenario:
     def wind_curve(self, frontal_area_m2: float, lateral_area_m2: float):
         """The true wind coefficient curves of the simulated vessel."""
         base = TrueWind(self.wind_cdt, self.wind_cdl_af_bow, self.wind_cdl_af_stern, self.wind_delta,
-                           self.wind_sl_over_loa, frontal_area_m2, lateral_area_m2)
+                        self.wind_sl_over_loa, frontal_area_m2, lateral_area_m2)
         return DepartedWind(base, self.wind_departure) if any(self.wind_departure) else base
 
     def thrust_factor_array(self, n_thrusters: int) -> np.ndarray:

@@ -69,7 +69,7 @@ class _Truth:
         sc, sim = self.sc, self.sim
         speed = np.maximum(np.interp(t, sim.t, sim.wind_speed) + self.rng.normal(0, sc.wind_speed_noise_mps, len(t)), 0)
         direction = wrap_angle(np.interp(t, sim.t, sim.wind_from)
-                          + self.rng.normal(0, np.deg2rad(sc.wind_direction_noise_deg), len(t)))
+                               + self.rng.normal(0, np.deg2rad(sc.wind_direction_noise_deg), len(t)))
         return speed, direction
 
 
