@@ -32,38 +32,90 @@ class DecodeError(ValueError):
     """A payload batch could not be decoded; the caller adds the file and topic."""
 
 
-def decode_json(payloads: Sequence[bytes], schema_name: str, schema_data: bytes, schema_encoding: str = ""
-                ) -> pl.DataFrame | Decoded:
+class JsonShapes:
+    """The polars schema each JSON schema's messages last decoded to, kept for one read of one file: a later batch
+    is parsed straight to it (a third of the time of inferring it again), and inferred anew where it does not
+    fit (a value of another type, a key it lacks, a nested object, or a layout the key count cannot check)."""
+
+    def __init__(self) -> None:
+        self._by_schema: dict[tuple[str, bytes], pl.Schema] = {}
+
+    def get(self, schema_name: str, schema_data: bytes) -> pl.Schema | None:
+        return self._by_schema.get((schema_name, schema_data))
+
+    def keep(self, schema_name: str, schema_data: bytes, shape: pl.Schema) -> None:
+        if shape and all(dt != pl.Null for dt in shape.values()):
+            self._by_schema[(schema_name, schema_data)] = shape
+
+
+def decode_json(payloads: Sequence[bytes], schema_name: str, schema_data: bytes, schema_encoding: str = "",
+                shapes: JsonShapes | None = None) -> pl.DataFrame | Decoded:
     """Decode JSON objects in one polars call (newline-delimited), falling back to per-message parsing
-    so that the message at fault can be named."""
+    so that the message at fault can be named. With `shapes`, a batch is parsed to the schema its JSON schema's
+    messages decoded to before, where that gives what inferring it would."""
     if not payloads:
         return pl.DataFrame()
     joined = b"\n".join(payloads)
     if joined.count(b"\n") != len(payloads) - 1:
         joined = b"\n".join(p.replace(b"\n", b" ").replace(b"\r", b" ") for p in payloads)
-    try:
-        frame = pl.read_ndjson(joined, infer_schema_length=None)
-    except Exception:
-        frame = None
+    known = shapes.get(schema_name, schema_data) if shapes is not None else None
+    frame = _read_to_shape(joined, known, len(payloads)) if known is not None else None
+    if frame is None:
+        try:
+            frame = pl.read_ndjson(joined, infer_schema_length=None)
+        except Exception:
+            frame = None
+        if frame is not None and frame.height == len(payloads) and shapes is not None:
+            shapes.keep(schema_name, schema_data, frame.schema)
     if frame is not None and frame.height == len(payloads):
         return flatten(frame)
-    if frame is None or frame.height != len(payloads):
-        rows = []
-        for i, p in enumerate(payloads):
-            try:
-                obj = json.loads(p)
-            except ValueError as err:
-                raise DecodeError(f"message {i} of the batch is not valid JSON ({err})") from err
-            except RecursionError as err:
-                raise DecodeError(f"message {i} of the batch is nested too deeply to decode") from err
-            if not isinstance(obj, dict):
-                raise DecodeError(f"message {i} of the batch is not a JSON object")
-            rows.append(obj)
+    return _decode_each(payloads)
+
+
+def _read_to_shape(joined: bytes, shape: pl.Schema, rows: int) -> pl.DataFrame | None:
+    """The batch of `rows` flat messages parsed to the flat `shape`, its columns those of keys the batch holds; None
+    where that might differ from inferring its schema: a nested object (in `shape` or the batch), a key not in
+    `shape` (every colon of the batch must end a known key), a colon or brace elsewhere (after white space, in a
+    string: not checked, so not taken), a key name needing escapes, or a value `shape` cannot hold (polars raises)."""
+    if any(_holds_struct(dt) for dt in shape.values()) or joined.count(b"{") != rows:
+        return None
+    if any(not n.isascii() or '"' in n or "\\" in n for n in shape.names()):
+        return None
+    counts = {n: joined.count(b'"' + n.encode() + b'":') for n in shape.names()}
+    if sum(counts.values()) != joined.count(b":"):
+        return None
+    try:
+        frame = pl.read_ndjson(joined, schema=shape)
+    except Exception:
+        return None
+    return frame.select([c for c in frame.columns if counts[c]]) if frame.height == rows else None
+
+
+def _holds_struct(dt: pl.DataType) -> bool:
+    while isinstance(dt, (pl.List, pl.Array)):
+        dt = dt.inner
+    return isinstance(dt, pl.Struct)
+
+
+def _decode_each(payloads: Sequence[bytes]) -> pl.DataFrame | Decoded:
+    """Message by message (the batch's one polars call failed), naming the first message that is not a JSON object;
+    a field whose messages disagree on its shape is left out alone."""
+    rows = []
+    for i, p in enumerate(payloads):
         try:
-            frame = pl.DataFrame(rows, infer_schema_length=None)
-        except Exception:  # a field whose messages disagree on its shape: that field alone is left out
-            keys = list(dict.fromkeys(k for r in rows for k in r))
-            return _decoded([(k, [r.get(k) for r in rows]) for k in keys])
+            obj = json.loads(p)
+        except ValueError as err:
+            raise DecodeError(f"message {i} of the batch is not valid JSON ({err})") from err
+        except RecursionError as err:
+            raise DecodeError(f"message {i} of the batch is nested too deeply to decode") from err
+        if not isinstance(obj, dict):
+            raise DecodeError(f"message {i} of the batch is not a JSON object")
+        rows.append(obj)
+    try:
+        frame = pl.DataFrame(rows, infer_schema_length=None)
+    except Exception:  # a field whose messages disagree on its shape: that field alone is left out
+        keys = list(dict.fromkeys(k for r in rows for k in r))
+        return _decoded([(k, [r.get(k) for r in rows]) for k in keys])
     return flatten(frame)
 
 

@@ -39,7 +39,7 @@ from mcap.records import (
 )
 
 from ..errors import LogReadError
-from .decoders import DECODERS, Decoded, DecodeError, schema_problem
+from .decoders import DECODERS, Decoded, DecodeError, JsonShapes, decode_json, schema_problem
 
 MAGIC = b"\x89MCAP0\r\n"
 OP_SCHEMA, OP_CHANNEL, OP_MESSAGE = 0x03, 0x04, 0x05
@@ -173,6 +173,7 @@ class _Collector:
     skipped: dict[int, list[int]] = field(default_factory=dict)  # channel -> [count, first, last] log time
     asked: dict[int, bool] = field(default_factory=dict)  # channel -> whether its topic is wanted (asked once)
     left_out: dict[int, dict[str, str]] = field(default_factory=dict)  # channel -> fields left out, and why
+    json_shapes: JsonShapes = field(default_factory=JsonShapes)  # what each JSON schema's batches decoded to
 
     def channel(self, ch: Channel) -> None:
         old = self.channels.get(ch.id)
@@ -251,9 +252,9 @@ class _Collector:
             self.undecodable(channel_id, f"message encoding {ch.message_encoding!r} has no decoder "
                                          f"(known: {sorted(DECODERS)})")
             return
+        args = (buf, schema.name if schema else "", schema.data if schema else b"", schema.encoding if schema else "")
         try:
-            frame = decoder(buf, schema.name if schema else "", schema.data if schema else b"",
-                            schema.encoding if schema else "")
+            frame = decode_json(*args, shapes=self.json_shapes) if decoder is decode_json else decoder(*args)
             if isinstance(frame, Decoded):
                 self.left_out.setdefault(channel_id, {}).update(frame.left_out)
                 frame = frame.frame
@@ -327,7 +328,7 @@ class _Collector:
         if not good.all():
             data = [d for d, g in zip(data, good.tolist(), strict=True) if g]
             log_time = log_time[good]
-        self.times[channel_id].extend(log_time.astype(np.int64).tolist())
+        self.times[channel_id].frombytes(log_time.astype(np.int64).tobytes())
         at = 0
         while at < len(data):
             buf = self.pending[channel_id]
