@@ -11,6 +11,8 @@ from dataclasses import dataclass
 import numpy as np
 import polars as pl
 
+BLOCK = 1 << 20  # samples a long topic's whole-length steps are made in at a time
+
 
 @dataclass(frozen=True)
 class SignalQuality:
@@ -31,8 +33,7 @@ def clean(topic: str, log_time_ns: np.ndarray, frame: pl.DataFrame, fields: list
     """Sort by time, drop exact duplicates and rows with non-finite fields; report each. Each step only where it
     has something to do, so that a long clean topic is not copied or hashed whole."""
     t = np.asarray(log_time_ns, dtype=np.int64)
-    steps = np.diff(t)
-    back = steps[steps < 0]
+    back = _backward_steps(t)
     df = frame.select(fields).with_columns(pl.Series("log_time_ns", t))
     if len(back):
         df = df.with_row_index("_order").sort("log_time_ns", "_order").drop("_order")
@@ -45,14 +46,28 @@ def clean(topic: str, log_time_ns: np.ndarray, frame: pl.DataFrame, fields: list
         df = df.filter(finite)
     non_finite = n1 - df.height
     ts = df["log_time_ns"].to_numpy()
-    d = np.diff(ts)
-    where = np.flatnonzero(d > max_gap_ns)
-    gaps = tuple((int(ts[i]), int(ts[i + 1])) for i in where)
-    pos = d[d > 0]
-    rate = float(1e9 / np.median(pos)) if len(pos) else 0.0
+    gaps, pos = _gaps_and_steps(ts, max_gap_ns)
+    rate = float(1e9 / np.median(pos, overwrite_input=True)) if len(pos) else 0.0
     q = SignalQuality(topic, len(t), duplicates, len(back), float(-back.min() / 1e9) if len(back) else 0.0,
                       non_finite, gaps, rate)
     return df, q
+
+
+def _backward_steps(t: np.ndarray) -> np.ndarray:
+    """The negative steps between successive log times (a topic out of order), without holding every step."""
+    back = [d[d < 0] for lo in range(0, len(t), BLOCK) if ((d := np.diff(t[lo: lo + BLOCK + 1])) < 0).any()]
+    return np.concatenate(back) if back else np.zeros(0, dtype=np.int64)
+
+
+def _gaps_and_steps(ts: np.ndarray, max_gap_ns: int) -> tuple[tuple[tuple[int, int], ...], np.ndarray]:
+    """The gaps longer than `max_gap_ns` between successive sorted times, as (start, end), and every step that
+    moves on (positive), in order; made a block at a time."""
+    gaps, pos = [], []
+    for lo in range(0, max(len(ts) - 1, 0), BLOCK):
+        d = np.diff(ts[lo: lo + BLOCK + 1])
+        gaps += [(int(ts[lo + i]), int(ts[lo + i + 1])) for i in np.flatnonzero(d > max_gap_ns)]
+        pos.append(d[d > 0])
+    return tuple(gaps), np.concatenate(pos) if pos else np.zeros(0, dtype=np.int64)
 
 
 def _first_of_each_row(df: pl.DataFrame) -> pl.DataFrame:
@@ -82,7 +97,7 @@ def _last_at_or_before(ts: np.ndarray, grid_ns: np.ndarray) -> np.ndarray:
 
 
 def _at(values: np.ndarray, idx: np.ndarray) -> np.ndarray:
-    """values[idx] as floats, NaN where idx lies outside the samples."""
+    """values[idx] as floats (converted once taken), NaN where idx lies outside the samples."""
     inside = (idx >= 0) & (idx < len(values))
     out = np.full(len(idx), np.nan)
     out[inside] = values[idx[inside]]
@@ -96,17 +111,16 @@ def interpolate(grid_ns: np.ndarray, df: pl.DataFrame, fields: list[str], max_ga
     wrapped to (-pi, pi] after. `df` is sorted by log_time_ns (as `clean` leaves it)."""
     ts, grid = df["log_time_ns"].to_numpy(), np.asarray(grid_ns, dtype=np.int64)
     before, after = _last_at_or_before(ts, grid), np.searchsorted(ts, grid, side="left")  # after: first at or after
-    times = ts.astype(float)
-    tb, tf = _at(times, before), _at(times, after)
+    tb, tf = _at(ts, before), _at(ts, after)  # as floats, taken before converting: only the grid's are converted
     tg = grid.astype(float)
     valid = np.isfinite(tb) & np.isfinite(tf) & ((tf - tb) <= max_gap_ns)
     span = np.where(tf > tb, tf - tb, 1.0)
     w = np.where(tf > tb, (tg - tb) / span, 0.0)
     out = {}
     for name in fields:
-        x = df[name].to_numpy().astype(float)
+        x = df[name].to_numpy()
         if name in unwrap:
-            x = np.unwrap(x)
+            x = unwrap_in_place(np.array(x, dtype=float))
         vb, vf = _at(x, before), _at(x, after)
         v = vb + w * (vf - vb)
         if name in unwrap:
@@ -115,15 +129,34 @@ def interpolate(grid_ns: np.ndarray, df: pl.DataFrame, fields: list[str], max_ga
     return out, valid
 
 
+def unwrap_in_place(x: np.ndarray) -> np.ndarray:
+    """`np.unwrap(x)` (radians) written into `x` a block of samples at a time, the same values to the bit (its
+    corrections summed in the same order), with one block's temporaries instead of five arrays of the whole log."""
+    carry, prev = 0.0, None
+    for lo in range(0, len(x), BLOCK):  # per block of a million samples, each step vectorised
+        seg = x[lo: lo + BLOCK]
+        dd = np.diff(seg, prepend=seg[:1] if prev is None else prev)  # the first: from the block before's last
+        prev = seg[-1:].copy()
+        correct = np.mod(dd + np.pi, 2 * np.pi) - np.pi
+        np.copyto(correct, np.pi, where=(correct == -np.pi) & (dd > 0))
+        correct -= dd
+        np.copyto(correct, 0.0, where=np.abs(dd) < np.pi)
+        correct[0] += carry
+        np.cumsum(correct, out=correct)
+        carry = float(correct[-1])
+        seg += correct
+    return x
+
+
 def hold(grid_ns: np.ndarray, df: pl.DataFrame, fields: list[str], max_age_ns: int) -> tuple[dict[str, np.ndarray],
                                                                                           np.ndarray]:
     """Zero-order hold (commands keep their last value); invalid once the last value is older than
     `max_age_ns` or before the first sample. `df` is sorted by log_time_ns."""
     ts, grid = df["log_time_ns"].to_numpy(), np.asarray(grid_ns, dtype=np.int64)
     before = _last_at_or_before(ts, grid)
-    tb = _at(ts.astype(float), before)
+    tb = _at(ts, before)
     valid = np.isfinite(tb) & ((grid - tb) <= max_age_ns)
-    out = {name: np.where(valid, _at(df[name].to_numpy().astype(float), before), np.nan) for name in fields}
+    out = {name: np.where(valid, _at(df[name].to_numpy(), before), np.nan) for name in fields}
     return out, valid
 
 

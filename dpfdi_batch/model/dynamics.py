@@ -31,8 +31,12 @@ class Model:
 
 
 def wrap(angle: np.ndarray) -> np.ndarray:
-    """Wrap radians to (-pi, pi]."""
-    return np.pi - np.mod(np.pi - np.asarray(angle), 2 * np.pi)
+    """Wrap radians to (-pi, pi]; an array in one new array (a whole log's heading is wrapped at once)."""
+    a = np.pi - np.asarray(angle)
+    if not isinstance(a, np.ndarray):
+        return np.pi - np.mod(a, 2 * np.pi)
+    np.mod(a, 2 * np.pi, out=a)
+    return np.subtract(np.pi, a, out=a)
 
 
 def relative_wind(psi, u, v, wind_n, wind_e):

@@ -76,3 +76,40 @@ def test_repeated_rows_are_dropped_as_unique_drops_them():
                .drop("_o").unique(maintain_order=True))
         assert q.duplicates == len(t) - ref.height > 0
         assert df.equals(ref.filter(pl.col("a").is_not_null()))
+
+
+def _whole_log_clean(t: np.ndarray, frame: pl.DataFrame, max_gap_ns: int) -> tuple:
+    """Quality figures made over the whole topic at once (what cleaning a block at a time must equal)."""
+    steps = np.diff(t)
+    back = steps[steps < 0]
+    ts = np.sort(t[np.isfinite(frame["a"].to_numpy())], kind="stable")
+    d = np.diff(ts)
+    gaps = tuple((int(ts[i]), int(ts[i + 1])) for i in np.flatnonzero(d > max_gap_ns))
+    return len(back), float(-back.min() / 1e9), gaps, float(1e9 / np.median(d[d > 0]))
+
+
+def test_cleaning_and_unwrapping_a_block_at_a_time_equal_the_whole_topic_at_once(monkeypatch):
+    """A long topic's steps, gaps and unwrapped angles are made in blocks (of 2 ** 20 samples; 7 here, so that
+    gaps, backward steps and wraps fall on the blocks' edges): the same quality figures and, to the bit, the same
+    interpolated heading as numpy's whole-array unwrap gives."""
+    from dpfdi_batch.ingest import resample
+
+    rng = np.random.default_rng(7)
+    t = np.cumsum(rng.choice([100, 100, 100, 2_000], size=500)) * 1_000_000
+    t[[6, 13, 27, 100, 301]] -= 500_000_000  # backward steps on blocks of 7's edges and inside them
+    heading = np.pi - np.mod(np.pi - np.cumsum(rng.normal(0, 1.2, len(t))), 2 * np.pi)  # wraps often
+    heading[::9] = np.pi
+    frame = pl.DataFrame({"a": heading})
+    grid = np.arange(t.min(), t.max(), 250_000_000, dtype=np.int64)
+    whole_df, whole_q = clean("/x", t, frame, ["a"], 10**9)
+    ref, ref_ok = interpolate(grid, whole_df, ["a"], 10**9, unwrap=("a",))
+    monkeypatch.setattr(resample, "BLOCK", 7)
+    df, q = clean("/x", t, frame, ["a"], 10**9)
+    assert q == whole_q and (q.out_of_order, q.largest_backward_jump_s, q.gaps, q.median_rate_hz) == \
+        _whole_log_clean(t, frame, 10**9)
+    assert q.out_of_order > 3 and len(q.gaps) > 3
+    got, ok = interpolate(grid, df, ["a"], 10**9, unwrap=("a",))
+    assert ok.any() and np.array_equal(ok, ref_ok) and np.array_equal(got["a"], ref["a"], equal_nan=True)
+    x = df["a"].to_numpy()
+    unwrapped = np.unwrap(x)
+    assert np.array_equal(resample.unwrap_in_place(x.copy()), unwrapped) and np.ptp(unwrapped) > 4 * np.pi
