@@ -107,28 +107,52 @@ def loss_evidence(err: np.ndarray, forces: Sequence[np.ndarray], usable: np.ndar
         innovation, predicted = innovations(forces[j], usable, c)
         nf[j], carry[j] = _by_offset(innovation, grid), predicted[ks]
     wnu = _by_offset(nu * w, grid)
-    use = _by_offset(usable[:, None].astype(float), grid)
-    x = np.zeros((len(forces), K))  # -sum rho . W nu, so that a loss is positive
-    y = np.zeros((len(forces), K))  # sum rho . W rho
-    best, thruster, onset = np.zeros((grid, K)), np.full((grid, K), -1), np.zeros((grid, K), dtype=int)
-    for h in range(min(H, n)):  # every thruster and onset at once
-        q, r = divmod(h, grid)  # sample k + h of onset k = i grid lies at [r, i + q] of the arrays by offset
-        m = K - q
-        rho = nf[:, r, q:] + carry[:, :m] * use[r, q:]
-        x[:, :m] -= np.einsum("tij,ij->ti", rho, wnu[r, q:])
-        y[:, :m] += (rho * rho) @ w
-        a = np.clip(x[:, :m] / np.maximum(y[:, :m], 1e-300), 0.0, max_loss)
-        stat = 2.0 * a * x[:, :m] - a * a * y[:, :m]
-        top = np.argmax(stat, axis=0)  # the first thruster of the largest: the order the loop over them had
-        stat = np.take_along_axis(stat, top[None], 0)[0]
-        b, who, when = best[r, q:], thruster[r, q:], onset[r, q:]  # views: writing them writes the arrays
-        better = stat > b
-        np.copyto(b, stat, where=better)
-        np.copyto(who, top, where=better)
-        np.copyto(when, ks[:m], where=better)
-        carry[:, :m] *= c
+    use = _by_offset(np.repeat(usable[:, None].astype(float), 3, axis=1), grid)  # per axis: no broadcast per step
+    best, thruster, onset, y = _scan_horizon(nf, carry, wnu, use, w, ks, min(H, n), c, max_loss)
     back = lambda a: a.T.reshape(-1)[:n]  # noqa: E731  (from [r, row] to sample row grid + r)
     return LossEvidence(back(best), back(thruster), back(onset), ks, y, H)
+
+
+def _scan_horizon(nf: np.ndarray, carry: np.ndarray, wnu: np.ndarray, use: np.ndarray, w: np.ndarray, ks: np.ndarray,
+                  H: int, c: float, max_loss: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """For each sample (by offset, [r, i]), the largest statistic over every thruster and every onset on the grid
+    up to `H` samples before it, its thruster and onset, and each onset's sum rho . W rho over the horizon: one loop
+    over the offsets into the horizon, each step over every thruster and onset at once, in buffers made once
+    (`carry` is scaled in place)."""
+    N, grid, K = nf.shape[0], nf.shape[1], nf.shape[2]
+    x = np.zeros((N, K))  # -sum rho . W nu, so that a loss is positive
+    y = np.zeros((N, K))  # sum rho . W rho
+    best, thruster, onset = np.zeros((grid, K)), np.full((grid, K), -1), np.zeros((grid, K), dtype=int)
+    rho_buf, sq_buf, dot_buf, a_buf, t_buf = (np.empty(N * K * 3), np.empty(N * K * 3), np.empty(N * K),
+                                              np.empty(N * K), np.empty(N * K))
+    for h in range(H):  # every thruster and onset at once
+        q, r = divmod(h, grid)  # sample k + h of onset k = i grid lies at [r, i + q] of the arrays by offset
+        m = K - q
+        rho, sq = (buf[: N * m * 3].reshape(N, m, 3) for buf in (rho_buf, sq_buf))  # contiguous, as new arrays
+        dot, a, t = (buf[: N * m].reshape(N, m) for buf in (dot_buf, a_buf, t_buf))
+        np.multiply(carry[:, :m], use[r, q:], out=rho)
+        np.add(nf[:, r, q:], rho, out=rho)
+        xm, ym = x[:, :m], y[:, :m]
+        xm -= np.einsum("tij,ij->ti", rho, wnu[r, q:], out=dot)
+        np.multiply(rho, rho, out=sq)
+        ym += np.matmul(sq, w, out=dot)
+        np.maximum(ym, 1e-300, out=a)
+        np.divide(xm, a, out=a)
+        np.clip(a, 0.0, max_loss, out=a)
+        np.multiply(2.0, a, out=t)  # stat = 2 a x - a a y, in this order
+        t *= xm
+        np.multiply(a, a, out=a)
+        a *= ym
+        t -= a
+        top_stat = t.max(axis=0)
+        b = best[r, q:]  # a view: writing it writes best
+        better = np.flatnonzero(top_stat > b)
+        if len(better):  # the first thruster of the largest: the order the loop over them had
+            b[better] = top_stat[better]
+            thruster[r, q + better] = np.argmax(t[:, better], axis=0)
+            onset[r, q + better] = ks[better]
+        carry[:, :m] *= c
+    return best, thruster, onset, y
 
 
 def _by_offset(a: np.ndarray, grid: int) -> np.ndarray:

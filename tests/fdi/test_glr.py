@@ -166,3 +166,38 @@ def test_two_tests_alarms_merge_in_the_order_known_each_deaf_for_its_own_memory_
     assert both.next(0, NO_END) == 0
     assert both.next(1001, 1000) == 2  # the fast one: 1100 >= 1000 + 60
     assert both.next(1151, 1000) == 4  # the slow one at 1250 is deaf (1200 < 1720); the one at 2000 is not
+
+
+def test_the_statistic_is_the_largest_over_thrusters_and_onsets_of_the_direct_sum():
+    """The loop over the horizon's offsets (every thruster and onset at once, in reused buffers) against the statistic
+    summed directly for each onset on the grid and each sample up to the horizon after it, on a short log with a
+    loss and unusable samples: the same largest statistic, thruster and onset at every sample."""
+    from dpfdi_batch.fdi.glr import MAX_LOSS, innovations
+
+    err, forces = _scene(3, 300, share=0.7, thruster=2)
+    n, grid, H = 800, 10, 60
+    err, forces = err[:n], forces[:, :n]
+    usable = np.ones(n, dtype=bool)
+    usable[500:530] = False
+    ev = loss_evidence(err, forces, usable, DT, 60.0, H * DT, grid * DT)
+    c = float(np.exp(-DT / 60.0))
+    nu = innovations(err, usable, c)[0]
+    w = 1.0 / (1.4826 * np.median(np.abs(nu[usable] - np.median(nu[usable], axis=0)), axis=0)) ** 2
+    best, who, when = np.zeros(n), np.full(n, -1), np.zeros(n, dtype=int)
+    for j, f in enumerate(forces):
+        innovation, predicted = innovations(f, usable, c)
+        for k in range(0, n, grid):
+            h = np.arange(min(H, n - k))
+            rho = innovation[k + h] + (c**h)[:, None] * predicted[k] * usable[k + h, None]  # what the mean forgot
+            x = -np.cumsum((rho * (nu[k + h] * w)).sum(axis=1))
+            y = np.cumsum((rho * rho) @ w)
+            a = np.clip(x / np.maximum(y, 1e-300), 0.0, MAX_LOSS)
+            stat = 2.0 * a * x - a * a * y
+            better = stat > best[k + h]
+            best[k + h[better]], who[k + h[better]], when[k + h[better]] = stat[better], j, k
+    assert np.allclose(ev.statistic, best, rtol=1e-9, atol=1e-9)
+    clear = ev.statistic > 1.0
+    assert clear.sum() > 100 and (ev.thruster[clear] == who[clear]).mean() > 0.99
+    assert (ev.onset[clear] == when[clear]).mean() > 0.99
+    after = slice(300 + grid, 300 + H)  # the loss in the horizon: its thruster, its onset to the grid
+    assert (ev.thruster[after] == 2).all() and (np.abs(ev.onset[after] - 300) <= grid).all()
