@@ -42,7 +42,11 @@ def wrap(angle: np.ndarray) -> np.ndarray:
 def relative_wind(psi, u, v, wind_n, wind_e):
     """Relative wind speed V_rw (m/s) and angle gamma_rw (rad, 0 = head wind) from the earth-frame wind
     velocity (m/s, the direction it moves towards) and the body velocity."""
-    c, s = np.cos(psi), np.sin(psi)
+    return _relative_wind(np.cos(psi), np.sin(psi), u, v, wind_n, wind_e)
+
+
+def _relative_wind(c, s, u, v, wind_n, wind_e):
+    """`relative_wind` from the heading's cosine and sine (the model's step has them already)."""
     wu = c * wind_n + s * wind_e
     wv = -s * wind_n + c * wind_e
     u_rw, v_rw = u - wu, v - wv
@@ -65,7 +69,7 @@ def derivative(state: np.ndarray, tau: np.ndarray, wind_ne: np.ndarray, model: M
     psi, nu = state[..., 2], state[..., 3:6]
     c, s = np.cos(psi), np.sin(psi)
     u, v, r = nu[..., 0], nu[..., 1], nu[..., 2]
-    v_rw, g_rw = relative_wind(psi, u, v, wind_ne[..., 0], wind_ne[..., 1])
+    v_rw, g_rw = _relative_wind(c, s, u, v, wind_ne[..., 0], wind_ne[..., 1])
     force = tau + wind_load(model.wind_scale, model.wind_curve, v_rw, g_rw) - nu @ model.D.T
     out = np.empty_like(state)
     out[..., 0] = c * u - s * v
