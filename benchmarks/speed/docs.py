@@ -43,7 +43,11 @@ LATER_RUNS = (("speed-2026-12-25.json", "2026-12-25", "issue 39's first step (th
                "--results benchmarks/results/speed-2026-12-25-annotated.json"),
               ("speed-2026-12-25-decode.json", "2026-12-25", "a JSON topic's later batches parsed to its first "
                "batch's schema, and resampling without whole-log temporaries", "python -m benchmarks.speed.run "
-               "--hours 24 168 --results benchmarks/results/speed-2026-12-25-decode.json"))
+               "--hours 24 168 --results benchmarks/results/speed-2026-12-25-decode.json"),
+              ("speed-2026-12-25-scan.json", "2026-12-25", "the sequential test's scan in buffers made once and "
+               "the model's step without its second heading cosine and sine (its bare read took 49 s here against "
+               "38 s in the run before: the ratios move with it)", "python -m benchmarks.speed.run --hours 24 "
+               "--results benchmarks/results/speed-2026-12-25-scan.json"))
 WEEK_RSS_TARGET_MB = 1000.0  # issue 39: peak RSS of `analyze` on a 168 h log
 TARGETS_24H = (("read_log alone", "read", 0.10), ("analyze, summary only", "analyze_summary_only", 0.25),
                ("analyze, every output", "analyze_full", 0.35))  # issue 39's targets, ratios to the bare read
