@@ -76,9 +76,11 @@ def prediction(x: np.ndarray, factor: float) -> np.ndarray:
 def innovations(x: np.ndarray, usable: np.ndarray, factor: float) -> tuple[np.ndarray, np.ndarray]:
     """x (n, 3), filled over its unusable samples, less its one-step `prediction` (zero where unusable), and that
     prediction: what the test sees of a signal once the drift estimate has taken its slow part."""
-    filled = _filled(np.nan_to_num(x), usable)
+    filled = _filled(np.nan_to_num(x), usable)  # a new array: made the innovations in place
     p = prediction(filled, factor)
-    return np.where(usable[:, None], filled - p, 0.0), p
+    np.subtract(filled, p, out=filled)
+    filled[~usable] = 0.0
+    return filled, p
 
 
 def loss_evidence(err: np.ndarray, forces: Sequence[np.ndarray], usable: np.ndarray, dt: float, memory_s: float,
@@ -105,7 +107,8 @@ def loss_evidence(err: np.ndarray, forces: Sequence[np.ndarray], usable: np.ndar
     carry = np.empty((len(forces), K, 3))  # c^h p_f(k): what the exponential mean had learnt of f before k
     for j in range(len(forces)):
         innovation, predicted = innovations(forces[j], usable, c)
-        nf[j], carry[j] = _by_offset(innovation, grid), predicted[ks]
+        _by_offset(innovation, grid, out=nf[j])
+        carry[j] = predicted[ks]
     wnu = _by_offset(nu * w, grid)
     use = _by_offset(np.repeat(usable[:, None].astype(float), 3, axis=1), grid)  # per axis: no broadcast per step
     best, thruster, onset, y = _scan_horizon(nf, carry, wnu, use, w, ks, min(H, n), c, max_loss)
@@ -155,13 +158,22 @@ def _scan_horizon(nf: np.ndarray, carry: np.ndarray, wnu: np.ndarray, use: np.nd
     return best, thruster, onset, y
 
 
-def _by_offset(a: np.ndarray, grid: int) -> np.ndarray:
+def _by_offset(a: np.ndarray, grid: int, out: np.ndarray | None = None) -> np.ndarray:
     """(..., n, d) as (..., grid, K, d), sample i grid + r at [r, i], zero past n: each offset into a `grid`-sample
-    step contiguous, so that the samples k + h of every onset k on the grid are one slice."""
-    n = a.shape[-2]
+    step contiguous, so that the samples k + h of every onset k on the grid are one slice. Written into `out` where
+    given (no padded copy of a long log's array)."""
+    n, d = a.shape[-2], a.shape[-1]
     K = -(-n // grid)
-    padded = np.concatenate([a, np.zeros((*a.shape[:-2], K * grid - n, a.shape[-1]))], axis=-2)
-    return np.ascontiguousarray(np.swapaxes(padded.reshape(*a.shape[:-2], K, grid, a.shape[-1]), -2, -3))
+    if out is None:
+        out = np.empty((*a.shape[:-2], grid, K, d))
+    by_step = np.swapaxes(out, -2, -3)  # (..., K, grid, d), a view of `out`
+    whole = n // grid
+    by_step[..., :whole, :, :] = a[..., : whole * grid, :].reshape(*a.shape[:-2], whole, grid, d)
+    if whole < K:  # the last step, part of it past the log
+        rest = n - whole * grid
+        by_step[..., whole, :rest, :] = a[..., whole * grid:, :]
+        by_step[..., whole, rest:, :] = 0.0
+    return out
 
 
 def loss_limit(evidence: LossEvidence, usable: np.ndarray, ratio: float) -> float:
