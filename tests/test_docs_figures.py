@@ -78,3 +78,23 @@ def test_a_stored_table_row_gets_intervals_from_its_own_denominators():
     assert got["false_alarms_per_hour"] == "0.02 (0.00242-0.0722)"
     assert got["delay_median_s"] == 14.0
     assert fdi_docs.with_intervals({"failures": 10, "detection_rate": 0.3, "named_right": 1.0})["named_right"] == 1.0
+
+
+def test_a_speed_row_with_two_bare_reads_is_a_ratio_to_their_mean():
+    """The speed table's anchor: where a row has a bare read after its measurements as well as before, both are
+    shown and every ratio (and the 24 h targets' verdicts) is to their mean; a row with one is as it was."""
+    stage = {"wall_s": 10.0, "peak_rss_mb": 300.0}
+    row = {"hours": 24, "file_mb": 95.0, "bare": {"wall_s": 30.0, "messages": 2334962, "peak_rss_mb": 24.0},
+           "bare_after": {"wall_s": 50.0, "messages": 2334962, "peak_rss_mb": 24.0},
+           "stages": {"read": 4.0}, **{k: dict(stage) for k in speed_docs.STAGES}}
+    row["analyze_full"]["wall_s"] = 15.0
+    lines = speed_docs.later_lines({"date": "2026-12-25", "after": "x", "command": "c", "file": "f.json",
+                                    "rows": [row]})
+    cells = [c.strip() for c in next(line for line in lines if line.startswith("| 24 h")).strip("|").split("|")]
+    assert cells[2] == "40.0 s (30.0 s before, 50.0 s after)" and cells[3] == "4.00 s (0.10x)"
+    assert cells[4].startswith("0.25x") and cells[7].startswith("0.38x")
+    verdicts = next(line for line in lines if line.startswith("Issue 39's targets"))
+    assert "summary only 0.25x against <= 0.25x: met" in verdicts and "every output 0.38x" in verdicts
+    alone = {k: v for k, v in row.items() if k != "bare_after"}
+    cells = speed_docs._row(alone).strip("|").split("|")
+    assert cells[2].strip() == "30.0 s" and cells[3].strip().startswith("0.33x")

@@ -13,6 +13,7 @@ import json
 from pathlib import Path
 
 from ..fdi.docs import optional_json, results_folder, write_blocks
+from .run import anchor_s
 
 ROOT = Path(__file__).resolve().parents[2]
 STAGES = ("ingest", "analyze_summary_only", "analyze_with_report", "analyze_full")
@@ -47,19 +48,24 @@ LATER_RUNS = (("speed-2026-12-25.json", "2026-12-25", "issue 39's first step (th
               ("speed-2026-12-25-scan.json", "2026-12-25", "the sequential test's scan in buffers made once and "
                "the model's step without its second heading cosine and sine (its bare read took 49 s here against "
                "38 s in the run before: the ratios move with it)", "python -m benchmarks.speed.run --hours 24 "
-               "--results benchmarks/results/speed-2026-12-25-scan.json"))
+               "--results benchmarks/results/speed-2026-12-25-scan.json"),
+              ("speed-2026-12-25-anchor.json", "2026-12-25", "the speed benchmark's second bare read (after each "
+               "row's other measurements; the ratios to the mean of the two), the tool's code as in the run before",
+               "python -m benchmarks.speed.run --hours 24 --results benchmarks/results/speed-2026-12-25-anchor.json"))
 WEEK_RSS_TARGET_MB = 1000.0  # issue 39: peak RSS of `analyze` on a 168 h log
 TARGETS_24H = (("read_log alone", "read", 0.10), ("analyze, summary only", "analyze_summary_only", 0.25),
                ("analyze, every output", "analyze_full", 0.35))  # issue 39's targets, ratios to the bare read
 
 
 def _row(r: dict) -> str:
-    b = r["bare"]["wall_s"]
+    b = anchor_s(r)
     ratios = " | ".join(f"{r[k]['wall_s'] / b:.2f}x, {r[k]['peak_rss_mb']:.0f} MB" for k in STAGES)
     c = r.get("annotated_copy", {})
     copy = f"{c['annotated_copy_s']:.2f} s ({c['file_copy_s']:.2f} s)" if c else "-"
     eps = r["analyze_summary_only"].get("episodes", "-")
-    return (f"| {r['hours']:g} h, {r['file_mb']:.0f} MB | {_n(r['bare']['messages'])} | {b:.1f} s | {ratios} | {copy} "
+    bare = f"{b:.1f} s" + (f" ({r['bare']['wall_s']:.1f} s before, {r['bare_after']['wall_s']:.1f} s after)"
+                           if "bare_after" in r else "")
+    return (f"| {r['hours']:g} h, {r['file_mb']:.0f} MB | {_n(r['bare']['messages'])} | {bare} | {ratios} | {copy} "
             f"| {eps} |")
 
 
@@ -121,12 +127,12 @@ def later_lines(run: dict) -> list[str]:
              "| + PNG/HTML report | + annotated MCAP | annotated copy alone (plain file copy) | episodes |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     for r in run["rows"]:
-        read = f"{r['stages']['read']:.2f} s ({r['stages']['read'] / r['bare']['wall_s']:.2f}x)"
+        read = f"{r['stages']['read']:.2f} s ({r['stages']['read'] / anchor_s(r):.2f}x)"
         cells = _row(r).split(" | ")
         lines.append(" | ".join([*cells[:3], read, *cells[3:]]))
     day = next((r for r in run["rows"] if r["hours"] == 24), None)
     if day is not None:
-        b = day["bare"]["wall_s"]
+        b = anchor_s(day)
         ratio = {key: (day["stages"]["read"] if key == "read" else day[key]["wall_s"]) / b for _, key, _ in TARGETS_24H}
         said = [f"{what} {ratio[key]:.2f}x against <= {target:.2f}x: {'met' if ratio[key] <= target else 'not met'}"
                 for what, key, target in TARGETS_24H]

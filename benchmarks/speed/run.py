@@ -115,6 +115,13 @@ def measure(code: str, *args: str) -> dict:
     return {"wall_s": wall, "peak_rss_mb": rss, **json.loads(run.stdout.strip().splitlines()[-1])}
 
 
+def anchor_s(row: dict) -> float:
+    """A row's bare read (s): the mean of the one before its measurements and the one after where both were made
+    (the machine's speed drifts within a run; older results have the one before only)."""
+    runs = [row[k]["wall_s"] for k in ("bare", "bare_after") if k in row]
+    return sum(runs) / len(runs)
+
+
 def make_log(hours: float, data: Path) -> Path:
     path = data / f"voyage_{hours:g}h.mcap"
     if not path.exists():
@@ -143,11 +150,13 @@ def main(argv=None) -> int:
         row["analyze_full"] = measure(ANALYZE, str(log), str(out), "1", "1")
         out.mkdir(parents=True, exist_ok=True)
         row["annotated_copy"] = measure(COPY, str(log), str(out))
+        row["bare_after"] = measure(BARE, str(log))  # the anchor again: the ratios are to the mean of the two
         rows.append(row)
-        b = row["bare"]["wall_s"]
+        b = anchor_s(row)
         ratios = " | ".join(f"{k} {row[k]['wall_s'] / b:.2f}x {row[k]['peak_rss_mb']:.0f} MB" for k in
                             ("ingest", "analyze_summary_only", "analyze_with_report", "analyze_full"))
         print(f"{h:g} h ({row['file_mb']:.0f} MB, {row['bare']['messages']} messages): bare {b:.1f} s "
+              f"({row['bare']['wall_s']:.1f} s before, {row['bare_after']['wall_s']:.1f} s after) "
               f"{row['bare']['peak_rss_mb']:.0f} MB | {ratios} | stages {row['stages']} | copy {row['annotated_copy']}",
               flush=True)
     args.results.parent.mkdir(parents=True, exist_ok=True)
