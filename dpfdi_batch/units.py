@@ -17,10 +17,18 @@ def mps_to_knots(v):
     return np.asarray(v, dtype=float) / KNOT_MPS
 
 
+def wrap(rad):
+    """Radians (any range) to (-pi, pi]; an array in one new array (a whole log's heading is wrapped at once)."""
+    a = np.pi - np.asarray(rad)
+    if not isinstance(a, np.ndarray):
+        return np.pi - np.mod(a, 2 * np.pi)
+    np.mod(a, 2 * np.pi, out=a)
+    return np.subtract(np.pi, a, out=a)
+
+
 def deg_to_rad_wrapped(deg):
     """Degrees (any range) to radians in (-pi, pi]."""
-    r = np.deg2rad(np.asarray(deg, dtype=float))
-    return np.pi - np.mod(np.pi - r, 2 * np.pi)
+    return wrap(np.deg2rad(np.asarray(deg, dtype=float)))
 
 
 def rad_to_deg_360(rad):

@@ -53,9 +53,15 @@ def clean(topic: str, log_time_ns: np.ndarray, frame: pl.DataFrame, fields: list
     return df, q
 
 
+def _steps(t: np.ndarray):
+    """The steps between successive times, a block at a time: (index of the block's first step, its steps)."""
+    for lo in range(0, max(len(t) - 1, 0), BLOCK):
+        yield lo, np.diff(t[lo: lo + BLOCK + 1])
+
+
 def _backward_steps(t: np.ndarray) -> np.ndarray:
     """The negative steps between successive log times (a topic out of order), without holding every step."""
-    back = [d[d < 0] for lo in range(0, len(t), BLOCK) if ((d := np.diff(t[lo: lo + BLOCK + 1])) < 0).any()]
+    back = [d[d < 0] for _, d in _steps(t) if (d < 0).any()]
     return np.concatenate(back) if back else np.zeros(0, dtype=np.int64)
 
 
@@ -63,8 +69,7 @@ def _gaps_and_steps(ts: np.ndarray, max_gap_ns: int) -> tuple[tuple[tuple[int, i
     """The gaps longer than `max_gap_ns` between successive sorted times, as (start, end), and every step that
     moves on (positive), in order; made a block at a time."""
     gaps, pos = [], []
-    for lo in range(0, max(len(ts) - 1, 0), BLOCK):
-        d = np.diff(ts[lo: lo + BLOCK + 1])
+    for lo, d in _steps(ts):
         gaps += [(int(ts[lo + i]), int(ts[lo + i + 1])) for i in np.flatnonzero(d > max_gap_ns)]
         pos.append(d[d > 0])
     return tuple(gaps), np.concatenate(pos) if pos else np.zeros(0, dtype=np.int64)

@@ -271,7 +271,7 @@ def _heading(rs: _Resampler) -> dict[str, np.ndarray]:
     hd = rs.pipeline.heading
     df = rs.cleaned(hd.topic, [hd.field])
     psi = df[hd.field].to_numpy()
-    df = df.with_columns(pl.Series(hd.field, wrap(np.deg2rad(psi) if hd.unit == "deg" else psi)))
+    df = df.with_columns(pl.Series(hd.field, deg_to_rad_wrapped(psi) if hd.unit == "deg" else wrap(psi)))
     return {"psi_rad": rs.interpolated(df, [hd.field], unwrap=(hd.field,))[hd.field]}
 
 

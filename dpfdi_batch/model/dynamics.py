@@ -11,7 +11,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..units import wrap
 from .vessel import Vessel
+
+__all__ = ["Model", "derivative", "relative_wind", "simulate", "wind_load", "wind_vector", "wrap"]
 
 WindCurve = Callable[[np.ndarray], np.ndarray]
 
@@ -28,15 +31,6 @@ class Model:
     @classmethod
     def of(cls, vessel: Vessel, wind_curve: WindCurve) -> Model:
         return cls(vessel.M, vessel.D, vessel.wind_scale, wind_curve)
-
-
-def wrap(angle: np.ndarray) -> np.ndarray:
-    """Wrap radians to (-pi, pi]; an array in one new array (a whole log's heading is wrapped at once)."""
-    a = np.pi - np.asarray(angle)
-    if not isinstance(a, np.ndarray):
-        return np.pi - np.mod(a, 2 * np.pi)
-    np.mod(a, 2 * np.pi, out=a)
-    return np.subtract(np.pi, a, out=a)
 
 
 def relative_wind(psi, u, v, wind_n, wind_e):
