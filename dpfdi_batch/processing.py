@@ -24,7 +24,7 @@ DEFAULT_PROCESSING = "nightly"
 
 SECTIONS: dict[str, tuple[str, ...]] = {
     "calibration": ("calibration", "calibration_passes", "calibration_s", "fit_fraction", "untrusted_fit",
-                    "wind_model"),
+                    "wind_model", "wave_drift", "wave_drift_min_r2", "wave_drift_axes"),
     "detection": ("window_s", "step_s", "residual", "threshold", "k", "envelope_quantile", "envelope_median_ratio",
                   "envelope_margin", "envelope_floor_m", "init", "bias", "bias_memory_s", "bias_memories",
                   "bias_least_s", "bias_short_margin", "cusum_reference", "cusum_limit", "cusum_min_duration_s",
@@ -57,7 +57,7 @@ RANGES: dict[str, tuple[float, float, bool]] = {
     "glr_ratio": (0.0, 1e6, True), "glr_memory_s": (0.0, 86400.0, False), "glr_horizon_s": (0.0, 86400.0, False),
     "glr_grid_s": (0.0, 3600.0, False), "glr_smooth_s": (0.0, 3600.0, True),
     "slow_glr_ratio": (0.0, 1e6, True), "slow_glr_memory_s": (0.0, 86400.0, False),
-    "slow_glr_smooth_s": (0.0, 3600.0, True),
+    "slow_glr_smooth_s": (0.0, 3600.0, True), "wave_drift_min_r2": (-1e6, 1.0, True),
     "min_duration_s": (0.0, 86400.0, True),
     "end_after_clean_windows": (1, 10_000, True), "back_ratio": (0.0, 10.0, True),
     "back_min_signature": (0.0, 1000.0, True), "standing_back_ratio": (0.0, 10.0, True),

@@ -61,3 +61,17 @@ def test_excursions_are_measured_from_the_setpoint_or_the_station_held():
     assert voyage.setpoint is not None and with_setpoint.any() and without.any()
     t = voyage.t_s
     assert abs(t[np.argmax(with_setpoint)] - t[np.argmax(without)]) <= 10.0
+
+
+def test_with_the_wave_drift_learnt_from_the_log_heavy_seas_stay_quiet_and_the_loss_is_still_named():
+    """The wave drift option (model/wavedrift.py) on both samples: no episode in Hs 4.7 m, and the port azimuth's
+    loss found within a minute and named as without it."""
+    method = replace(METHODS["default"], wave_drift=True, name="default, wave drift learnt")
+    voyage, _ = _voyage("csad_hs4_fault_free")
+    quiet = analyze_voyage(voyage, method)
+    assert quiet.episodes == () and quiet.transients == ()
+    voyage, truth = _voyage("gunnerus_azi_port_total")
+    onset = truth["failures"][0]["onset_s"]
+    found = analyze_voyage(voyage, method)
+    assert [e.thruster for e in found.episodes] == ["azi_port"]
+    assert onset < found.episodes[0].detected_at_s < onset + 60.0

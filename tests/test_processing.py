@@ -185,3 +185,13 @@ def test_a_misspelt_pipeline_name_is_told_the_names_there_are(tmp_path):
                                    str(tmp_path / "out")])
     assert res.exit_code == 2 and "Traceback" not in res.output
     assert "did you mean nightly?" in res.output and "incident" in res.output and "osc" in res.output
+
+
+def test_a_copy_may_turn_on_the_wave_drift_learnt_from_the_log(tmp_path):
+    path = _copy_with(tmp_path, "wave_drift = false", "wave_drift = true")
+    text = path.read_text().replace("wave_drift_axes = [true, true, true]", "wave_drift_axes = [true, false, false]")
+    path.write_text(text)
+    method = load_processing(str(path)).method
+    assert method.wave_drift and method.wave_drift_axes == (True, False, False)
+    assert method == DEFAULT.__class__(**{**DEFAULT.__dict__, "wave_drift": True,
+                                          "wave_drift_axes": (True, False, False)})

@@ -346,24 +346,36 @@ def episode_end_lines(results: Path) -> list[str]:
             *md_table(rows, tuple(rows[0]))]
 
 
-def drift_envelope_lines(probe: dict | None) -> list[str]:
-    """The probe of a slow-drift regressor from the wave-frequency motion's envelope: per vessel, the median over its
-    fault-free logs of the held-out R^2 per axis and of the slow equation error's standard deviation."""
-    if probe is None:
-        return ["(`fdi-drift-envelope.json` not made yet)"]
-    rows = []
-    for vessel in dict.fromkeys(r["vessel"] for r in probe["rows"]):
-        mine = [r for r in probe["rows"] if r["vessel"] == vessel]
-        row = {"vessel": vessel, "fault-free logs": len(mine)}
-        for axis, unit, scale in (("surge", "kN", 1e3), ("sway", "kN", 1e3), ("yaw", "kN m", 1e3)):
-            row[f"slow drift {axis} ({unit}, median std)"] = _fmt(float(np.median([r[f"drift_std_{axis}"]
-                                                                                     for r in mine])) / scale)
-            r2 = [r[f"r2_{axis}"] for r in mine]
-            row[f"R^2 {axis}: median (lowest-highest)"] = f"{np.median(r2):.2f} ({min(r2):.2f} to {max(r2):.2f})"
-        rows.append(row)
-    return [f"From `benchmarks/results/fdi-drift-envelope.json` ({probe['meta']['date']}, "
-            f"`{probe['meta']['command']}`; slow: {probe['meta']['slow_s']:g} s, wave frequency: periods under "
-            f"{probe['meta']['wave_s']:g} s):", "", *md_table(rows, tuple(rows[0]))]
+DRIFT_ENVELOPE_RUNS = (("fdi-drift-envelope.json", "MCSimPython's own drift phases; centred means, no lags"),
+                       ("fdi-drift-envelope-phase.json", "the drift on the first-order loads' phases; the method's "
+                        "regressors and fit"))
+
+
+def drift_envelope_lines(results: Path, runs=DRIFT_ENVELOPE_RUNS) -> list[str]:
+    """The probe of a slow-drift regressor from the wave-frequency motion's envelope, each run of it: per vessel, the
+    median over its fault-free logs of the held-out R^2 per axis and of the slow equation error's standard
+    deviation."""
+    rows, made = [], []
+    for name, label in runs:
+        probe = optional_json(results / name)
+        if probe is None:
+            continue
+        meta = probe["meta"]
+        made.append(f"`benchmarks/results/{name}` ({meta['date']}, `{meta['command']}`; slow: {meta['slow_s']:g} s, "
+                    f"wave frequency: periods under {meta['wave_s']:g} s)")
+        for vessel in dict.fromkeys(r["vessel"] for r in probe["rows"]):
+            mine = [r for r in probe["rows"] if r["vessel"] == vessel]
+            row = {"run": f"`{name}` ({label})", "vessel": vessel, "fault-free logs": len(mine)}
+            for axis, unit, scale in (("surge", "kN", 1e3), ("sway", "kN", 1e3), ("yaw", "kN m", 1e3)):
+                row[f"slow drift {axis} ({unit}, median std)"] = _fmt(float(np.median([r[f"drift_std_{axis}"]
+                                                                                         for r in mine])) / scale)
+                r2 = [r[f"r2_{axis}"] for r in mine]
+                row[f"R^2 {axis}: median (lowest-highest)"] = f"{np.median(r2):.2f} ({min(r2):.2f} to {max(r2):.2f})"
+            rows.append(row)
+    if not rows:
+        return ["(`fdi-drift-envelope*.json` not made yet)"]
+    return [f"From {' and '.join(made)}:", "",
+            *md_table(rows, tuple(rows[0]))]
 
 
 def section(report: dict, tune: dict | None, ident: dict | None = None, true_wind: dict | None = None,
@@ -519,19 +531,29 @@ OUTSIDE_RUNS = (("fdi-outside-tune-baseline.json", "tuning seeds, the default of
                 ("fdi-outside-tune-evidence-group.json", "tuning seeds, 2026-12-25"),
                 ("fdi-outside-report3-sealed.json", "sealed reporting seeds, run once, 2026-12-25"),
                 ("fdi-outside-tune-thrust-lag.json", "tuning seeds, 2026-12-25: a first-order thrust lag in the model, "
-                 "tried and not kept (its code at commit 0e2a61b)"))
+                 "tried and not kept (its code at commit 0e2a61b)"),
+                ("fdi-outside-tune-drift-phase.json", "tuning seeds, 2026-12-25, the slow drift on the first-order "
+                 "loads' phases from here on"),
+                ("fdi-outside-tune-wave-drift.json", "tuning seeds, 2026-12-25"),
+                ("fdi-outside-tune-ratios.json", "tuning seeds, 2026-12-25, the control of the wave drift's ratios"),
+                ("fdi-outside-tune-wave-drift-r05.json", "tuning seeds, 2026-12-25"),
+                ("fdi-outside-tune-wave-drift-surge.json", "tuning seeds, 2026-12-25"))
 SEAS_RUNS = (("fdi-tune-seas-excursion.json", "tuning seeds, 2026-12-21"),
              ("fdi-tune-seas-learnt.json", "tuning seeds, 2026-12-21"),
              ("fdi-tune-seas-confirm.json", "tuning seeds, 2026-12-21"),
              ("fdi-tune-seas-glr-drift.json", "tuning seeds, 2026-12-22"),
              ("fdi-tune-seas-glr-slow.json", "tuning seeds, 2026-12-22"),
-             ("fdi-tune-seas-evidence-group.json", "tuning seeds, 2026-12-25"))
+             ("fdi-tune-seas-evidence-group.json", "tuning seeds, 2026-12-25"),
+             ("fdi-tune-seas-wave-drift.json", "tuning seeds, 2026-12-25"),
+             ("fdi-tune-seas-wave-drift-surge.json", "tuning seeds, 2026-12-25"))
 CALM_RUNS = (("fdi-tune-learnt.json", "tuning seeds, 2026-12-21"),
              ("fdi-tune-glr-drift.json", "tuning seeds, every second log, 2026-12-22"),
              ("fdi-tune-glr-slow.json", "tuning seeds, every second log, 2026-12-22"),
              ("fdi-tune-evidence-group.json", "tuning seeds, every second log, 2026-12-25"),
              ("fdi-calm-report-sealed.json", "sealed reporting seeds, run once, 2026-12-25"),
-             ("fdi-calm-report2-sealed.json", "the next round's sealed reporting seeds, run once, 2026-12-25"))
+             ("fdi-calm-report2-sealed.json", "the next round's sealed reporting seeds, run once, 2026-12-25"),
+             ("fdi-tune-wave-drift.json", "tuning seeds, every second log, 2026-12-25"),
+             ("fdi-tune-wave-drift-surge.json", "tuning seeds, every second log, 2026-12-25"))
 # the README's outside targets: the sealed reporting runs, (file, method, what it is)
 OUTSIDE_HEADLINE = (
     ("fdi-outside-report3-sealed.json", "default", "the default since 2026-12-25, evidence needing a group"),
@@ -830,8 +852,7 @@ def blocks(results: Path) -> list[tuple[Path, str, str]]:
             (benchmarks_md, "fdi-seas", "\n".join(outside_lines(results, SEAS_RUNS))),
             (benchmarks_md, "fdi-calm-check", "\n".join(outside_lines(results, CALM_RUNS))),
             (benchmarks_md, "fdi-episode-kinds", "\n".join(episode_kind_lines(results))),
-            (benchmarks_md, "fdi-drift-envelope",
-             "\n".join(drift_envelope_lines(optional_json(results / "fdi-drift-envelope.json")))),
+            (benchmarks_md, "fdi-drift-envelope", "\n".join(drift_envelope_lines(results))),
             (readme, "fdi-outside-targets", outside),
             (readme, "fdi-headline", calm_headline),
             (benchmarks_md, "fdi-calm-sealed-targets", "\n\n".join(calm_targets)),

@@ -4,14 +4,16 @@ envelope (Newman), and a hull's first-order motion follows the same waves, so th
 wave-frequency part is a candidate regressor of the drift that a log carries with it.
 
 On each fault-free log of the outside tuning seeds (MCSimPython's hulls: first- and second-order loads from one
-wave realisation), and of the project simulator's seas subset for contrast (its drift and its wave motion are drawn
-apart, so no such link is expected there): the equation error of the default's calibration (the force the healthy
-model leaves, N and N m), low-passed over `SLOW_S` and less its mean, is the drift to explain. The regressors are the
-body velocities' wave-frequency parts (the velocity less its `WAVE_S` moving average), squared and cross-multiplied
-(u^2, v^2, r^2, u v, u r, v r), low-passed over `SLOW_S`. Least squares on the first half of the log, scored on the
-second: R^2 per axis (surge, sway, yaw), 1 a perfect prediction, 0 no better than the mean.
+wave realisation, their phases consistent since 2026-12-25, see benchmarks/outside/sim.py) and of the project
+simulator's seas subset for contrast (its drift and its wave motion are drawn apart, so no such link is expected
+there): the equation error of the default's calibration (the force the healthy model leaves, N and N m), its slow
+part (a mean over `SLOW_S`), is the drift to explain. The regressors are the method's own
+(`dpfdi_batch.model.wavedrift.envelope_regressors`: the body velocities' wave-frequency parts squared and
+cross-multiplied, trailing means over `SLOW_S`, now and `LAGS_S` earlier); the fit is its `fit_wave_drift` on the
+first half of the log, scored on the second: R^2 per axis (surge, sway, yaw), 1 a perfect prediction, 0 no better
+than the mean.
 
-    python -m benchmarks.fdi.drift_envelope     # benchmarks/results/fdi-drift-envelope.json
+    python -m benchmarks.fdi.drift_envelope     # benchmarks/results/fdi-drift-envelope-phase.json
 """
 
 from __future__ import annotations
@@ -24,45 +26,27 @@ import numpy as np
 from dpfdi_batch.fdi.calibration import calibrate_voyage
 from dpfdi_batch.fdi.methods import DEFAULT
 from dpfdi_batch.model.signals import moving_average
+from dpfdi_batch.model.wavedrift import LAGS_S, SLOW_S, WAVE_S, envelope_regressors, fit_wave_drift
 
 from .matrix import matrix
 from .run import load_case, provenance, write_probe_results
 
-SLOW_S = 60.0  # what counts as slow: the drift's groups last minutes
-WAVE_S = 20.0  # what counts as wave frequency: periods shorter than this
 AXES = ("surge", "sway", "yaw")
-
-
-def envelope_regressors(nu: np.ndarray, dt: float) -> np.ndarray:
-    """(n, 6) the low-passed products of the velocities' wave-frequency parts: u^2, v^2, r^2, u v, u r, v r."""
-    wave = nu - moving_average(nu, max(1, int(round(WAVE_S / dt))))
-    pairs = [(0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)]
-    prod = np.column_stack([wave[:, a] * wave[:, b] for a, b in pairs])
-    return moving_average(prod, max(1, int(round(SLOW_S / dt))))
-
-
-def held_out_r2(y: np.ndarray, X: np.ndarray) -> float:
-    """R^2 on the second half of a least-squares fit (with a constant) on the first half."""
-    half = len(y) // 2
-    A = np.column_stack([np.ones(len(X)), X])
-    scale = np.maximum(np.abs(A[:half]).max(axis=0), 1e-30)
-    coef = np.linalg.lstsq(A[:half] / scale, y[:half], rcond=None)[0] / scale
-    rest = y[half:] - A[half:] @ coef
-    return float(1.0 - np.sum(rest**2) / max(np.sum((y[half:] - y[half:].mean()) ** 2), 1e-30))
+RESULTS = "fdi-drift-envelope-phase.json"  # fdi-drift-envelope.json: the run before the outside drift's phase fix
 
 
 def probe(case) -> dict:
     _, _, voyage = load_case(case)
     cal = calibrate_voyage(voyage, DEFAULT)
     ok = voyage.valid & np.all(np.isfinite(cal.err), axis=1)
-    err = np.where(ok[:, None], cal.err, 0.0)
-    slow = moving_average(err, max(1, int(round(SLOW_S / voyage.dt))))[ok]
-    slow = slow - slow.mean(axis=0)
-    X = envelope_regressors(np.nan_to_num(voyage.nu), voyage.dt)[ok]
+    X = envelope_regressors(voyage.nu, voyage.dt)
+    first = np.arange(len(ok)) < len(ok) // 2
+    fit = fit_wave_drift(cal.err, X, ok & first, ok & ~first, voyage.dt, min_r2=-np.inf)
+    slow = moving_average(np.where(ok[:, None], cal.err, 0.0), max(1, int(round(SLOW_S / voyage.dt))))[ok]
     return {"case": case.name, "vessel": case.vessel, "sea": case.condition.get("sea"),
             "hours": voyage.duration_s / 3600,
             **{f"drift_std_{a}": float(slow[:, i].std()) for i, a in enumerate(AXES)},
-            **{f"r2_{a}": held_out_r2(slow[:, i], X) for i, a in enumerate(AXES)}}
+            **{f"r2_{a}": float(fit.r2[i]) for i, a in enumerate(AXES)}}
 
 
 def main() -> int:
@@ -73,9 +57,10 @@ def main() -> int:
     rows = [probe(c) for c in cases]
     doc = {"meta": {"date": date.today().isoformat(), "command": "python -m benchmarks.fdi.drift_envelope",
                     "cases": len(rows), "seconds": round(time.time() - t0), "slow_s": SLOW_S, "wave_s": WAVE_S,
+                    "lags_s": list(LAGS_S),
                     **made_with},
            "rows": rows}
-    return write_probe_results("fdi-drift-envelope.json", doc)
+    return write_probe_results(RESULTS, doc)
 
 
 if __name__ == "__main__":

@@ -216,6 +216,21 @@ CANDIDATES = {
     # issue 34: an alarm of the windows' accumulated evidence alone stands only where its isolation decides a group
     "default, evidence needs a group": replace(METHODS["default"], evidence_needs_group=True,
                                                name="default, evidence needs a group"),
+    # issue 34: the slow wave drift learnt from the log's wave-frequency motion, an input of the model
+    **{(nm := f"default, wave drift learnt (R^2 {r:g})"): replace(
+        METHODS["default"], wave_drift=True, wave_drift_min_r2=r, name=nm) for r in (0.1, 0.3, 0.5)},
+    **{(nm := f"default, wave drift learnt (R^2 {r:g}), sequential test ratios {a:g} and {b:g}"): replace(
+        METHODS["default"], wave_drift=True, wave_drift_min_r2=r, glr_ratio=a, slow_glr_ratio=b, name=nm)
+       for r, a, b in ((0.3, 5.5, 13.0), (0.5, 5.5, 13.0))},
+    "default, wave drift learnt in surge (R^2 0.5)": replace(
+        METHODS["default"], wave_drift=True, wave_drift_min_r2=0.5, wave_drift_axes=(True, False, False),
+        name="default, wave drift learnt in surge (R^2 0.5)"),
+    "default, wave drift learnt in surge (R^2 0.5), sequential test ratios 5.5 and 13": replace(
+        METHODS["default"], wave_drift=True, wave_drift_min_r2=0.5, wave_drift_axes=(True, False, False),
+        glr_ratio=5.5, slow_glr_ratio=13.0, name="default, wave drift learnt in surge (R^2 0.5), sequential test "
+        "ratios 5.5 and 13"),
+    "default, sequential test ratios 5.5 and 13": replace(  # the control of the one above: no wave drift
+        METHODS["default"], glr_ratio=5.5, slow_glr_ratio=13.0, name="default, sequential test ratios 5.5 and 13"),
     "leading, 30 s windows, 10 s step": replace(_D, step_s=10.0, window_s=30.0,
                                                 name="leading, 30 s windows, 10 s step"),
     "leading, 60 s windows, 10 s step": replace(_D, step_s=10.0, window_s=60.0,

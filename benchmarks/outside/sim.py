@@ -5,6 +5,12 @@ The hull (6-DOF, its mass, damping and restoring) and its first-order wave loads
 second-order slow drift is MCSimPython's QTF diagonal under Newman's approximation, evaluated in the factorised form
 Re[(sum_i a_i q_i z_i) conj(sum_j a_j z_j)], which equals its double sum over wave pairs (`WaveLoad.
 second_order_loads`) by algebra, Newman's Q_ij being (q_i + q_j) / 2, at O(N) a step instead of O(N^2).
+
+One change from MCSimPython 0.1.6: there the first-order loads take each component's phase as cos(w t - eps - ...)
+and the slow drift as exp(i (w t + eps)), so the drift follows the wave groups of the same sea run backwards in
+time, not the groups that move the hull (their envelopes correlate at about 0.1). Here the drift takes
+z_i = exp(i (w_i t - eps_i)), the first-order loads' own phases: the slow drift rises and falls with the wave
+groups, as it does at sea, with the same spectrum and size as before.
 """
 
 from __future__ import annotations
@@ -112,12 +118,13 @@ class Waves:
         return self.load.first_order_loads(t_model, eta_model)
 
     def slow_drift(self, t_model: float, heading: float) -> np.ndarray:
-        """Newman's slow drift at model scale, as `WaveLoad.second_order_loads` computes it (same heading bin)."""
+        """Newman's slow drift at model scale, as `WaveLoad.second_order_loads` computes it (same heading bin), from
+        the wave groups of the first-order loads (their phase convention, w t - eps; see the module's note)."""
         if not self.second_order:
             return np.zeros(6)
         rel = np.mean(self.load._relative_incident_angle(heading))
         h = int(np.argmin(np.abs(np.linspace(0, 2 * np.pi, 360) - rel)))
-        z = np.exp(1j * (self.w * t_model + self.eps))
+        z = np.exp(1j * (self.w * t_model - self.eps))
         b = self.amp @ z
         a = (self.qdiag[:, h, :] * self.amp) @ z
         return np.real(a * np.conj(b))

@@ -16,6 +16,7 @@ from ..errors import AnalysisError
 from ..ingest.voyage import Voyage
 from ..model.dynamics import Model, relative_wind, wrap
 from ..model.signals import smooth
+from ..model.wavedrift import WaveDrift, envelope_regressors, fit_wave_drift
 from ..model.windcoef import NoWind
 from ..model.windfit import WindFit, WindPrior, fit_wind
 from ..model.windows import Drive, Mapped, predict, valid_starts
@@ -92,6 +93,7 @@ class Calibration:
     slow_loss: LossEvidence | None = None  # the second, low-passed sequential test (slow_glr_ratio > 0)
     slow_loss_limit: float = np.inf
     unvalidated: str = ""  # why the model was not validated (validation None), in words; "" when it was
+    wave_drift: WaveDrift | None = None  # the slow wave drift learnt from the log (config.wave_drift), used or not
 
     def sequential_tests(self, config: MethodConfig) -> list[tuple[str, LossEvidence, float, MethodConfig]]:
         """Each sequential test that runs: its name ("sequential test", "slow sequential test"), evidence, limit
@@ -143,6 +145,9 @@ def calibrate_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind
     drive = make_drive(t, eta, nu, thrust, wind, vessel.T, dt, config.init, columns)
     L = vessel.length_pp_m
     memory, least = bias_samples(config, dt)
+    drift = None
+    if config.wave_drift:
+        drive, drift = with_wave_drift(model, drive, voyage.nu, usable, fit_end, cal_end, config)
     err = equation_error(model, drive) if config.bias or config.glr_ratio > 0 else None
 
     def bias_for(starts):
@@ -178,7 +183,19 @@ def calibrate_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind
     slow, slow_limit = sequential_test(err, forces, dt, valid, limit_from, slow_test(config))
     return Calibration(fit, curve_source, model, drive, err, validation, threshold, misfit0, float(t[cal_end - 1]),
                        int(keep.sum()), int((~keep).sum()), float(excluded.sum() * dt), loss, limit, slow, slow_limit,
-                       unvalidated)
+                       unvalidated, drift)
+
+
+def with_wave_drift(model: Model, drive: Drive, nu: np.ndarray, usable: np.ndarray, fit_end: int, cal_end: int,
+                    config: MethodConfig) -> tuple[Drive, WaveDrift]:
+    """The drive with the slow wave drift learnt on the fit span [0, fit_end) and scored on [fit_end, cal_end) of
+    the usable samples (model/wavedrift.py), where an axis predicts the held-back part; the fit either way."""
+    X = envelope_regressors(nu, drive.dt)
+    i = np.arange(len(usable))
+    fit = fit_wave_drift(equation_error(model, drive), X, usable & (i < fit_end),
+                         usable & (i >= fit_end) & (i < cal_end), drive.dt, config.wave_drift_min_r2,
+                         config.wave_drift_axes)
+    return (replace(drive, drift=fit.force(X, drive.dt)) if fit.used.any() else drive), fit
 
 
 def _unvalidated(t: np.ndarray, dt: float, valid: np.ndarray, excluded: np.ndarray, fit_end: int, cal_end: int,

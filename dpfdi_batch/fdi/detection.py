@@ -105,7 +105,8 @@ def equation_wind_load(model: Model, drive: Drive) -> np.ndarray:
 
 
 def equation_error(model: Model, drive: Drive, tau_w: np.ndarray | None = None) -> np.ndarray:
-    """Body force the healthy model cannot explain, per sample (N, N, N m): M nu' + D nu - T u - tau_w;
+    """Body force the healthy model cannot explain, per sample (N, N, N m): M nu' + D nu - T u - tau_w (less the
+    drive's wave drift where it has one);
     `tau_w` where the caller has it already (equation_wind_load). Within half the smoothing span of the log's
     first and last sample, where Savitzky-Golay extrapolates the accelerations (a few MN on a big hull), it holds
     the value a half span in: the bias and the sequential test would otherwise take that ramp for a force."""
@@ -114,6 +115,8 @@ def equation_error(model: Model, drive: Drive, tau_w: np.ndarray | None = None) 
     nu_dot = smooth(nu, drive.dt, EQUATION_SMOOTH_S, deriv=1)
     tau_w = equation_wind_load(model, drive) if tau_w is None else tau_w
     err = nu_dot @ model.M.T + nu_s @ model.D.T - drive.force() - tau_w
+    if drive.drift is not None:
+        err -= drive.drift
     inside = equation_interior(len(err), drive.dt)
     if inside.any():
         first, last = np.flatnonzero(inside)[[0, -1]]

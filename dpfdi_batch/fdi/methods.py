@@ -84,6 +84,10 @@ class MethodConfig:
     later_unless_back: bool = False  # ...and take none where the first thruster back explains the windows as well
     gain_grid: tuple[float, ...] = ()  # posterior: reject an alarm that a thruster delivering these multiples of
     # its command explains better than any loss does (a thruster back while the bias still carries its loss)
+    wave_drift: bool = False  # learn a slow wave drift force from the log's wave-frequency motion (model/wavedrift.py)
+    # on the calibration's fit span and give it to the model as an input, per axis where it predicts the held-back part
+    wave_drift_min_r2: float = 0.1  # ...R^2 on the held-back part that an axis needs to keep it
+    wave_drift_axes: tuple[bool, bool, bool] = (True, True, True)  # ...and the axes (surge, sway, yaw) it may take
     calibration: str = "leading"  # leading (the first calibration_s taken as fault-free) | whole (the whole log,
     # robust to failures inside it: the envelope of the windows under it, then again without the episodes found)
     calibration_passes: int = 2  # whole: calibrate, detect, calibrate without the episodes, detect again

@@ -29,6 +29,7 @@ class Drive:
     T: np.ndarray  # (3, N)
     dt: float
     columns: np.ndarray | None = None  # (n, 3, N) per-sample configuration where azimuth angles were logged
+    drift: np.ndarray | None = None  # (n, 3) body force of a slow wave drift learnt from the log (model.wavedrift)
 
     def force(self, effectiveness: np.ndarray | None = None) -> np.ndarray:
         """Body force of the commands per sample (n, 3), each thruster's scaled by `effectiveness` (N,)."""
@@ -113,6 +114,8 @@ def predict(model: Model, drive: Drive, starts: np.ndarray, length: int, effecti
         if bias is not None:
             b_ = bias[batch]
             tau = tau + (b_[:, :, None, :] if b_.ndim == 3 else b_[:, None, None, :])
+        if drive.drift is not None:
+            tau = tau + gather(drive.drift, st, S)[:, None]
         wind = np.broadcast_to(gather(drive.wind_ne, st, S)[:, None], (b, M, S, 2))
         x0 = np.broadcast_to(drive.x0[st][:, None], (b, M, 6))
         traj = simulate(x0.reshape(b * M, 6), tau.reshape(b * M, S, 3), wind.reshape(b * M, S, 2), drive.dt,
