@@ -537,7 +537,9 @@ OUTSIDE_RUNS = (("fdi-outside-tune-baseline.json", "tuning seeds, the default of
                 ("fdi-outside-tune-wave-drift.json", "tuning seeds, 2026-12-25"),
                 ("fdi-outside-tune-ratios.json", "tuning seeds, 2026-12-25, the control of the wave drift's ratios"),
                 ("fdi-outside-tune-wave-drift-r05.json", "tuning seeds, 2026-12-25"),
-                ("fdi-outside-tune-wave-drift-surge.json", "tuning seeds, 2026-12-25"))
+                ("fdi-outside-tune-wave-drift-surge.json", "tuning seeds, 2026-12-25"),
+                ("fdi-outside-report4-sealed.json", "sealed reporting seeds, run once, 2026-12-25, on the fixed "
+                 "drift phases"))
 SEAS_RUNS = (("fdi-tune-seas-excursion.json", "tuning seeds, 2026-12-21"),
              ("fdi-tune-seas-learnt.json", "tuning seeds, 2026-12-21"),
              ("fdi-tune-seas-confirm.json", "tuning seeds, 2026-12-21"),
@@ -556,8 +558,8 @@ CALM_RUNS = (("fdi-tune-learnt.json", "tuning seeds, 2026-12-21"),
              ("fdi-tune-wave-drift-surge.json", "tuning seeds, every second log, 2026-12-25"))
 # the README's outside targets: the sealed reporting runs, (file, method, what it is)
 OUTSIDE_HEADLINE = (
-    ("fdi-outside-report3-sealed.json", "default", "the default since 2026-12-25, evidence needing a group"),
-    ("fdi-outside-report3-sealed.json", "default until 2026-12-25", "the default before it, on the same seeds"))
+    ("fdi-outside-report4-sealed.json", "default", "the default since 2026-12-25 (evidence needing a group), on the "
+     "outside drift's fixed phases"),)
 OUTSIDE_COLUMNS = ("run", "method", "vessel", "failures", "detected", "total >= 15 % load", "50 % >= 15 % load",
                    "delay median (s)", "off station within 300 s: an episode", "false alarms",
                    "false alarms per h")

@@ -363,7 +363,7 @@ def matrix_case(subset: str, name: str) -> Case:
 
 
 # sealed sets of outside physics, a round each
-OUTSIDE_REPORTING = ("outside-report", "outside-report2", "outside-report3")
+OUTSIDE_REPORTING = ("outside-report", "outside-report2", "outside-report3", "outside-report4")
 # sealed sets of the project simulator's calm-water matrix (`report`'s), a round each
 CALM_REPORTING = ("calm-report", "calm-report2")
 SUBSETS = ("ci", "full", "holdout", "long", "tune", "tune-nodrift", "shapes", "report", "fresh", "trips", *UNSEEN_SEEDS,
