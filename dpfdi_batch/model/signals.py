@@ -77,11 +77,24 @@ def smooth(a: np.ndarray, dt: float, seconds: float, deriv: int = 0, angle: bool
     return out
 
 
+def _prefix_sums(a: np.ndarray) -> np.ndarray:
+    """(n + 1, ...) sums of the first 0, 1, ..., n samples of `a` along axis 0."""
+    return np.cumsum(np.concatenate([np.zeros((1, *a.shape[1:])), a]), axis=0)
+
+
 def moving_average(a: np.ndarray, n: int) -> np.ndarray:
     """Centred moving average over n samples along axis 0 (edges use what is there)."""
     a = np.asarray(a, dtype=float)
-    c = np.cumsum(np.concatenate([np.zeros((1, *a.shape[1:])), a]), axis=0)
+    c = _prefix_sums(a)
     i = np.arange(len(a))
     lo, hi = np.clip(i - n // 2, 0, len(a)), np.clip(i + n - n // 2, 0, len(a))
     shape = (-1,) + (1,) * (a.ndim - 1)
     return (c[hi] - c[lo]) / (hi - lo).reshape(shape)
+
+
+def trailing_mean(a: np.ndarray, n: int) -> np.ndarray:
+    """Mean of the last n samples (fewer at the start) along axis 0."""
+    c = _prefix_sums(np.asarray(a, dtype=float))
+    i = np.arange(1, len(a) + 1)
+    lo = np.maximum(i - n, 0)
+    return (c[i] - c[lo]) / (i - lo).reshape((-1,) + (1,) * (a.ndim - 1))

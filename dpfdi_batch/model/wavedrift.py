@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .signals import moving_average
+from .signals import moving_average, trailing_mean
 
 WAVE_S = 20.0  # periods shorter than this are wave frequency
 ENVELOPE_S = 20.0  # the wave motion's mean square: a trailing mean over this span (two wave periods or so)
@@ -51,14 +51,6 @@ class WaveDrift:
         if k > 0:
             out[:k] = out[k]
         return out
-
-
-def trailing_mean(a: np.ndarray, n: int) -> np.ndarray:
-    """Mean of the last n samples (fewer at the start) along axis 0."""
-    c = np.cumsum(np.concatenate([np.zeros((1, *a.shape[1:])), a]), axis=0)
-    i = np.arange(1, len(a) + 1)
-    lo = np.maximum(i - n, 0)
-    return (c[i] - c[lo]) / (i - lo).reshape((-1,) + (1,) * (a.ndim - 1))
 
 
 def envelope_regressors(nu: np.ndarray, dt: float, lags_s: tuple[float, ...] = LAGS_S) -> np.ndarray:
