@@ -24,7 +24,7 @@ DEFAULT_PROCESSING = "nightly"
 
 SECTIONS: dict[str, tuple[str, ...]] = {
     "calibration": ("calibration", "calibration_passes", "calibration_s", "fit_fraction", "untrusted_fit",
-                    "wind_model", "wave_drift", "wave_drift_min_r2", "wave_drift_axes"),
+                    "wind_model", "wave_drift", "wave_drift_min_r2", "wave_drift_axes", "wave_drift_glr_ratios"),
     "detection": ("window_s", "step_s", "residual", "threshold", "k", "envelope_quantile", "envelope_median_ratio",
                   "envelope_margin", "envelope_floor_m", "init", "bias", "bias_memory_s", "bias_memories",
                   "bias_least_s", "bias_short_margin", "cusum_reference", "cusum_limit", "cusum_min_duration_s",

@@ -61,6 +61,7 @@ def _copy_with(tmp_path, old: str, new: str):
     ('threshold = "envelope"', 'threshold = "envelop"', "threshold = 'envelop' is not one of"),
     ("bias_memory_s = 300.0", 'bias_memory_s = "long"', "bias_memory_s = 'long' should be a float"),
     ("[outputs]", "[output]", "unknown section [output]"),
+    ("wave_drift_glr_ratios = []", "wave_drift_glr_ratios = [5.5]", "wave_drift_glr_ratios takes two ratios"),
     ('"modes"]', '"modes", "sankey"]', "unknown figure 'sankey'"),
 ])
 def test_a_bad_key_in_a_copy_is_an_error_naming_file_and_key(tmp_path, old, new, words):

@@ -539,7 +539,8 @@ OUTSIDE_RUNS = (("fdi-outside-tune-baseline.json", "tuning seeds, the default of
                 ("fdi-outside-tune-wave-drift-r05.json", "tuning seeds, 2026-12-25"),
                 ("fdi-outside-tune-wave-drift-surge.json", "tuning seeds, 2026-12-25"),
                 ("fdi-outside-report4-sealed.json", "sealed reporting seeds, run once, 2026-12-25, on the fixed "
-                 "drift phases"))
+                 "drift phases"),
+                ("fdi-outside-tune-wave-drift-adaptive.json", "tuning seeds, 2026-12-25"))
 SEAS_RUNS = (("fdi-tune-seas-excursion.json", "tuning seeds, 2026-12-21"),
              ("fdi-tune-seas-learnt.json", "tuning seeds, 2026-12-21"),
              ("fdi-tune-seas-confirm.json", "tuning seeds, 2026-12-21"),
@@ -547,7 +548,8 @@ SEAS_RUNS = (("fdi-tune-seas-excursion.json", "tuning seeds, 2026-12-21"),
              ("fdi-tune-seas-glr-slow.json", "tuning seeds, 2026-12-22"),
              ("fdi-tune-seas-evidence-group.json", "tuning seeds, 2026-12-25"),
              ("fdi-tune-seas-wave-drift.json", "tuning seeds, 2026-12-25"),
-             ("fdi-tune-seas-wave-drift-surge.json", "tuning seeds, 2026-12-25"))
+             ("fdi-tune-seas-wave-drift-surge.json", "tuning seeds, 2026-12-25"),
+             ("fdi-tune-seas-wave-drift-adaptive.json", "tuning seeds, 2026-12-25"))
 CALM_RUNS = (("fdi-tune-learnt.json", "tuning seeds, 2026-12-21"),
              ("fdi-tune-glr-drift.json", "tuning seeds, every second log, 2026-12-22"),
              ("fdi-tune-glr-slow.json", "tuning seeds, every second log, 2026-12-22"),
@@ -555,7 +557,8 @@ CALM_RUNS = (("fdi-tune-learnt.json", "tuning seeds, 2026-12-21"),
              ("fdi-calm-report-sealed.json", "sealed reporting seeds, run once, 2026-12-25"),
              ("fdi-calm-report2-sealed.json", "the next round's sealed reporting seeds, run once, 2026-12-25"),
              ("fdi-tune-wave-drift.json", "tuning seeds, every second log, 2026-12-25"),
-             ("fdi-tune-wave-drift-surge.json", "tuning seeds, every second log, 2026-12-25"))
+             ("fdi-tune-wave-drift-surge.json", "tuning seeds, every second log, 2026-12-25"),
+             ("fdi-tune-wave-drift-adaptive.json", "tuning seeds, every second log, 2026-12-25"))
 # the README's outside targets: the sealed reporting runs, (file, method, what it is)
 OUTSIDE_HEADLINE = (
     ("fdi-outside-report4-sealed.json", "default", "the default since 2026-12-25 (evidence needing a group), on the "

@@ -229,6 +229,10 @@ CANDIDATES = {
         METHODS["default"], wave_drift=True, wave_drift_min_r2=0.5, wave_drift_axes=(True, False, False),
         glr_ratio=5.5, slow_glr_ratio=13.0, name="default, wave drift learnt in surge (R^2 0.5), sequential test "
         "ratios 5.5 and 13"),
+    "default, wave drift learnt in surge (R^2 0.5), its logs' sequential test ratios 5.5 and 13": replace(
+        METHODS["default"], wave_drift=True, wave_drift_min_r2=0.5, wave_drift_axes=(True, False, False),
+        wave_drift_glr_ratios=(5.5, 13.0),
+        name="default, wave drift learnt in surge (R^2 0.5), its logs' sequential test ratios 5.5 and 13"),
     "default, sequential test ratios 5.5 and 13": replace(  # the control of the one above: no wave drift
         METHODS["default"], glr_ratio=5.5, slow_glr_ratio=13.0, name="default, sequential test ratios 5.5 and 13"),
     "leading, 30 s windows, 10 s step": replace(_D, step_s=10.0, window_s=30.0,

@@ -179,8 +179,9 @@ def calibrate_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind
     misfit0 = float(np.mean((r_cal[keep] ** 2).mean(axis=1)))
     limit_from = usable & (np.arange(n) < cal_end)
     forces = drive.thruster_forces()  # each made when a test asks for it: a long log's (N, n, 3) is never held
-    loss, limit = sequential_test(err, forces, dt, valid, limit_from, config)
-    slow, slow_limit = sequential_test(err, forces, dt, valid, limit_from, slow_test(config))
+    tests = drifting_tests(config, drift)
+    loss, limit = sequential_test(err, forces, dt, valid, limit_from, tests)
+    slow, slow_limit = sequential_test(err, forces, dt, valid, limit_from, slow_test(tests))
     return Calibration(fit, curve_source, model, drive, err, validation, threshold, misfit0, float(t[cal_end - 1]),
                        int(keep.sum()), int((~keep).sum()), float(excluded.sum() * dt), loss, limit, slow, slow_limit,
                        unvalidated, drift)
@@ -196,6 +197,15 @@ def with_wave_drift(model: Model, drive: Drive, nu: np.ndarray, usable: np.ndarr
                          usable & (i >= fit_end) & (i < cal_end), drive.dt, config.wave_drift_min_r2,
                          config.wave_drift_axes)
     return (replace(drive, drift=fit.force(X, drive.dt)) if fit.used.any() else drive), fit
+
+
+def drifting_tests(config: MethodConfig, drift: WaveDrift | None) -> MethodConfig:
+    """The configuration the sequential tests run with: the method's, or its wave_drift_glr_ratios on a log whose
+    wave drift model is used."""
+    if drift is None or not drift.used.any() or not config.wave_drift_glr_ratios:
+        return config
+    fast, slow = config.wave_drift_glr_ratios
+    return replace(config, glr_ratio=fast, slow_glr_ratio=slow)
 
 
 def _unvalidated(t: np.ndarray, dt: float, valid: np.ndarray, excluded: np.ndarray, fit_end: int, cal_end: int,

@@ -88,6 +88,8 @@ class MethodConfig:
     # on the calibration's fit span and give it to the model as an input, per axis where it predicts the held-back part
     wave_drift_min_r2: float = 0.1  # ...R^2 on the held-back part that an axis needs to keep it
     wave_drift_axes: tuple[bool, bool, bool] = (True, True, True)  # ...and the axes (surge, sway, yaw) it may take
+    wave_drift_glr_ratios: tuple[float, ...] = ()  # (fast, slow): the sequential tests' ratios instead of glr_ratio and
+    # slow_glr_ratio on a log whose drift model is used (its sea rough enough to drift); empty: theirs everywhere
     calibration: str = "leading"  # leading (the first calibration_s taken as fault-free) | whole (the whole log,
     # robust to failures inside it: the envelope of the windows under it, then again without the episodes found)
     calibration_passes: int = 2  # whole: calibrate, detect, calibrate without the episodes, detect again
@@ -128,6 +130,9 @@ def check_config(config: MethodConfig) -> None:
             raise ValueError(f"method {config.name!r}: {name} = {getattr(config, name)!r} is not one of {list(known)}")
     if config.wind.form not in WIND_FORMS:
         raise ValueError(f"method {config.name!r}: wind.form = {config.wind.form!r} is not one of {list(WIND_FORMS)}")
+    if len(config.wave_drift_glr_ratios) not in (0, 2) or len(config.wave_drift_axes) != 3:
+        raise ValueError(f"method {config.name!r}: wave_drift_glr_ratios takes two ratios (fast, slow) or none, "
+                         "wave_drift_axes three flags (surge, sway, yaw)")
 
 
 def method_from_parameters(params: dict) -> MethodConfig:
