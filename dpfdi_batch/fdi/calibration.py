@@ -16,7 +16,7 @@ from ..errors import AnalysisError
 from ..ingest.voyage import Voyage
 from ..model.dynamics import Model, relative_wind, wrap
 from ..model.signals import smooth
-from ..model.wavedrift import WaveDrift, envelope_regressors, fit_wave_drift
+from ..model.wavedrift import envelope_regressors, fit_wave_drift
 from ..model.windcoef import NoWind
 from ..model.windfit import WindFit, WindPrior, fit_wind
 from ..model.windows import Drive, Mapped, predict, valid_starts
@@ -93,7 +93,6 @@ class Calibration:
     slow_loss: LossEvidence | None = None  # the second, low-passed sequential test (slow_glr_ratio > 0)
     slow_loss_limit: float = np.inf
     unvalidated: str = ""  # why the model was not validated (validation None), in words; "" when it was
-    wave_drift: WaveDrift | None = None  # the slow wave drift learnt from the log (config.wave_drift), used or not
 
     def sequential_tests(self, config: MethodConfig) -> list[tuple[str, LossEvidence, float, MethodConfig]]:
         """Each sequential test that runs: its name ("sequential test", "slow sequential test"), evidence, limit
@@ -145,9 +144,8 @@ def calibrate_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind
     drive = make_drive(t, eta, nu, thrust, wind, vessel.T, dt, config.init, columns)
     L = vessel.length_pp_m
     memory, least = bias_samples(config, dt)
-    drift = None
     if config.wave_drift:
-        drive, drift = with_wave_drift(model, drive, voyage.nu, usable, fit_end, cal_end, config)
+        drive = with_wave_drift(model, drive, voyage.nu, usable, fit_end, cal_end, config)
     err = equation_error(model, drive) if config.bias or config.glr_ratio > 0 else None
 
     def bias_for(starts):
@@ -179,30 +177,30 @@ def calibrate_voyage(voyage: Voyage, config: MethodConfig, wind_curve=None, wind
     misfit0 = float(np.mean((r_cal[keep] ** 2).mean(axis=1)))
     limit_from = usable & (np.arange(n) < cal_end)
     forces = drive.thruster_forces()  # each made when a test asks for it: a long log's (N, n, 3) is never held
-    tests = drifting_tests(config, drift)
+    tests = drifting_tests(config, drive)
     loss, limit = sequential_test(err, forces, dt, valid, limit_from, tests)
     slow, slow_limit = sequential_test(err, forces, dt, valid, limit_from, slow_test(tests))
     return Calibration(fit, curve_source, model, drive, err, validation, threshold, misfit0, float(t[cal_end - 1]),
                        int(keep.sum()), int((~keep).sum()), float(excluded.sum() * dt), loss, limit, slow, slow_limit,
-                       unvalidated, drift)
+                       unvalidated)
 
 
 def with_wave_drift(model: Model, drive: Drive, nu: np.ndarray, usable: np.ndarray, fit_end: int, cal_end: int,
-                    config: MethodConfig) -> tuple[Drive, WaveDrift]:
+                    config: MethodConfig) -> Drive:
     """The drive with the slow wave drift learnt on the fit span [0, fit_end) and scored on [fit_end, cal_end) of
-    the usable samples (model/wavedrift.py), where an axis predicts the held-back part; the fit either way."""
+    the usable samples (model/wavedrift.py), where an axis predicts the held-back part; as it was where none does."""
     X = envelope_regressors(nu, drive.dt)
     i = np.arange(len(usable))
     fit = fit_wave_drift(equation_error(model, drive), X, usable & (i < fit_end),
                          usable & (i >= fit_end) & (i < cal_end), drive.dt, config.wave_drift_min_r2,
                          config.wave_drift_axes)
-    return (replace(drive, drift=fit.force(X, drive.dt)) if fit.used.any() else drive), fit
+    return replace(drive, drift=fit.force(X, drive.dt)) if fit.used.any() else drive
 
 
-def drifting_tests(config: MethodConfig, drift: WaveDrift | None) -> MethodConfig:
+def drifting_tests(config: MethodConfig, drive: Drive) -> MethodConfig:
     """The configuration the sequential tests run with: the method's, or its wave_drift_glr_ratios on a log whose
-    wave drift model is used."""
-    if drift is None or not drift.used.any() or not config.wave_drift_glr_ratios:
+    wave drift model is used (the drive has its force)."""
+    if drive.drift is None or not config.wave_drift_glr_ratios:
         return config
     fast, slow = config.wave_drift_glr_ratios
     return replace(config, glr_ratio=fast, slow_glr_ratio=slow)

@@ -76,15 +76,17 @@ def test_the_drift_is_a_force_of_the_model_and_leaves_the_equation_error(vessel)
     np.testing.assert_allclose(equation_error(model, with_drift), equation_error(model, drive) - force, atol=1e-6)
 
 
-def test_the_sequential_tests_take_the_drift_ratios_only_on_a_log_whose_drift_model_is_used():
+def test_the_sequential_tests_take_the_drift_ratios_only_on_a_log_whose_drift_model_is_used(vessel):
     from dpfdi_batch.fdi.calibration import drifting_tests
     from dpfdi_batch.fdi.methods import DEFAULT
-    from dpfdi_batch.model.wavedrift import WaveDrift
 
+    n, N = 100, vessel.T.shape[1]
+    plain = make_drive(np.arange(n) * DT, np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, N)), np.zeros((n, 2)),
+                       vessel.T, DT, "measured")
+    drifting = replace(plain, drift=np.zeros((n, 3)))  # what with_wave_drift gives where an axis kept the drift
     config = replace(DEFAULT, wave_drift=True, wave_drift_glr_ratios=(5.5, 13.0))
-    used = WaveDrift(np.zeros((2, 3)), np.zeros(2), np.array([0.7, 0.0, 0.0]), np.array([True, False, False]))
-    refused = replace(used, used=np.zeros(3, dtype=bool))
-    rough = drifting_tests(config, used)
+    rough = drifting_tests(config, drifting)
     assert (rough.glr_ratio, rough.slow_glr_ratio) == (5.5, 13.0)
-    assert drifting_tests(config, refused) == config and drifting_tests(config, None) == config
-    assert drifting_tests(replace(config, wave_drift_glr_ratios=()), used) == replace(config, wave_drift_glr_ratios=())
+    assert drifting_tests(config, plain) == config
+    no_ratios = replace(config, wave_drift_glr_ratios=())
+    assert drifting_tests(no_ratios, drifting) == no_ratios
